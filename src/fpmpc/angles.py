@@ -1,0 +1,131 @@
+"""Angles and arcs of directions.
+
+All angles are in radians. An *arc* is the set of directions swept counter-clockwise from ``start``
+through ``length`` (``0 < length <= 2*pi``); a list of disjoint arcs is an *arc set*. Arc sets are
+kept small (a handful of arcs per predictive step), so the algebra is written for clarity on Python
+floats; the per-obstacle geometry that feeds it is vectorised in :mod:`fpmpc.geometry`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+TWO_PI = 2.0 * math.pi
+
+
+def wrap(angle: ArrayLike) -> NDArray[np.float64] | float:
+    """Wrap angles onto ``[-pi, pi)`` [rad]."""
+    a = np.asarray(angle, dtype=float)
+    out = (a + math.pi) % TWO_PI - math.pi
+    return float(out) if out.ndim == 0 else out
+
+
+def unwrap_near(angle: ArrayLike, reference: ArrayLike) -> NDArray[np.float64] | float:
+    """Return ``angle + 2*pi*n`` on the branch nearest ``reference`` [rad] (elementwise)."""
+    a = np.asarray(angle, dtype=float)
+    r = np.asarray(reference, dtype=float)
+    out = r + (a - r + math.pi) % TWO_PI - math.pi
+    return float(out) if out.ndim == 0 else out
+
+
+def angular_distance(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64] | float:
+    """Smallest unsigned angle between directions ``a`` and ``b``, in ``[0, pi]`` [rad]."""
+    d = np.abs(wrap(np.asarray(a, dtype=float) - np.asarray(b, dtype=float)))
+    return float(d) if np.ndim(d) == 0 else d
+
+
+@dataclass(frozen=True, slots=True)
+class Arc:
+    """Directions from ``start`` counter-clockwise through ``length`` [rad]."""
+
+    start: float  # [rad] wrapped onto [-pi, pi)
+    length: float  # [rad] in (0, 2*pi]
+
+    @staticmethod
+    def from_bounds(lo: float, hi: float) -> Arc:
+        """Arc from ``lo`` counter-clockwise to ``hi`` (``hi - lo`` is taken as is, clipped to 2*pi)."""
+        length = min(hi - lo, TWO_PI)
+        if length <= 0.0:
+            raise ValueError(f"arc length must be positive, got hi - lo = {hi - lo}")
+        return Arc(float(wrap(lo)), float(length))
+
+    @property
+    def end(self) -> float:
+        """The counter-clockwise end ``start + length`` (not wrapped) [rad]."""
+        return self.start + self.length
+
+    @property
+    def is_full(self) -> bool:
+        return self.length >= TWO_PI
+
+    def contains(self, angle: float) -> bool:
+        return self.is_full or (angle - self.start) % TWO_PI <= self.length
+
+    def distance_to(self, angle: float) -> float:
+        """Unsigned angle from ``angle`` to the nearest direction of the arc (0 inside) [rad]."""
+        if self.contains(angle):
+            return 0.0
+        return min(angular_distance(angle, self.start), angular_distance(angle, self.end))
+
+    def bounds_near(self, reference: float) -> tuple[float, float]:
+        """``(lo, hi)`` with ``hi - lo = length`` on the branch whose midpoint is nearest ``reference``."""
+        mid = unwrap_near(self.start + 0.5 * self.length, reference)
+        return mid - 0.5 * self.length, mid + 0.5 * self.length
+
+
+FULL_CIRCLE = Arc(-math.pi, TWO_PI)
+
+
+def union(arcs: list[Arc]) -> list[Arc]:
+    """Disjoint, sorted arcs covering the same directions as ``arcs``."""
+    if not arcs:
+        return []
+    if any(a.is_full for a in arcs):
+        return [FULL_CIRCLE]
+    ordered = sorted(arcs, key=lambda a: a.start)
+    merged: list[list[float]] = []
+    for a in ordered:
+        if merged and a.start <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], a.end)
+        else:
+            merged.append([a.start, a.end])
+    # The last interval may wrap past +pi onto the first ones.
+    while len(merged) > 1 and merged[-1][1] - TWO_PI >= merged[0][0]:
+        first = merged.pop(0)
+        merged[-1][1] = max(merged[-1][1], first[1] + TWO_PI)
+    if merged[-1][1] - merged[-1][0] >= TWO_PI or (
+        len(merged) == 1 and merged[0][1] - merged[0][0] >= TWO_PI
+    ):
+        return [FULL_CIRCLE]
+    return [Arc(float(wrap(lo)), hi - lo) for lo, hi in merged]
+
+
+def complement(arcs: list[Arc]) -> list[Arc]:
+    """The directions not covered by ``arcs`` (any arcs; they are merged first)."""
+    merged = union(arcs)
+    if not merged:
+        return [FULL_CIRCLE]
+    if merged[0].is_full:
+        return []
+    # Gaps between consecutive merged arcs, in order around the circle.
+    ends = sorted(merged, key=lambda a: a.start)
+    out: list[Arc] = []
+    for i, a in enumerate(ends):
+        nxt = ends[(i + 1) % len(ends)]
+        gap = (nxt.start - a.end) % TWO_PI
+        if len(ends) == 1:
+            gap = TWO_PI - a.length
+        if gap > 0.0:
+            out.append(Arc(float(wrap(a.end)), gap))
+    return out
+
+
+def nearest_arc(arcs: list[Arc], angle: float) -> Arc | None:
+    """The arc of ``arcs`` containing ``angle``, else the one at the smallest angle from it."""
+    if not arcs:
+        return None
+    return min(arcs, key=lambda a: a.distance_to(angle))

@@ -1,0 +1,220 @@
+"""FPMPC: the fuzzy potential model predictive controller, one class for both obstacle models.
+
+One control period (section III-C and IV):
+
+1. predict the poses ``P_0..P_N`` from the measured state with the previous period's input
+   sequences (on the ``Ts`` grid; with a control period shorter than ``Ts`` the shifted sequence
+   sampled on the new grid is the same sequence);
+2. rotation: rotational PMFs and free attitude arcs at each predicted pose give ``theta_r_ref`` and
+   the bounds (12); the rotation QP gives ``omega_r*``;
+3. re-predict the poses with ``omega_r*`` and the previous ``omega_t`` ("updating only the
+   orientation");
+4. translation: translational PMFs at each pose give the references (14)-(15); the prohibited
+   ranges give the allowed arc nearest the goal, bounds (18); the translation QP gives ``omega_t*``;
+5. apply the first inputs for one control period.
+
+The obstacle model (``current`` or ``swept``) decides where each obstacle is at each predictive step;
+nothing else differs between conventional FPMPC and the proposed method.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fpmpc.angles import Arc, unwrap_near
+from fpmpc.errors import ObservationError, ParameterError
+from fpmpc.geometry import bearing
+from fpmpc.obstacles import OBSTACLE_MODELS, ObstacleModel, Obstacles
+from fpmpc.params import ControllerParams
+from fpmpc.pmf import (
+    Notches,
+    allowed_arc,
+    attitude_free_arc,
+    prohibited_arcs,
+    rotation_field,
+    rotational_reference,
+    translational_notches,
+    translational_reference,
+)
+from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
+from fpmpc.robot import RobotSpec, body_velocity, rollout
+
+F = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class Observation:
+    """What the controller sees at the start of a control period (world frame)."""
+
+    state: F  # [m, m, rad, rad] (4,) X, Y, theta_r, theta_t
+    goal: F  # [m] (2,)
+    obstacles: Obstacles
+
+    @staticmethod
+    def build(state: ArrayLike, goal: ArrayLike, obstacles: Obstacles) -> Observation:
+        s = np.array(state, dtype=float).reshape(-1)
+        g = np.array(goal, dtype=float).reshape(-1)
+        if s.shape != (4,):
+            raise ObservationError(f"observation.state: expected 4 values, got shape {s.shape}")
+        if g.shape != (2,):
+            raise ObservationError(f"observation.goal: expected 2 values, got shape {g.shape}")
+        if not np.all(np.isfinite(s)):
+            raise ObservationError("observation.state: must be finite numbers")
+        if not np.all(np.isfinite(g)):
+            raise ObservationError("observation.goal: must be finite numbers")
+        return Observation(s, g, obstacles)
+
+
+@dataclass(frozen=True, slots=True)
+class Diagnostics:
+    """Everything one control period computed, for figures and debugging."""
+
+    predicted: F  # (N+1, 4) poses after both QPs
+    theta_r_ref: F  # [rad] (N,) rotational references for steps 1..N
+    theta_r_bounds: F  # [rad] (N, 2) attitude bounds (12)
+    psi_ref: F  # [rad] (N,) translational references (world direction) for steps 1..N
+    psi_bounds: F  # [rad] (N, 2) allowed world directions (18) for steps 1..N
+    prohibited: list[list[tuple[float, float]]]  # [rad] prohibited ranges at poses 0..N
+    obstacle_segments: tuple[F, F]  # [m] (N+1, J, 2) start and end of each obstacle model
+    rotation: SolveResult
+    translation: SolveResult | None
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """The controller's output for one control period."""
+
+    omega_r: float  # [rad/s]
+    omega_t: float  # [rad/s]
+    u_x: float  # [m/s] body-frame velocity at the start of the period
+    u_y: float  # [m/s]
+    status: SolveStatus  # SOLVED when both QPs were solved
+    failed_stage: str | None  # "rotation" or "translation" when status is not SOLVED
+    solve_time: float  # [s] both QP solvers' own time
+    diagnostics: Diagnostics | None = field(default=None, repr=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.status is SolveStatus.SOLVED
+
+
+class FPMPC:
+    """The FPMPC controller; ``model`` is ``"swept"`` (proposed) or ``"current"`` (conventional)."""
+
+    def __init__(
+        self,
+        robot: RobotSpec | None = None,
+        params: ControllerParams | None = None,
+        model: str | ObstacleModel = "swept",
+    ) -> None:
+        self.robot = robot or RobotSpec()
+        self.params = params or ControllerParams()
+        if isinstance(model, str):
+            if model not in OBSTACLE_MODELS:
+                raise ParameterError(f"model: unknown obstacle model {model!r}; use one of {sorted(OBSTACLE_MODELS)}")
+            model = OBSTACLE_MODELS[model]
+        self.model = model
+        p = self.params
+        n, ts = p.steps, p.step_time
+        self._times = ts * np.arange(n + 1)
+        self._rot_qp = HorizonQP(n, ts, HorizonWeights(p.S_r, p.Q_r, p.R_r, p.P_r), p.omega_r_max,
+                                 tolerance=p.qp_tolerance, iter_limit=p.qp_iter_limit)
+        self._trans_qp = HorizonQP(n, ts, HorizonWeights(p.S_t, p.Q_t, p.R_t, p.P_t), p.omega_t_max,
+                                   tolerance=p.qp_tolerance, iter_limit=p.qp_iter_limit)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous input sequences (start of a new run)."""
+        n = self.params.steps
+        self._omega_r = np.zeros(n)
+        self._omega_t = np.zeros(n)
+        self._last = np.zeros(2)
+
+    def step(self, obs: Observation) -> Command:
+        """Compute the inputs for the next control period."""
+        p, rb = self.params, self.robot
+        a, r = rb.capsule_half_length, rb.capsule_radius
+        ob = obs.obstacles
+        x0 = obs.state
+        starts, ends = self.model.segments(ob, self._times)
+
+        # 1-2. rotation at the poses predicted with the previous inputs
+        pred = rollout(x0, self._omega_r, self._omega_t, rb.speed, p.step_time)
+        rf = rotation_field(pred[1:], starts[1:], ob.radii, obs.goal, r, p.rot_influence)
+        theta_pred = pred[1:, 2]
+        theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
+        theta_bounds = np.empty((p.steps, 2))
+        for i in range(p.steps):
+            arc = attitude_free_arc(rf, i, ob.radii, a, r, p.margin, float(theta_pred[i]))
+            theta_bounds[i] = _bounds(arc, float(theta_pred[i]))
+        rot = self._rot_qp.solve(x0[2], theta_ref, theta_bounds[:, 0], theta_bounds[:, 1], self._last[0])
+        if not rot.ok:
+            diag = Diagnostics(pred, theta_ref, theta_bounds, np.full(p.steps, np.nan),
+                               np.full((p.steps, 2), np.nan), [], (starts, ends), rot, None)
+            return self._failure(x0, rot.status, "rotation", rot.solve_time, diag)
+
+        # 3-4. translation at the poses re-predicted with the new attitude inputs
+        pred = rollout(x0, rot.omega, self._omega_t, rb.speed, p.step_time)
+        notches = translational_notches(pred, starts, ends, ob.radii, a, r, p.margin,
+                                        p.trans_influence, p.prohibit_distance)
+        goal_bearing = bearing(pred[:, :2], obs.goal)
+        psi_pred = pred[:, 2] + pred[:, 3]
+        psi_ref = unwrap_near(translational_reference(goal_bearing[1:], _rows(notches, 1),
+                                                     p.trans_goal_opposite), psi_pred[1:])
+        psi_bounds = self._direction_bounds(notches, goal_bearing, psi_pred)
+        theta_r = pred[1:, 2]
+        trans = self._trans_qp.solve(x0[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
+                                     psi_bounds[:, 1] - theta_r, self._last[1])
+        prohibited = [prohibited_arcs(notches, k) for k in range(p.steps + 1)]
+        if trans.ok:
+            pred = rollout(x0, rot.omega, trans.omega, rb.speed, p.step_time)
+        diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds, prohibited,
+                           (starts, ends), rot, trans)
+        solve_time = rot.solve_time + trans.solve_time
+        if not trans.ok:
+            return self._failure(x0, trans.status, "translation", solve_time, diag)
+
+        # 5. keep the sequences for the next period and apply the first inputs
+        self._omega_r, self._omega_t = rot.omega, trans.omega
+        self._last = np.array([rot.omega[0], trans.omega[0]])
+        ux, uy = body_velocity(x0[3], rb.speed)
+        return Command(float(rot.omega[0]), float(trans.omega[0]), float(ux), float(uy),
+                       SolveStatus.SOLVED, None, solve_time, diag)
+
+    def _direction_bounds(self, notches: Notches, goal_bearing: F, psi_pred: F) -> F:
+        """Allowed world directions for ``psi_1..psi_N``: the arc at each pose, and at step 1 also
+        the arc at the current pose, which governs the motion actually executed next period."""
+        n = self.params.steps
+        out = np.empty((n, 2))
+        for k in range(1, n + 1):
+            arc = allowed_arc(notches, k, float(goal_bearing[k]))
+            out[k - 1] = _bounds(arc, float(psi_pred[k]))
+        arc0 = allowed_arc(notches, 0, float(goal_bearing[0]))
+        lo0, hi0 = _bounds(arc0, float(psi_pred[1]))
+        out[0] = max(out[0, 0], lo0), min(out[0, 1], hi0)
+        return out
+
+    def _failure(self, x0: F, status: SolveStatus, stage: str, solve_time: float,
+                 diag: Diagnostics) -> Command:
+        ux, uy = body_velocity(x0[3], self.robot.speed)
+        return Command(0.0, 0.0, float(ux), float(uy), status, stage, solve_time, diag)
+
+
+def _rows(notches: Notches, start: int) -> Notches:
+    """The notches of poses ``start..`` only."""
+    return Notches(notches.lo[start:], notches.hi[start:], notches.depth[start:],
+                   notches.clearance[start:], notches.prohibits[start:])
+
+
+def _bounds(arc: Arc | None, near: float) -> tuple[float, float]:
+    """``(lo, hi)`` of an arc on the branch nearest ``near``; infinite for the full circle, and an
+    empty interval (``lo > hi``) when nothing is allowed."""
+    if arc is None:
+        return (np.inf, -np.inf)
+    if arc.is_full:
+        return (-np.inf, np.inf)
+    return arc.bounds_near(near)
+

@@ -1,0 +1,87 @@
+"""The controller's named parameters, each with its unit and meaning.
+
+Table I of the paper gives the horizon and the weights; everything else (PMF shapes, influence
+distances, margins, input limits) is a choice of fpmpc, documented in ``docs/method.md``. A scenario's
+``controller:`` mapping overrides any of these by name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from fpmpc.errors import ParameterError
+
+
+@dataclass(frozen=True, slots=True)
+class ControllerParams:
+    """Parameters of :class:`fpmpc.controller.FPMPC`."""
+
+    # --- horizon (Table I) ---
+    horizon: float = 3.5  # [s] predictive length T
+    steps: int = 10  # [-] number of predictive steps N; Ts = T / N
+    # --- rotation weights (7)-(10), Table I ---
+    S_r: float = 1.0  # [1/rad] terminal attitude error
+    Q_r: float = 100.0  # [1/(rad s)] stage attitude error
+    R_r: float = 0.01  # [s/rad^2] input magnitude
+    P_r: float = 1.0  # [s/rad^2] input change between steps
+    # --- translation weights (13)-(16), Table I ---
+    S_t: float = 0.01  # [1/rad] terminal direction error
+    Q_t: float = 100.0  # [1/(rad s)] stage direction error
+    R_t: float = 0.01  # [s/rad^2] input magnitude
+    P_t: float = 10.0  # [s/rad^2] input change between steps
+    # --- actuator limits ---
+    omega_r_max: float = 0.5 * math.pi  # [rad/s] |omega_r| limit
+    omega_t_max: float = math.pi  # [rad/s] |omega_t| limit (holds psi while theta_r turns at its limit)
+    # --- PMF shapes ---
+    rot_goal_grade: float = 0.5  # [-] rotational goal PMF at the goal bearing (1 at right angles)
+    rot_dip_halfwidth: float = 0.25 * math.pi  # [rad] rotational obstacle dip half-width (curves only)
+    trans_goal_opposite: float = 0.3  # [-] translational goal PMF opposite the goal (eta)
+    # --- distances ---
+    rot_influence: float = 2.0  # [m] obstacle surface distance below which the robot turns to face it
+    trans_influence: float = 1.5  # [m] capsule clearance below which an obstacle notches the PMF
+    prohibit_distance: float = 1.5  # [m] capsule clearance below which an obstacle prohibits directions
+    margin: float = 0.05  # [m] safety margin added to every grown obstacle
+    # --- solver ---
+    qp_tolerance: float = 1e-9  # [rad] primal feasibility tolerance of the QP solver
+    qp_iter_limit: int = 1000  # [-] active-set iterations before "not converged"
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ParameterError(f"controller.{f.name}: must be a finite number, got {v!r}")
+        positive = ("horizon", "omega_r_max", "omega_t_max", "rot_influence", "trans_influence",
+                    "prohibit_distance", "qp_tolerance", "rot_dip_halfwidth")
+        for name in positive:
+            if getattr(self, name) <= 0.0:
+                raise ParameterError(f"controller.{name}: must be > 0, got {getattr(self, name)!r}")
+        nonneg = ("S_r", "Q_r", "R_r", "P_r", "S_t", "Q_t", "R_t", "P_t", "margin")
+        for name in nonneg:
+            if getattr(self, name) < 0.0:
+                raise ParameterError(f"controller.{name}: must be >= 0, got {getattr(self, name)!r}")
+        if not isinstance(self.steps, int) or not 2 <= self.steps <= 200:
+            raise ParameterError(f"controller.steps: must be an integer in [2, 200], got {self.steps!r}")
+        if not isinstance(self.qp_iter_limit, int) or self.qp_iter_limit < 1:
+            raise ParameterError(f"controller.qp_iter_limit: must be an integer >= 1, got {self.qp_iter_limit!r}")
+        for name in ("rot_goal_grade", "trans_goal_opposite"):
+            if not 0.0 <= getattr(self, name) < 1.0:
+                raise ParameterError(f"controller.{name}: must be in [0, 1), got {getattr(self, name)!r}")
+
+    @property
+    def step_time(self) -> float:
+        """Predictive step width ``Ts = T / N`` [s]."""
+        return self.horizon / self.steps
+
+    @classmethod
+    def field_names(cls) -> list[str]:
+        return [f.name for f in dataclasses.fields(cls)]
+
+    def replace(self, **overrides: Any) -> ControllerParams:
+        """A copy with some fields changed; unknown names raise :class:`ParameterError`."""
+        unknown = sorted(set(overrides) - set(self.field_names()))
+        if unknown:
+            raise ParameterError(f"controller.{unknown[0]}: unknown parameter")
+        return dataclasses.replace(self, **overrides)

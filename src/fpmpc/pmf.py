@@ -1,0 +1,230 @@
+"""Potential membership functions (PMFs) of the fuzzy potential method, section III-A and IV.
+
+Everything here is a pure function of arrays over ``K`` predictive poses and ``J`` obstacles. The
+obstacle at each pose is a capsule ``[start, end]`` of radius ``rho`` (see :mod:`fpmpc.obstacles`).
+
+Translation (Fig. 3, *higher is better*), over the world direction of motion ``psi``:
+
+* goal PMF: 1 at the goal bearing, ``eta`` opposite it, linear in the angle between;
+* obstacle PMF: a flat-bottomed notch over the directions whose rays from the pose meet the obstacle
+  grown by the robot's capsule (exact tangents), of depth 0 at ``trans_influence`` clearance rising
+  linearly to 1 at ``margin``;
+* integration: pointwise minimum; the reference is its maximiser; obstacles nearer than
+  ``prohibit_distance`` prohibit their notch, and the allowed arc nearest the goal is the constraint.
+
+Rotation (Fig. 2, *lower is better*), over the attitude ``theta_r``. The rectangle and its capsule
+are symmetric under a half-turn, so the rotational PMFs are functions of the attitude modulo ``pi``:
+
+* goal PMF: ``rot_goal_grade`` when facing the goal, 1 at right angles, linear between;
+* obstacle PMF: a dip at the obstacle's bearing of depth 0 at ``rot_influence`` surface distance
+  rising linearly to 1 when the capsule's round end would touch it;
+* integration: pointwise minimum; the reference is its minimiser, which is simply the centre of the
+  deepest of the individual minima. Attitude bounds are the ends of the free arc of attitudes (the
+  capsule touching no grown obstacle) that holds the predicted attitude.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fpmpc.angles import TWO_PI, Arc, complement, nearest_arc, unwrap_near
+from fpmpc.geometry import (
+    bearing,
+    capsule_blocked_axis_halfwidth,
+    hull_of_circles_view,
+    minkowski_with_capsule,
+    segment_segment_closest,
+    unit,
+)
+
+F = NDArray[np.float64]
+
+# Offset used to evaluate the notched PMF just inside / outside a notch edge [rad].
+_EDGE_EPS = 1e-9
+
+
+@dataclass(frozen=True, slots=True)
+class Notches:
+    """Translational obstacle notches at K poses for J obstacles."""
+
+    lo: F  # [rad] (K, J) counter-clockwise start of the notch, unwrapped
+    hi: F  # [rad] (K, J) end of the notch, hi > lo
+    depth: F  # [-] (K, J) depth of the notch in [0, 1]
+    clearance: F  # [m] (K, J) capsule-to-obstacle-model clearance
+    prohibits: NDArray[np.bool_]  # (K, J) whether this notch is a prohibited range
+
+
+def translational_notches(
+    poses: F,
+    starts: F,
+    ends: F,
+    radii: F,
+    half_length: float,
+    capsule_radius: float,
+    margin: float,
+    influence: float,
+    prohibit_distance: float,
+) -> Notches:
+    """Obstacle notches of the translational PMF at each pose (``poses`` (K, >=3), obstacles (K, J))."""
+    P = poses[:, None, :2]
+    axis = poses[:, None, 2] + 0.5 * math.pi
+    e = unit(axis) * half_length
+    dist, on_robot, on_obst = segment_segment_closest(P - e, P + e, starts, ends)
+    clearance = dist - capsule_radius - radii[None, :]
+    grown = capsule_radius + radii[None, :] + margin
+    centres = minkowski_with_capsule(starts, ends, axis, half_length)
+    lo, hi = hull_of_circles_view(P, centres, np.broadcast_to(grown, clearance.shape))
+    # Within the margin of the grown obstacle (or touching it) no tangent cone exists: prohibit the
+    # half-plane of directions that approach it, which is the limit of the cone at the boundary.
+    inside = clearance < margin
+    if np.any(inside):
+        gap = on_obst - on_robot
+        mid = 0.5 * (starts + ends)
+        degenerate = np.linalg.norm(gap, axis=-1) < 1e-9
+        towards = np.where(degenerate[..., None], mid - P, gap)
+        b = np.arctan2(towards[..., 1], towards[..., 0])
+        lo = np.where(inside, b - 0.5 * math.pi, lo)
+        hi = np.where(inside, b + 0.5 * math.pi, hi)
+    depth = np.clip((influence - clearance) / max(influence - margin, 1e-9), 0.0, 1.0)
+    return Notches(lo, hi, depth, clearance, clearance < prohibit_distance)
+
+
+def translational_goal_pmf(psi: F, goal_bearing: F, eta: float) -> F:
+    """Translational goal PMF: 1 at ``goal_bearing``, ``eta`` opposite, linear in the angle."""
+    d = np.abs((psi - goal_bearing + math.pi) % TWO_PI - math.pi)
+    return 1.0 - (1.0 - eta) * d / math.pi
+
+
+def translational_pmf(psi: F, goal_bearing: F, notches: Notches, eta: float) -> F:
+    """Integrated translational PMF at directions ``psi`` (K, C) for the K poses."""
+    g = translational_goal_pmf(psi, goal_bearing[:, None], eta)
+    if notches.lo.shape[1] == 0:
+        return g
+    rel = (psi[:, :, None] - notches.lo[:, None, :]) % TWO_PI
+    inside = rel <= (notches.hi - notches.lo)[:, None, :]
+    obst = np.min(np.where(inside, 1.0 - notches.depth[:, None, :], 1.0), axis=-1)
+    return np.minimum(g, obst)
+
+
+def translational_reference(goal_bearing: F, notches: Notches, eta: float) -> F:
+    """Maximiser of the integrated translational PMF at each pose [rad], near the goal bearing.
+
+    The obstacle part is piecewise constant between notch edges and the goal part falls off
+    linearly from the goal bearing, so the maximum is at the goal bearing or at a notch edge (taken
+    from either side); these candidates are evaluated exactly. Ties go to the goal bearing.
+    """
+    edges = np.concatenate([notches.lo, notches.hi], axis=1)
+    cand = np.concatenate(
+        [goal_bearing[:, None], edges - _EDGE_EPS, edges + _EDGE_EPS], axis=1
+    )
+    value = translational_pmf(cand, goal_bearing, notches, eta)
+    best = np.argmax(value, axis=1)
+    psi = cand[np.arange(cand.shape[0]), best]
+    return unwrap_near(psi, goal_bearing)
+
+
+def allowed_arc(notches: Notches, k: int, goal_bearing: float) -> Arc | None:
+    """The allowed arc of directions at pose ``k`` nearest the goal (None: every direction prohibited)."""
+    sel = np.flatnonzero(notches.prohibits[k])
+    prohibited = [Arc.from_bounds(notches.lo[k, j], notches.hi[k, j]) for j in sel]
+    return nearest_arc(complement(prohibited), goal_bearing)
+
+
+def prohibited_arcs(notches: Notches, k: int) -> list[tuple[float, float]]:
+    """Prohibited ranges at pose ``k`` as ``(lo, hi)`` pairs [rad] (for diagnostics and figures)."""
+    sel = np.flatnonzero(notches.prohibits[k])
+    return [(float(notches.lo[k, j]), float(notches.hi[k, j])) for j in sel]
+
+
+# ----------------------------------------------------------------------------------- rotation
+
+
+@dataclass(frozen=True, slots=True)
+class RotationField:
+    """Rotational PMF data at K poses for J obstacles."""
+
+    bearings: F  # [rad] (K, J) bearing of each obstacle (its step position) from the pose
+    distance: F  # [m] (K, J) centre distance from the pose to the obstacle's step position
+    depth: F  # [-] (K, J) depth of each obstacle's dip
+    goal_bearing: F  # [rad] (K,)
+
+
+def rotation_field(
+    poses: F,
+    positions: F,
+    radii: F,
+    goal: F,
+    capsule_radius: float,
+    influence: float,
+) -> RotationField:
+    """Rotational PMF data; ``positions`` (K, J, 2) are the obstacles' positions at each step."""
+    P = poses[:, None, :2]
+    rel = positions - P
+    dist = np.linalg.norm(rel, axis=-1)
+    surface = dist - radii[None, :]
+    depth = np.clip((influence - surface) / max(influence - capsule_radius, 1e-9), 0.0, 1.0)
+    return RotationField(
+        np.arctan2(rel[..., 1], rel[..., 0]), dist, depth, bearing(poses[:, :2], goal)
+    )
+
+
+def _half_turn_distance(a: F, b: F) -> F:
+    """Angle between undirected axes ``a`` and ``b``, in ``[0, pi/2]`` [rad]."""
+    return np.abs((a - b + 0.5 * math.pi) % math.pi - 0.5 * math.pi)
+
+
+def rotational_pmf(theta: F, rf: RotationField, goal_grade: float, dip_halfwidth: float) -> F:
+    """Integrated rotational PMF at attitudes ``theta`` (K, C) (lower is better)."""
+    g = goal_grade + (1.0 - goal_grade) * _half_turn_distance(theta, rf.goal_bearing[:, None]) / (
+        0.5 * math.pi
+    )
+    if rf.bearings.shape[1] == 0:
+        return g
+    d = _half_turn_distance(theta[:, :, None], rf.bearings[:, None, :])
+    dip = 1.0 - rf.depth[:, None, :] * np.clip(1.0 - d / dip_halfwidth, 0.0, 1.0)
+    return np.minimum(g, np.min(dip, axis=-1))
+
+
+def rotational_reference(rf: RotationField, goal_grade: float, theta_pred: F) -> F:
+    """Minimiser of the integrated rotational PMF, on the branch nearest ``theta_pred`` [rad].
+
+    Each part has its minimum at its centre (goal bearing: ``goal_grade``; obstacle j's bearing:
+    ``1 - depth_j``), so the minimiser of their pointwise minimum is the centre of the lowest one.
+    Ties go to the goal.
+    """
+    target = rf.goal_bearing.copy()
+    if rf.bearings.shape[1]:
+        j = np.argmax(rf.depth, axis=1)
+        k = np.arange(rf.depth.shape[0])
+        obstacle_wins = 1.0 - rf.depth[k, j] < goal_grade
+        target = np.where(obstacle_wins, rf.bearings[k, j], target)
+    return target + math.pi * np.round((theta_pred - target) / math.pi)
+
+
+def attitude_free_arc(
+    rf: RotationField,
+    k: int,
+    radii: F,
+    half_length: float,
+    capsule_radius: float,
+    margin: float,
+    theta_pred: float,
+) -> Arc | None:
+    """Free arc of attitudes at pose ``k`` holding (or nearest) ``theta_pred``; None if none is free.
+
+    The capsule touches obstacle j (grown by ``margin``) when its axis lies within the half-width of
+    :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth` of the obstacle's bearing; the axis is at
+    ``theta_r + pi/2`` and undirected, so each obstacle blocks two opposite arcs of attitudes.
+    """
+    reach = capsule_radius + radii + margin
+    half = capsule_blocked_axis_halfwidth(rf.distance[k], half_length, reach)
+    blocked: list[Arc] = []
+    for j in np.flatnonzero(half > 0.0):
+        centre = rf.bearings[k, j] - 0.5 * math.pi
+        for c in (centre, centre + math.pi):
+            blocked.append(Arc.from_bounds(c - half[j], c + half[j]))
+    return nearest_arc(complement(blocked), theta_pred)

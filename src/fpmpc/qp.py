@@ -1,0 +1,177 @@
+"""The horizon QP shared by the rotation (7)-(12) and translation (13)-(18) problems.
+
+Both problems have the same shape: an angle ``theta`` integrates an input ``omega`` over ``N`` steps
+of width ``Ts`` (``theta_k = theta_0 + Ts * sum_{i<k} omega_i``), and the cost is
+
+    S |theta_N - ref_N| + Ts * sum_{k=1}^{N-1} Q |theta_k - ref_k|
+      + Ts * sum_{k=0}^{N-1} R omega_k^2 + Ts * sum_{k=0}^{N-1} P (omega_k - omega_{k-1})^2
+
+with ``omega_{-1}`` the input applied in the previous control period (the rectangle rule for the
+paper's integrals; the ``k = 0`` error term is a constant and is dropped). Absolute values become
+slack variables ``s_k >= +-(theta_k - ref_k)``. Constraints: ``lo_k <= theta_k <= hi_k`` ((12) and
+(18)) and ``|omega_k| <= omega_max``.
+
+Decision vector ``z = [omega_0 .. omega_{N-1}, s_1 .. s_N]``. The matrices are built once; each
+period only the bound vectors and one entry of the linear cost change, and the solver is
+warm-started from its previous active set.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+F = NDArray[np.float64]
+
+# Bound magnitude that the solver treats as "no bound" [rad].
+INFINITE_BOUND = 1e30
+
+
+class SolveStatus(enum.Enum):
+    SOLVED = "solved"
+    INFEASIBLE = "infeasible"
+    NOT_CONVERGED = "not_converged"
+
+
+@dataclass(frozen=True, slots=True)
+class SolveResult:
+    """Outcome of one horizon QP."""
+
+    status: SolveStatus
+    omega: F  # [rad/s] (N,) optimal inputs (zeros unless solved)
+    theta: F  # [rad] (N,) predicted angles theta_1..theta_N
+    objective: float  # [-] optimal cost (nan unless solved)
+    solve_time: float  # [s] time reported by the solver itself
+    iterations: int
+    max_violation: float  # [rad] largest violation of lo <= theta <= hi and of the input limits
+
+    @property
+    def ok(self) -> bool:
+        return self.status is SolveStatus.SOLVED
+
+
+class QPBackend(Protocol):
+    """A small dense QP solver: ``min 1/2 z'Hz + f'z  s.t.  lower <= [z; A z] <= upper``.
+
+    ``setup`` receives the fixed matrices once; ``solve`` receives the vectors of one period and
+    returns ``(z, status, solve_time [s], iterations)``; it warm-starts from the previous call.
+    """
+
+    def setup(self, H: F, f: F, A: F, lower: F, upper: F) -> None: ...
+
+    def solve(self, f: F, lower: F, upper: F) -> tuple[F, SolveStatus, float, int]: ...
+
+
+class DaqpBackend:
+    """DAQP dual active-set solver (``daqp.Model``), chosen by measurement (``benchmarks/qp_solvers.py``).
+
+    The slack variables have no quadratic cost, so the Hessian is only positive semi-definite; DAQP's
+    proximal-point iterations (``eps_prox``) handle that and converge to the exact optimum.
+    """
+
+    def __init__(self, tolerance: float = 1e-9, iter_limit: int = 1000, eps_prox: float = 1e-6) -> None:
+        import daqp
+
+        self._model = daqp.Model()
+        self._settings = {"primal_tol": tolerance, "iter_limit": iter_limit, "eps_prox": eps_prox}
+
+    def setup(self, H: F, f: F, A: F, lower: F, upper: F) -> None:
+        self._model.settings = self._settings
+        flag, _ = self._model.setup(H, f, A, upper, lower)
+        if flag < 0:
+            raise RuntimeError(f"DAQP setup failed with exit flag {flag}")
+
+    def solve(self, f: F, lower: F, upper: F) -> tuple[F, SolveStatus, float, int]:
+        self._model.update(f=f, bupper=upper, blower=lower)
+        z, _, flag, info = self._model.solve()
+        if flag >= 1:
+            status = SolveStatus.SOLVED
+        elif flag == -1:
+            status = SolveStatus.INFEASIBLE
+        else:
+            status = SolveStatus.NOT_CONVERGED
+        return np.asarray(z, dtype=float), status, float(info["solve_time"]), int(info["iterations"])
+
+
+@dataclass(frozen=True, slots=True)
+class HorizonWeights:
+    """Weights of one horizon QP (Table I)."""
+
+    S: float  # terminal error weight
+    Q: float  # stage error weight
+    R: float  # input magnitude weight
+    P: float  # input change weight
+
+
+def horizon_matrices(n: int, dt: float, w: HorizonWeights) -> tuple[F, F, F]:
+    """``(H, f_slack, A)`` of the horizon QP with ``n`` steps of width ``dt`` [s].
+
+    Rows of ``A``: ``s_k - (L omega)_k``, ``s_k + (L omega)_k``, ``(L omega)_k`` for ``k = 1..n``, with
+    ``L`` the lower-triangular integration matrix (``theta = theta_0 + L omega``).
+    """
+    L = np.tril(np.ones((n, n))) * dt
+    D = np.eye(n) - np.eye(n, k=-1)
+    H = np.zeros((2 * n, 2 * n))
+    H[:n, :n] = 2.0 * dt * (w.R * np.eye(n) + w.P * D.T @ D)
+    f_slack = np.full(n, dt * w.Q)
+    f_slack[-1] = w.S
+    eye = np.eye(n)
+    A = np.block([[-L, eye], [L, eye], [L, np.zeros((n, n))]])
+    return H, f_slack, A
+
+
+class HorizonQP:
+    """One horizon QP, built once and re-solved each control period."""
+
+    def __init__(
+        self,
+        n: int,
+        dt: float,
+        weights: HorizonWeights,
+        omega_max: float,
+        backend: QPBackend | None = None,
+        tolerance: float = 1e-9,
+        iter_limit: int = 1000,
+    ) -> None:
+        self.n, self.dt, self.weights, self.omega_max = n, dt, weights, omega_max
+        self._H, f_slack, self._A = horizon_matrices(n, dt, weights)
+        self._L = self._A[2 * n :, :n]
+        self._f = np.concatenate([np.zeros(n), f_slack])
+        self._lower = np.concatenate([np.full(n, -omega_max), np.full(n, -INFINITE_BOUND),
+                                      np.zeros(3 * n)])
+        self._upper = np.concatenate([np.full(n, omega_max), np.full(n, INFINITE_BOUND),
+                                      np.full(3 * n, INFINITE_BOUND)])
+        self._backend: QPBackend = backend or DaqpBackend(tolerance, iter_limit)
+        self._backend.setup(self._H, self._f, self._A, self._lower, self._upper)
+
+    def solve(self, theta0: float, ref: F, lo: F, hi: F, omega_last: float) -> SolveResult:
+        """Solve for the inputs given ``theta_0``, references and bounds for ``theta_1..theta_N``."""
+        n = self.n
+        if np.any(lo > hi):
+            return self._failed(SolveStatus.INFEASIBLE)
+        self._f[0] = -2.0 * self.dt * self.weights.P * omega_last
+        b = 2 * n  # offset of the general rows in the bound vectors
+        self._lower[b : b + n] = theta0 - ref
+        self._lower[b + n : b + 2 * n] = ref - theta0
+        self._lower[b + 2 * n :] = np.maximum(lo - theta0, -INFINITE_BOUND)
+        self._upper[b + 2 * n :] = np.minimum(hi - theta0, INFINITE_BOUND)
+        z, status, solve_time, iters = self._backend.solve(self._f, self._lower, self._upper)
+        if status is not SolveStatus.SOLVED:
+            return self._failed(status, solve_time, iters)
+        omega = z[:n].copy()
+        theta = theta0 + self._L @ omega
+        violation = float(max(0.0, np.max(lo - theta), np.max(theta - hi),
+                              np.max(np.abs(omega)) - self.omega_max))
+        s = z[n:]
+        objective = float(self._f[n:] @ s + 0.5 * omega @ self._H[:n, :n] @ omega
+                          + self.dt * self.weights.P * omega_last**2 + self._f[0] * omega[0])
+        return SolveResult(status, omega, theta, objective, solve_time, iters, violation)
+
+    def _failed(self, status: SolveStatus, solve_time: float = 0.0, iters: int = 0) -> SolveResult:
+        n = self.n
+        return SolveResult(status, np.zeros(n), np.full(n, np.nan), float("nan"), solve_time, iters,
+                           float("nan"))
