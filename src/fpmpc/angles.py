@@ -129,3 +129,8 @@ def nearest_arc(arcs: list[Arc], angle: float) -> Arc | None:
     if not arcs:
         return None
     return min(arcs, key=lambda a: a.distance_to(angle))
+
+
+def intersection(a: list[Arc], b: list[Arc]) -> list[Arc]:
+    """Directions covered by both arc sets."""
+    return complement(complement(a) + complement(b))

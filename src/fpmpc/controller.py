@@ -24,15 +24,16 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc.angles import Arc, unwrap_near
+from fpmpc.angles import Arc, intersection, nearest_arc, unwrap_near
 from fpmpc.errors import ObservationError, ParameterError
-from fpmpc.geometry import bearing
 from fpmpc.obstacles import OBSTACLE_MODELS, ObstacleModel, Obstacles
 from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
     Notches,
-    allowed_arc,
+    allowed_arcs,
+    allowed_channel,
     attitude_free_arc,
+    goal_bearings,
     prohibited_arcs,
     rotation_field,
     rotational_reference,
@@ -143,7 +144,9 @@ class FPMPC:
 
         # 1-2. rotation at the poses predicted with the previous inputs
         pred = rollout(x0, self._omega_r, self._omega_t, rb.speed, p.step_time)
-        rf = rotation_field(pred[1:], starts[1:], ob.radii, obs.goal, r, p.rot_influence)
+        reach = rb.speed * p.step_time
+        rf = rotation_field(pred[1:], starts[1:], ob.radii,
+                            goal_bearings(pred, obs.goal, reach)[1:], r, p.rot_influence)
         theta_pred = pred[1:, 2]
         theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
         theta_bounds = np.empty((p.steps, 2))
@@ -160,7 +163,7 @@ class FPMPC:
         pred = rollout(x0, rot.omega, self._omega_t, rb.speed, p.step_time)
         notches = translational_notches(pred, starts, ends, ob.radii, a, r, p.margin,
                                         p.trans_influence, p.prohibit_distance)
-        goal_bearing = bearing(pred[:, :2], obs.goal)
+        goal_bearing = goal_bearings(pred, obs.goal, reach)
         psi_pred = pred[:, 2] + pred[:, 3]
         psi_ref = unwrap_near(translational_reference(goal_bearing[1:], _rows(notches, 1),
                                                      p.trans_goal_opposite), psi_pred[1:])
@@ -185,16 +188,25 @@ class FPMPC:
                        SolveStatus.SOLVED, None, solve_time, diag)
 
     def _direction_bounds(self, notches: Notches, goal_bearing: F, psi_pred: F) -> F:
-        """Allowed world directions for ``psi_1..psi_N``: the arc at each pose, and at step 1 also
-        the arc at the current pose, which governs the motion actually executed next period."""
+        """Allowed world directions for ``psi_1..psi_N``.
+
+        During interval ``k`` (from pose ``k`` to ``k+1``) the direction of motion sweeps from
+        ``psi_k`` to ``psi_{k+1}``; when both lie in the allowed arc of pose ``k`` the displacement
+        does too, so the robot cannot enter the grown obstacle model of step ``k``. ``psi_k`` is
+        therefore bounded by the arcs of poses ``k`` and ``k - 1`` (their intersection). The first
+        bounded step is placed on the branch nearest its predicted direction and each later one on
+        the branch of its predecessor, so the bounds never jump by a turn.
+        """
         n = self.params.steps
+        channel = allowed_channel([allowed_arcs(notches, k) for k in range(n + 1)], goal_bearing)
         out = np.empty((n, 2))
+        anchor: float | None = None  # keeps consecutive bounds on one branch
         for k in range(1, n + 1):
-            arc = allowed_arc(notches, k, float(goal_bearing[k]))
-            out[k - 1] = _bounds(arc, float(psi_pred[k]))
-        arc0 = allowed_arc(notches, 0, float(goal_bearing[0]))
-        lo0, hi0 = _bounds(arc0, float(psi_pred[1]))
-        out[0] = max(out[0, 0], lo0), min(out[0, 1], hi0)
+            both = intersection(_as_set(channel[k]), _as_set(channel[k - 1]))
+            near = float(psi_pred[k]) if anchor is None else anchor
+            out[k - 1] = _bounds(nearest_arc(both, float(goal_bearing[k])), near)
+            if np.all(np.isfinite(out[k - 1])):
+                anchor = float(np.mean(out[k - 1]))
         return out
 
     def _failure(self, x0: F, status: SolveStatus, stage: str, solve_time: float,
@@ -207,6 +219,10 @@ def _rows(notches: Notches, start: int) -> Notches:
     """The notches of poses ``start..`` only."""
     return Notches(notches.lo[start:], notches.hi[start:], notches.depth[start:],
                    notches.clearance[start:], notches.prohibits[start:])
+
+
+def _as_set(arc: Arc | None) -> list[Arc]:
+    return [] if arc is None else [arc]
 
 
 def _bounds(arc: Arc | None, near: float) -> tuple[float, float]:

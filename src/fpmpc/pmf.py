@@ -31,10 +31,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.angles import TWO_PI, Arc, complement, nearest_arc, unwrap_near
+from fpmpc.angles import TWO_PI, Arc, complement, intersection, nearest_arc, unwrap_near
 from fpmpc.geometry import (
-    bearing,
     capsule_blocked_axis_halfwidth,
+    closest_point_on_segment,
     hull_of_circles_view,
     minkowski_with_capsule,
     segment_segment_closest,
@@ -73,19 +73,18 @@ def translational_notches(
     P = poses[:, None, :2]
     axis = poses[:, None, 2] + 0.5 * math.pi
     e = unit(axis) * half_length
-    dist, on_robot, on_obst = segment_segment_closest(P - e, P + e, starts, ends)
+    dist, _, _ = segment_segment_closest(P - e, P + e, starts, ends)
     clearance = dist - capsule_radius - radii[None, :]
     grown = capsule_radius + radii[None, :] + margin
     centres = minkowski_with_capsule(starts, ends, axis, half_length)
     lo, hi = hull_of_circles_view(P, centres, np.broadcast_to(grown, clearance.shape))
-    # Within the margin of the grown obstacle (or touching it) no tangent cone exists: prohibit the
-    # half-plane of directions that approach it, which is the limit of the cone at the boundary.
+    # Within the margin of the grown obstacle no tangent cone exists: prohibit the half-plane of
+    # directions from the robot's centre towards the nearest point of the obstacle's segment.
     inside = clearance < margin
     if np.any(inside):
-        gap = on_obst - on_robot
-        mid = 0.5 * (starts + ends)
-        degenerate = np.linalg.norm(gap, axis=-1) < 1e-9
-        towards = np.where(degenerate[..., None], mid - P, gap)
+        towards = closest_point_on_segment(P, starts, ends) - P
+        on_core = np.linalg.norm(towards, axis=-1) < 1e-9
+        towards = np.where(on_core[..., None], starts - P + 1e-9, towards)
         b = np.arctan2(towards[..., 1], towards[..., 0])
         lo = np.where(inside, b - 0.5 * math.pi, lo)
         hi = np.where(inside, b + 0.5 * math.pi, hi)
@@ -127,11 +126,26 @@ def translational_reference(goal_bearing: F, notches: Notches, eta: float) -> F:
     return unwrap_near(psi, goal_bearing)
 
 
-def allowed_arc(notches: Notches, k: int, goal_bearing: float) -> Arc | None:
-    """The allowed arc of directions at pose ``k`` nearest the goal (None: every direction prohibited)."""
+def allowed_arcs(notches: Notches, k: int) -> list[Arc]:
+    """Allowed arcs of directions at pose ``k``: the complement of its prohibited ranges."""
     sel = np.flatnonzero(notches.prohibits[k])
-    prohibited = [Arc.from_bounds(notches.lo[k, j], notches.hi[k, j]) for j in sel]
-    return nearest_arc(complement(prohibited), goal_bearing)
+    return complement([Arc.from_bounds(notches.lo[k, j], notches.hi[k, j]) for j in sel])
+
+
+def allowed_channel(arcs: list[list[Arc]], goal_bearing: F) -> list[Arc | None]:
+    """The allowed arc per pose that the direction constraints use, ``None`` where there is none.
+
+    The paper takes the allowed range nearest the goal. Chosen independently per pose, neighbouring
+    poses could pick arcs on opposite sides of an obstacle, and no direction of motion could satisfy
+    both; so pose 0 takes the arc nearest the goal and each later pose the arc nearest the goal among
+    those that overlap the previous pose's choice: a channel of directions along the horizon.
+    """
+    chosen: list[Arc | None] = [nearest_arc(arcs[0], float(goal_bearing[0]))]
+    for k in range(1, len(arcs)):
+        prev = chosen[-1]
+        linked = arcs[k] if prev is None else [a for a in arcs[k] if intersection([a], [prev])]
+        chosen.append(nearest_arc(linked, float(goal_bearing[k])))
+    return chosen
 
 
 def prohibited_arcs(notches: Notches, k: int) -> list[tuple[float, float]]:
@@ -157,18 +171,19 @@ def rotation_field(
     poses: F,
     positions: F,
     radii: F,
-    goal: F,
+    goal_bearing: F,
     capsule_radius: float,
     influence: float,
 ) -> RotationField:
-    """Rotational PMF data; ``positions`` (K, J, 2) are the obstacles' positions at each step."""
+    """Rotational PMF data; ``positions`` (K, J, 2) are the obstacles' positions at each step and
+    ``goal_bearing`` (K,) the goal's bearing from each pose [rad]."""
     P = poses[:, None, :2]
     rel = positions - P
     dist = np.linalg.norm(rel, axis=-1)
     surface = dist - radii[None, :]
     depth = np.clip((influence - surface) / max(influence - capsule_radius, 1e-9), 0.0, 1.0)
     return RotationField(
-        np.arctan2(rel[..., 1], rel[..., 0]), dist, depth, bearing(poses[:, :2], goal)
+        np.arctan2(rel[..., 1], rel[..., 0]), dist, depth, np.asarray(goal_bearing, dtype=float)
     )
 
 
@@ -228,3 +243,18 @@ def attitude_free_arc(
         for c in (centre, centre + math.pi):
             blocked.append(Arc.from_bounds(c - half[j], c + half[j]))
     return nearest_arc(complement(blocked), theta_pred)
+
+
+def goal_bearings(poses: F, goal: F, reach: float) -> F:
+    """Bearing of the goal from each predicted pose [rad], held once the goal is within ``reach``.
+
+    A constant-speed robot's predicted poses run past the goal; the bearing from a pose beyond it
+    points back and would turn the robot round before it arrives. From the first pose within
+    ``reach`` (one predictive step's travel) of the goal, later poses keep that pose's bearing.
+    """
+    rel = goal[None, :] - poses[:, :2]
+    b = np.arctan2(rel[:, 1], rel[:, 0])
+    near = np.flatnonzero(np.hypot(rel[:, 0], rel[:, 1]) <= reach)
+    if near.size:
+        b[near[0] :] = b[near[0]]
+    return b

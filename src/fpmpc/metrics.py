@@ -1,0 +1,53 @@
+"""Metrics of a recorded run: pure functions of a :class:`fpmpc.simulate.Trajectory`."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from fpmpc.simulate import COLUMNS, Outcome, Trajectory
+
+
+def path_length(traj: Trajectory) -> float:
+    """Length of the robot centre's path [m] (sum over the collision-check samples)."""
+    if traj.path.shape[0] < 2:
+        return 0.0
+    return float(np.sum(np.linalg.norm(np.diff(traj.path, axis=0), axis=1)))
+
+
+def _max_abs(values: np.ndarray) -> float:
+    return float(np.max(np.abs(values))) if values.size else 0.0
+
+
+def step_time_summary(traj: Trajectory) -> dict[str, float]:
+    """Median, 95th percentile and maximum wall time of ``Controller.step`` [ms]."""
+    ms = traj.column("step_time_ms")
+    if ms.size == 0:
+        return {"median": math.nan, "p95": math.nan, "max": math.nan}
+    return {"median": float(np.median(ms)), "p95": float(np.percentile(ms, 95)), "max": float(ms.max())}
+
+
+def metrics(traj: Trajectory) -> dict[str, Any]:
+    """The ``metrics.json`` record of a run."""
+    ok = traj.rows[:, 0] <= traj.end_time if traj.rows.size else np.zeros(0, bool)
+    applied = traj.rows[ok]
+    if traj.outcome is Outcome.INFEASIBLE:
+        applied = applied[:-1]  # the failed period applied no input
+    reached = traj.outcome is Outcome.REACHED_GOAL
+    return {
+        "scenario": traj.scenario.name,
+        "method": traj.method,
+        "outcome": traj.outcome.value,
+        "end_time": traj.end_time,
+        "time_to_goal": traj.event_time if reached else None,
+        "failure_time": traj.event_time if traj.outcome in (Outcome.COLLISION, Outcome.INFEASIBLE) else None,
+        "min_clearance": traj.min_clearance if math.isfinite(traj.min_clearance) else None,
+        "path_length": path_length(traj),
+        "max_abs_omega_r": _max_abs(applied[:, COLUMNS.index("omega_r")]) if applied.size else 0.0,
+        "max_abs_omega_t": _max_abs(applied[:, COLUMNS.index("omega_t")]) if applied.size else 0.0,
+        "steps": int(traj.rows.shape[0]),
+        "control_period": traj.settings.control_period,
+        "step_time_ms": step_time_summary(traj),
+    }
