@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from fpmpc.errors import FpmpcError
-from fpmpc.report import comparison_table, summary_line, write_run
+from fpmpc.report import summary_line, write_run
 from fpmpc.scenario import builtin_scenarios, load_scenario
 from fpmpc.simulate import METHODS, simulate
 

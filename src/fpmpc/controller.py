@@ -115,7 +115,9 @@ class FPMPC:
         self.params = params or ControllerParams()
         if isinstance(model, str):
             if model not in OBSTACLE_MODELS:
-                raise ParameterError(f"model: unknown obstacle model {model!r}; use one of {sorted(OBSTACLE_MODELS)}")
+                raise ParameterError(
+                    f"model: unknown obstacle model {model!r}; use one of {sorted(OBSTACLE_MODELS)}"
+                )
             model = OBSTACLE_MODELS[model]
         self.model = model
         p = self.params

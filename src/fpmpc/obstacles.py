@@ -86,7 +86,7 @@ class CurrentModel:
 
 @dataclass(frozen=True, slots=True)
 class SweptModel:
-    """Proposed method: at step k, the capsule swept from the obstacle's step-k position to the horizon's end."""
+    """Proposed method: at step k, the capsule swept from the step-k position to the horizon's end."""
 
     name: ClassVar[str] = "swept"
 

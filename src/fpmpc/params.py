@@ -65,7 +65,9 @@ class ControllerParams:
         if not isinstance(self.steps, int) or not 2 <= self.steps <= 200:
             raise ParameterError(f"controller.steps: must be an integer in [2, 200], got {self.steps!r}")
         if not isinstance(self.qp_iter_limit, int) or self.qp_iter_limit < 1:
-            raise ParameterError(f"controller.qp_iter_limit: must be an integer >= 1, got {self.qp_iter_limit!r}")
+            raise ParameterError(
+                f"controller.qp_iter_limit: must be an integer >= 1, got {self.qp_iter_limit!r}"
+            )
         for name in ("rot_goal_grade", "trans_goal_opposite"):
             if not 0.0 <= getattr(self, name) < 1.0:
                 raise ParameterError(f"controller.{name}: must be in [0, 1), got {getattr(self, name)!r}")

@@ -68,7 +68,9 @@ class RobotSpec:
             if not (math.isfinite(v) and v > 0.0):
                 raise ParameterError(f"robot.{name}: must be a finite number > 0, got {v!r}")
         if not (math.isfinite(self.capsule_margin) and self.capsule_margin >= 0.0):
-            raise ParameterError(f"robot.capsule_margin: must be finite and >= 0, got {self.capsule_margin!r}")
+            raise ParameterError(
+                f"robot.capsule_margin: must be finite and >= 0, got {self.capsule_margin!r}"
+            )
         if math.isnan(self.capsule_half_length) or math.isnan(self.capsule_radius):
             a, r = smallest_covering_capsule(self.width, self.depth)
             object.__setattr__(self, "capsule_half_length", a)

@@ -1,0 +1,40 @@
+"""fpmpc: moving-obstacle avoidance for rectangular omnidirectional robots by FPM + MPC."""
+
+from fpmpc.controller import FPMPC, Command, Diagnostics, Observation
+from fpmpc.errors import FpmpcError, ObservationError, ParameterError, ScenarioError
+from fpmpc.metrics import metrics
+from fpmpc.obstacles import CurrentModel, Obstacles, SweptModel
+from fpmpc.params import ControllerParams
+from fpmpc.qp import SolveResult, SolveStatus
+from fpmpc.robot import RobotSpec
+from fpmpc.scenario import Scenario, builtin_scenarios, load_scenario, scenario_from_dict
+from fpmpc.simulate import METHODS, Outcome, SimulationSettings, Trajectory, simulate
+
+__all__ = [
+    "FPMPC",
+    "METHODS",
+    "Command",
+    "ControllerParams",
+    "CurrentModel",
+    "Diagnostics",
+    "FpmpcError",
+    "Observation",
+    "ObservationError",
+    "Obstacles",
+    "Outcome",
+    "ParameterError",
+    "RobotSpec",
+    "Scenario",
+    "ScenarioError",
+    "SimulationSettings",
+    "SolveResult",
+    "SolveStatus",
+    "SweptModel",
+    "Trajectory",
+    "builtin_scenarios",
+    "load_scenario",
+    "metrics",
+    "scenario_from_dict",
+    "simulate",
+]
+__version__ = "0.1.0"

@@ -1,0 +1,42 @@
+"""The command line: files written, exit statuses, one-line errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+from fpmpc.cli import main
+
+METRIC_KEYS = {"scenario", "method", "outcome", "end_time", "time_to_goal", "failure_time",
+               "min_clearance", "path_length", "max_abs_omega_r", "max_abs_omega_t", "steps",
+               "control_period", "step_time_ms"}
+
+
+def test_simulate_writes_metrics_and_trajectory(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", "case1", "--method", "conventional", "--out", str(out), "--no-figures"]) == 0
+    line = capsys.readouterr().out.splitlines()[0]
+    assert "case1 [conventional]" in line
+    record = json.loads((out / "metrics.json").read_text())
+    assert set(record) >= METRIC_KEYS
+    assert set(record["step_time_ms"]) == {"median", "p95", "max"}
+    with (out / "trajectory.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == record["steps"]
+    for col in ("t", "X", "Y", "theta_r", "theta_t", "omega_r", "omega_t", "u_x", "u_y", "clearance"):
+        assert col in rows[0]
+
+
+def test_bad_scenario_exits_2_with_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nstart: {position: [0, 0]}\ngoal: {position: [5, 0]}\n"
+                   "obstacles:\n  - {position: [3, 0], radius: -1}\n")
+    assert main(["simulate", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "obstacles[0].radius" in err[0]
+
+
+def test_scenarios_lists_builtins(capsys):
+    assert main(["scenarios"]) == 0
+    names = [line.split("\t")[0] for line in capsys.readouterr().out.splitlines()]
+    assert {"case1", "case2"} <= set(names)

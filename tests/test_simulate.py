@@ -1,0 +1,110 @@
+"""Closed-loop behaviour: the paper's two cases, determinism, and safety on simple scenes."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fpmpc.metrics import metrics
+from fpmpc.scenario import load_scenario, scenario_from_dict
+from fpmpc.simulate import Outcome, simulate
+
+
+@pytest.fixture(scope="module")
+def case1():
+    sc = load_scenario("case1")
+    return {m: simulate(sc, m) for m in ("proposed", "conventional")}
+
+
+@pytest.fixture(scope="module")
+def case2():
+    sc = load_scenario("case2")
+    return {m: simulate(sc, m) for m in ("proposed", "conventional")}
+
+
+def test_case1_proposed_reaches_goal_with_clearance(case1):
+    m = metrics(case1["proposed"])
+    assert m["outcome"] == "reached_goal"
+    assert m["min_clearance"] > 0.0
+
+
+def test_case1_conventional_fails_before_second_obstacle(case1):
+    traj = case1["conventional"]
+    assert traj.outcome in (Outcome.INFEASIBLE, Outcome.COLLISION)
+    assert 8.0 <= traj.event_time <= 18.0
+    o2_x = traj.scenario.obstacles.positions[1, 0]
+    assert traj.column("X")[-1] < o2_x  # it has not passed the second obstacle
+
+
+def test_case1_proposed_moves_up_sooner(case1):
+    """Time at which each run first reaches y = 0.2 m while passing the first obstacle."""
+
+    def first_up(traj):
+        y, t = traj.column("Y"), traj.column("t")
+        return t[np.argmax(y > 0.2)] if np.any(y > 0.2) else math.inf
+
+    assert first_up(case1["proposed"]) < first_up(case1["conventional"])
+
+
+def test_case2_outcomes(case2):
+    assert case2["proposed"].outcome is Outcome.REACHED_GOAL
+    conv = case2["conventional"]
+    assert conv.outcome in (Outcome.INFEASIBLE, Outcome.COLLISION)
+    o1_o2_x = conv.scenario.obstacles.positions[:2, 0].max()
+    assert conv.column("X")[-1] > o1_o2_x  # it failed after passing O1 and O2
+
+
+def test_same_scenario_same_trajectory_bit_for_bit():
+    sc = load_scenario("case1")
+    a, b = simulate(sc, "proposed"), simulate(sc, "proposed")
+    cols = slice(0, 10)  # everything but the wall-clock timings
+    assert np.array_equal(a.rows[:, cols], b.rows[:, cols])
+    assert a.outcome is b.outcome and a.end_time == b.end_time
+
+
+def _scene(obstacles, goal=(10.0, 0.0), duration=60.0):
+    return scenario_from_dict({
+        "name": "scene", "start": {"position": [0.0, 0.0]}, "goal": {"position": list(goal)},
+        "obstacles": obstacles, "duration": duration,
+    })
+
+
+def test_free_space_goes_straight():
+    traj = simulate(_scene([]), "proposed")
+    m = metrics(traj)
+    assert m["outcome"] == "reached_goal"
+    assert m["path_length"] == pytest.approx(10.0 - 0.3, abs=0.05)
+    assert m["time_to_goal"] == pytest.approx((10.0 - 0.3) / 0.5, abs=0.06)
+
+
+@pytest.mark.parametrize("obstacles", [
+    [{"position": [6.0, 0.1], "velocity": [-0.3, 0.0], "radius": 0.3}],  # head-on
+    [{"position": [5.0, 3.0], "velocity": [0.0, -0.3], "radius": 0.3}],  # crossing
+    [{"position": [4.0, 0.0], "velocity": [0.2, 0.0], "radius": 0.3}],  # overtaking
+    [{"position": [3.0, 0.4], "radius": 0.3}, {"position": [5.0, -0.5], "radius": 0.3},
+     {"position": [7.0, 0.6], "radius": 0.4}],  # static clutter
+])
+def test_proposed_never_runs_into_an_obstacle(obstacles):
+    traj = simulate(_scene(obstacles), "proposed")
+    assert traj.outcome is not Outcome.COLLISION
+    if traj.outcome is Outcome.REACHED_GOAL:
+        assert traj.min_clearance > 0.0
+
+
+def test_collision_is_detected_on_the_true_rectangle():
+    """A controller that ignores obstacles hits one placed on the straight path."""
+    from fpmpc.controller import Command
+    from fpmpc.qp import SolveStatus
+
+    class Straight:
+        def step(self, obs):
+            return Command(0.0, 0.0, 0.5, 0.0, SolveStatus.SOLVED, None, 0.0)
+
+    sc = _scene([{"position": [3.0, 0.0], "radius": 0.3}])
+    traj = simulate(sc, controller=Straight())
+    assert traj.outcome is Outcome.COLLISION
+    # front face at X + 0.2 touches the circle at 3.0 - 0.3: X = 2.5, t = 5 s, within a 1 cm check
+    assert traj.event_time == pytest.approx(5.0, abs=0.01 / 0.5 + 1e-9)
+    assert traj.min_clearance <= 0.0
