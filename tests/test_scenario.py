@@ -152,15 +152,15 @@ def mutated(path: tuple[Any, ...], value: Any = ..., delete: bool = False) -> di
         # unknown keys, with the closest known key suggested
         (("nmae",), "x", "nmae: unknown key; did you mean 'name'?"),
         (("robot", "widht"), 1.0, "robot.widht: unknown key; did you mean 'width'?"),
-        (("start", "theta"), 1.0, "start.theta: unknown key; did you mean 'theta_r'?"),
-        (("obstacles", 1, "raduis"), 1.0, "obstacles[1].raduis: unknown key; did you mean 'radius'?"),
+        (("start", "thetar"), 1.0, "start.thetar: unknown key; did you mean 'theta_r'?"),
+        (("obstacles", 1, "raduis"), 1, "obstacles[1].raduis: unknown key; did you mean 'radius'?"),
         (("controller", "horizn"), 3.0, "controller.horizn: unknown key; did you mean 'horizon'?"),
         (("robot", "zzzz"), 1.0, "robot.zzzz: unknown key; allowed keys: width, depth, speed"),
         # wrong types
         (("robot", "width"), "1.0", "robot.width: expected a number (got str '1.0')"),
         (("duration",), True, "duration: expected a number (got bool True)"),
         (("start", "theta_r"), [1.0], "start.theta_r: expected a number"),
-        (("start", "position"), [0.0, 0.0, 1.0], "start.position: expected 2 numbers (got a list of 3)"),
+        (("start", "position"), [0, 0, 1], "start.position: expected 2 numbers (got a list of 3)"),
         (("goal", "position"), [1.0], "goal.position: expected 2 numbers (got a list of 1)"),
         (("goal", "position"), "here", "goal.position: expected 2 numbers"),
         (("obstacles", 0, "velocity", 1), False, "obstacles[0].velocity[1]: expected a number"),
@@ -204,23 +204,20 @@ def test_missing_required_key_names_it(path: tuple[Any, ...], expected: str) -> 
 
 
 @pytest.mark.parametrize(
-    ("field", "literal", "shown"),
+    ("line", "replacement", "expected"),
     [
-        ("duration", ".nan", "nan"),
-        ("duration", ".inf", "inf"),
-        ("theta_t", "-.inf", "-inf"),
+        ("duration: 45", "duration: .nan", "duration: must be a finite number (got nan)"),
+        ("duration: 45", "duration: .inf", "duration: must be a finite number (got inf)"),
+        ("theta_t: -0.25", "theta_t: -.inf", "start.theta_t: must be a finite number (got -inf)"),
     ],
 )
 def test_non_finite_yaml_numbers_are_rejected(
-    tmp_path: Path, field: str, literal: str, shown: str
+    tmp_path: Path, line: str, replacement: str, expected: str
 ) -> None:
-    text = VALID_YAML.replace("duration: 45", f"duration: {literal}" if field == "duration" else "")
-    if field == "theta_t":
-        text = text.replace("theta_t: -0.25", f"theta_t: {literal}")
+    path = write(tmp_path, VALID_YAML.replace(line, replacement))
     with pytest.raises(ScenarioError) as info:
-        load_scenario(write(tmp_path, text))
-    prefix = "duration" if field == "duration" else "start.theta_t"
-    assert str(info.value).startswith(f"{prefix}: must be a finite number (got {shown})")
+        load_scenario(path)
+    assert str(info.value).startswith(expected)
 
 
 def test_nan_in_a_position_is_rejected() -> None:
@@ -240,12 +237,18 @@ def test_top_level_not_a_mapping() -> None:
 
 def test_non_string_key() -> None:
     assert error_of(minimal_mapping() | {3: "x"}) == "scenario: key 3 is not a string"
+    assert error_of(minimal_mapping() | {"controller": {3: 1.0}}) == "controller: key 3 is not a string"
+    # pydantic's own marker for key errors, used as a real key (found by hypothesis)
+    assert error_of(minimal_mapping() | {"[key]": None}).startswith("[key]: unknown key; allowed")
 
 
 def test_start_touching_an_obstacle_is_rejected() -> None:
     data = minimal_mapping()
     # robot depth 0.4 (half 0.2 along x): an obstacle of radius 0.3 at x = 0.38 overlaps by 0.12 m
-    data["obstacles"] = [{"position": [5, 5], "radius": 0.1}, {"position": [0.38, 0], "radius": 0.3}]
+    data["obstacles"] = [
+        {"position": [5, 5], "radius": 0.1},
+        {"position": [0.38, 0], "radius": 0.3},
+    ]
     assert error_of(data) == "obstacles[1]: touches the robot at the start (clearance -0.12 m)"
     data["obstacles"][1]["position"] = [0.51, 0]  # 0.01 m clear
     assert scenario_from_dict(data).obstacles.count == 2
@@ -328,7 +331,9 @@ def test_unknown_builtin_suggests_the_closest(builtin_dir: Path) -> None:
     assert "did you mean 'alpha'?" in message and "alpha, zeta" in message
 
 
-def test_unknown_name_with_the_real_package(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_unknown_name_with_the_real_package(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ScenarioError, match="neither an existing file nor a built-in scenario"):
         load_scenario("no-such-scenario-anywhere")
@@ -398,6 +403,8 @@ def test_random_mutations_raise_only_scenario_error(data: st.DataObject) -> None
     mapping = valid_mapping()
     for _ in range(data.draw(st.integers(1, 3), label="mutations")):
         paths = _paths(mapping)
+        if not paths:
+            break
         path = data.draw(st.sampled_from(paths), label="path")
         parent = mapping
         for key in path[:-1]:
@@ -409,8 +416,6 @@ def test_random_mutations_raise_only_scenario_error(data: st.DataObject) -> None
             del parent[path[-1]]
         elif isinstance(parent, dict):
             parent[data.draw(st.text(max_size=8), label="key")] = data.draw(random_values)
-        if not _paths(mapping):
-            break
     before = copy.deepcopy(mapping)
     try:
         s = scenario_from_dict(mapping)

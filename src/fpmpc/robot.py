@@ -28,7 +28,7 @@ def smallest_covering_capsule(width: float, depth: float) -> tuple[float, float]
     ``depth`` rectangle iff ``r >= depth/2`` and the corners are covered,
     ``(w/2 - a)^2 + (d/2)^2 <= r^2``. With ``r`` as the free variable the area
     ``4 a r + pi r^2`` is one-dimensional and convex on the admissible range; it is minimised
-    here by golden-section search to 1e-12 m. Returns ``(a, r)`` [m].
+    here by golden-section search to a relative 1e-12. Returns ``(a, r)`` [m].
     """
     hw, hd = 0.5 * width, 0.5 * depth
     r_lo = hd
@@ -40,7 +40,10 @@ def smallest_covering_capsule(width: float, depth: float) -> tuple[float, float]
 
     g = (math.sqrt(5.0) - 1.0) / 2.0
     lo, hi = r_lo, r_hi
-    while hi - lo > 1e-12:
+    # Each iteration keeps 0.618 of the interval: 200 reach float resolution at any size.
+    for _ in range(200):
+        if hi - lo <= 1e-12 * max(1.0, hi):
+            break
         m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
         if area(m1) <= area(m2):
             hi = m2

@@ -155,14 +155,14 @@ def _describe(err: Any) -> str:
     """One readable line for one pydantic error, starting with the field path."""
     loc, kind, value = tuple(err["loc"]), err["type"], err.get("input")
     ctx = err.get("ctx") or {}
-    if kind == "invalid_key" or (loc and loc[-1] == "[key]"):
-        key, loc = (loc[-1], loc[:-1]) if kind == "invalid_key" else (loc[-2], loc[:-2])
-        return f"{_path(loc)}: key {key!r} is not a string"
-    where = _path(loc)
     if kind == "extra_forbidden":
         names = tuple(p for p in loc[:-1] if isinstance(p, str))
         allowed = list(_LEVELS[names].model_fields) if names in _LEVELS else []
-        return f"{where}: unknown key; {_suggest(str(loc[-1]), allowed)}"
+        return f"{_path(loc)}: unknown key; {_suggest(str(loc[-1]), allowed)}"
+    if kind == "invalid_key" or (kind == "string_type" and loc[-2:-1] and loc[-1] == "[key]"):
+        key, loc = (loc[-1], loc[:-1]) if kind == "invalid_key" else (loc[-2], loc[:-2])
+        return f"{_path(loc)}: key {key!r} is not a string"
+    where = _path(loc)
     if kind in ("list_type", "too_short", "too_long") and loc and loc[-1] in _VECTOR_FIELDS:
         return f"{where}: expected 2 numbers (got {_show(value)})"
     if kind == "float_type" and type(value) is int:
