@@ -21,6 +21,7 @@ def wrap(angle: ArrayLike) -> NDArray[np.float64] | float:
     """Wrap angles onto ``[-pi, pi)`` [rad]."""
     a = np.asarray(angle, dtype=float)
     out = (a + math.pi) % TWO_PI - math.pi
+    out = np.where(out >= math.pi, out - TWO_PI, out)  # rounding can land exactly on +pi
     return float(out) if out.ndim == 0 else out
 
 
