@@ -16,6 +16,9 @@ from numpy.typing import ArrayLike, NDArray
 
 TWO_PI = 2.0 * math.pi
 
+#: Gaps between arcs narrower than this are rounding, not directions [rad].
+ARC_EPS = 1e-12
+
 
 def wrap(angle: ArrayLike) -> NDArray[np.float64] | float:
     """Wrap angles onto ``[-pi, pi)`` [rad]."""
@@ -90,17 +93,15 @@ def union(arcs: list[Arc]) -> list[Arc]:
     ordered = sorted(arcs, key=lambda a: a.start)
     merged: list[list[float]] = []
     for a in ordered:
-        if merged and a.start <= merged[-1][1]:
+        if merged and a.start <= merged[-1][1] + ARC_EPS:
             merged[-1][1] = max(merged[-1][1], a.end)
         else:
             merged.append([a.start, a.end])
     # The last interval may wrap past +pi onto the first ones.
-    while len(merged) > 1 and merged[-1][1] - TWO_PI >= merged[0][0]:
+    while len(merged) > 1 and merged[-1][1] - TWO_PI >= merged[0][0] - ARC_EPS:
         first = merged.pop(0)
         merged[-1][1] = max(merged[-1][1], first[1] + TWO_PI)
-    if merged[-1][1] - merged[-1][0] >= TWO_PI or (
-        len(merged) == 1 and merged[0][1] - merged[0][0] >= TWO_PI
-    ):
+    if any(hi - lo >= TWO_PI - ARC_EPS for lo, hi in merged):
         return [FULL_CIRCLE]
     return [Arc(float(wrap(lo)), hi - lo) for lo, hi in merged]
 
@@ -120,7 +121,7 @@ def complement(arcs: list[Arc]) -> list[Arc]:
         gap = (nxt.start - a.end) % TWO_PI
         if len(ends) == 1:
             gap = TWO_PI - a.length
-        if gap > 0.0:
+        if gap > ARC_EPS:
             out.append(Arc(float(wrap(a.end)), gap))
     return out
 
@@ -135,3 +136,50 @@ def nearest_arc(arcs: list[Arc], angle: float) -> Arc | None:
 def intersection(a: list[Arc], b: list[Arc]) -> list[Arc]:
     """Directions covered by both arc sets."""
     return complement(complement(a) + complement(b))
+
+
+def channel(arcs: list[list[Arc]], targets: ArrayLike) -> list[Arc | None]:
+    """A chain of arcs, one per step, each overlapping the previous one, kept near ``targets``.
+
+    ``arcs[k]`` are the admissible arcs of step ``k``. A backward pass keeps the arcs from which a
+    chain can reach the last step; step 0 then takes the viable arc nearest ``targets[0]`` and each
+    later step the viable arc nearest its target among those overlapping the previous choice. Where
+    no chain spans all steps, the greedy chain is returned and is ``None`` from where it breaks.
+    """
+    t = np.broadcast_to(np.asarray(targets, dtype=float), (len(arcs),))
+    n = len(arcs)
+    viable: list[list[Arc]] = [[] for _ in range(n)]
+    if n:
+        viable[-1] = list(arcs[-1])
+    for k in range(n - 2, -1, -1):
+        viable[k] = [a for a in arcs[k] if any(intersection([a], [b]) for b in viable[k + 1])]
+    chosen: list[Arc | None] = []
+    prev: Arc | None = None
+    for k in range(n):
+        pool = viable[k] if n and viable[0] else arcs[k]
+        if k > 0:
+            pool = [a for a in pool if prev is not None and intersection([a], [prev])]
+        prev = nearest_arc(pool, float(t[k]))
+        chosen.append(prev)
+    return chosen
+
+
+def chain_bounds(arcs: list[Arc | None], near: ArrayLike) -> NDArray[np.float64]:
+    """``(lo, hi)`` per step of a sequence of arcs, all on one branch of the angle.
+
+    The first bounded step is placed on the branch nearest ``near[k]``, each later one on the
+    branch nearest its predecessor's midpoint, so consecutive bounds never differ by a turn. A full
+    circle gives ``(-inf, inf)``; ``None`` (nothing admissible) gives the empty ``(inf, -inf)``.
+    """
+    ref = np.broadcast_to(np.asarray(near, dtype=float), (len(arcs),))
+    out = np.empty((len(arcs), 2))
+    anchor: float | None = None
+    for k, arc in enumerate(arcs):
+        if arc is None:
+            out[k] = (np.inf, -np.inf)
+        elif arc.is_full:
+            out[k] = (-np.inf, np.inf)
+        else:
+            out[k] = arc.bounds_near(float(ref[k]) if anchor is None else anchor)
+            anchor = float(np.mean(out[k]))
+    return out

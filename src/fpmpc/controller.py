@@ -24,15 +24,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc.angles import Arc, intersection, nearest_arc, unwrap_near
+from fpmpc.angles import FULL_CIRCLE, Arc, chain_bounds, channel, intersection, nearest_arc, unwrap_near
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.obstacles import OBSTACLE_MODELS, ObstacleModel, Obstacles
 from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
     Notches,
     allowed_arcs,
-    allowed_channel,
-    attitude_free_arc,
+    attitude_free_arcs,
     goal_bearings,
     prohibited_arcs,
     rotation_field,
@@ -151,10 +150,11 @@ class FPMPC:
                             goal_bearings(pred, obs.goal, reach)[1:], r, p.rot_influence)
         theta_pred = pred[1:, 2]
         theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
-        theta_bounds = np.empty((p.steps, 2))
-        for i in range(p.steps):
-            arc = attitude_free_arc(rf, i, ob.radii, a, r, p.margin, float(theta_pred[i]))
-            theta_bounds[i] = _bounds(arc, float(theta_pred[i]))
+        # A pose at which every attitude touches an obstacle leaves the attitude unbounded: the
+        # translation constraints are what keep the robot away from such a pose.
+        free = [attitude_free_arcs(rf, i, ob.radii, a, r, p.margin) or [FULL_CIRCLE]
+                for i in range(p.steps)]
+        theta_bounds = chain_bounds(channel(free, theta_pred), theta_pred)
         rot = self._rot_qp.solve(x0[2], theta_ref, theta_bounds[:, 0], theta_bounds[:, 1], self._last[0])
         if not rot.ok:
             diag = Diagnostics(pred, theta_ref, theta_bounds, np.full(p.steps, np.nan),
@@ -192,24 +192,19 @@ class FPMPC:
     def _direction_bounds(self, notches: Notches, goal_bearing: F, psi_pred: F) -> F:
         """Allowed world directions for ``psi_1..psi_N``.
 
-        During interval ``k`` (from pose ``k`` to ``k+1``) the direction of motion sweeps from
-        ``psi_k`` to ``psi_{k+1}``; when both lie in the allowed arc of pose ``k`` the displacement
-        does too, so the robot cannot enter the grown obstacle model of step ``k``. ``psi_k`` is
-        therefore bounded by the arcs of poses ``k`` and ``k - 1`` (their intersection). The first
-        bounded step is placed on the branch nearest its predicted direction and each later one on
-        the branch of its predecessor, so the bounds never jump by a turn.
+        The allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`, nearest the
+        goal). During interval ``k`` (from pose ``k`` to ``k+1``) the direction of motion sweeps
+        from ``psi_k`` to ``psi_{k+1}``; when both lie in the allowed arc of pose ``k`` the
+        displacement does too, so the robot cannot enter the grown obstacle model of step ``k``.
+        ``psi_k`` is therefore bounded by the arcs of poses ``k`` and ``k - 1`` (their intersection).
         """
         n = self.params.steps
-        channel = allowed_channel([allowed_arcs(notches, k) for k in range(n + 1)], goal_bearing)
-        out = np.empty((n, 2))
-        anchor: float | None = None  # keeps consecutive bounds on one branch
-        for k in range(1, n + 1):
-            both = intersection(_as_set(channel[k]), _as_set(channel[k - 1]))
-            near = float(psi_pred[k]) if anchor is None else anchor
-            out[k - 1] = _bounds(nearest_arc(both, float(goal_bearing[k])), near)
-            if np.all(np.isfinite(out[k - 1])):
-                anchor = float(np.mean(out[k - 1]))
-        return out
+        chain = channel([allowed_arcs(notches, k) for k in range(n + 1)], goal_bearing)
+        pieces = [
+            nearest_arc(intersection(_as_set(chain[k]), _as_set(chain[k - 1])), float(goal_bearing[k]))
+            for k in range(1, n + 1)
+        ]
+        return chain_bounds(pieces, psi_pred[1:])
 
     def _failure(self, x0: F, status: SolveStatus, stage: str, solve_time: float,
                  diag: Diagnostics) -> Command:
@@ -225,14 +220,3 @@ def _rows(notches: Notches, start: int) -> Notches:
 
 def _as_set(arc: Arc | None) -> list[Arc]:
     return [] if arc is None else [arc]
-
-
-def _bounds(arc: Arc | None, near: float) -> tuple[float, float]:
-    """``(lo, hi)`` of an arc on the branch nearest ``near``; infinite for the full circle, and an
-    empty interval (``lo > hi``) when nothing is allowed."""
-    if arc is None:
-        return (np.inf, -np.inf)
-    if arc.is_full:
-        return (-np.inf, np.inf)
-    return arc.bounds_near(near)
-

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.angles import TWO_PI, Arc, complement, intersection, nearest_arc, unwrap_near
+from fpmpc.angles import TWO_PI, Arc, complement, unwrap_near
 from fpmpc.geometry import (
     capsule_blocked_axis_halfwidth,
     closest_point_on_segment,
@@ -132,22 +132,6 @@ def allowed_arcs(notches: Notches, k: int) -> list[Arc]:
     return complement([Arc.from_bounds(notches.lo[k, j], notches.hi[k, j]) for j in sel])
 
 
-def allowed_channel(arcs: list[list[Arc]], goal_bearing: F) -> list[Arc | None]:
-    """The allowed arc per pose that the direction constraints use, ``None`` where there is none.
-
-    The paper takes the allowed range nearest the goal. Chosen independently per pose, neighbouring
-    poses could pick arcs on opposite sides of an obstacle, and no direction of motion could satisfy
-    both; so pose 0 takes the arc nearest the goal and each later pose the arc nearest the goal among
-    those that overlap the previous pose's choice: a channel of directions along the horizon.
-    """
-    chosen: list[Arc | None] = [nearest_arc(arcs[0], float(goal_bearing[0]))]
-    for k in range(1, len(arcs)):
-        prev = chosen[-1]
-        linked = arcs[k] if prev is None else [a for a in arcs[k] if intersection([a], [prev])]
-        chosen.append(nearest_arc(linked, float(goal_bearing[k])))
-    return chosen
-
-
 def prohibited_arcs(notches: Notches, k: int) -> list[tuple[float, float]]:
     """Prohibited ranges at pose ``k`` as ``(lo, hi)`` pairs [rad] (for diagnostics and figures)."""
     sel = np.flatnonzero(notches.prohibits[k])
@@ -220,20 +204,20 @@ def rotational_reference(rf: RotationField, goal_grade: float, theta_pred: F) ->
     return target + math.pi * np.round((theta_pred - target) / math.pi)
 
 
-def attitude_free_arc(
+def attitude_free_arcs(
     rf: RotationField,
     k: int,
     radii: F,
     half_length: float,
     capsule_radius: float,
     margin: float,
-    theta_pred: float,
-) -> Arc | None:
-    """Free arc of attitudes at pose ``k`` holding (or nearest) ``theta_pred``; None if none is free.
+) -> list[Arc]:
+    """Free arcs of attitudes at pose ``k``: the capsule touches no obstacle grown by ``margin``.
 
-    The capsule touches obstacle j (grown by ``margin``) when its axis lies within the half-width of
+    The capsule touches obstacle j when its axis lies within the half-width of
     :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth` of the obstacle's bearing; the axis is at
     ``theta_r + pi/2`` and undirected, so each obstacle blocks two opposite arcs of attitudes.
+    An empty list means that every attitude touches.
     """
     reach = capsule_radius + radii + margin
     half = capsule_blocked_axis_halfwidth(rf.distance[k], half_length, reach)
@@ -242,7 +226,7 @@ def attitude_free_arc(
         centre = rf.bearings[k, j] - 0.5 * math.pi
         for c in (centre, centre + math.pi):
             blocked.append(Arc.from_bounds(c - half[j], c + half[j]))
-    return nearest_arc(complement(blocked), theta_pred)
+    return complement(blocked)
 
 
 def goal_bearings(poses: F, goal: F, reach: float) -> F:

@@ -1,0 +1,150 @@
+"""Figures: every function writes a real, non-blank PNG of the expected size, also for degenerate runs."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from fpmpc import plots
+from fpmpc.obstacles import Obstacles
+from fpmpc.params import ControllerParams
+from fpmpc.robot import RobotSpec
+from fpmpc.simulate import SimulationSettings, Trajectory, simulate
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _scenario(duration: float, obstacles: Obstacles | None = None, start=(0.0, 0.0, 0.0, 0.0)):
+    """A stand-in for a loaded scenario (the fields the simulator and the figures read)."""
+    if obstacles is None:
+        obstacles = Obstacles.from_arrays([[6, -0.3], [9, 4]], [[-0.25, 0], [0, -0.35]], [0.3, 0.3])
+    return SimpleNamespace(name="demo", robot=RobotSpec(), start=np.array(start, dtype=float),
+                           goal=np.array([12.0, 0.0]), goal_tolerance=0.3, obstacles=obstacles,
+                           duration=duration, controller=ControllerParams())
+
+
+@pytest.fixture(scope="module")
+def runs() -> dict[str, Trajectory]:
+    no_obstacles = Obstacles.from_arrays(np.zeros((0, 2)), None, [])
+    on_start = Obstacles.from_arrays([[0.3, 0.0]], [[0.0, 0.0]], [0.3])
+    return {
+        "proposed": simulate(_scenario(8.0), "proposed"),
+        "conventional": simulate(_scenario(8.0), "conventional"),
+        "no_obstacles": simulate(_scenario(3.0, no_obstacles), "proposed"),
+        "no_diagnostics": simulate(_scenario(3.0), "proposed",
+                                   SimulationSettings(record_diagnostics=False)),
+        "ended_at_0": simulate(_scenario(3.0, on_start), "proposed"),  # starts overlapping
+        "no_rows": simulate(_scenario(0.0), "proposed"),
+    }
+
+
+def _check_png(path: Path, width: float, height: tuple[float, float]) -> None:
+    """A valid PNG of about ``width`` x ``height`` (range) pixels that is not blank."""
+    import matplotlib.image as mpimg
+
+    assert path.is_file()
+    assert path.read_bytes()[:8] == PNG_MAGIC
+    img = mpimg.imread(path)
+    h, w = img.shape[:2]
+    assert abs(w - width) <= 0.05 * width + 2, (w, width)
+    assert height[0] - 2 <= h <= height[1] + 2, (h, height)
+    rgb = img[..., :3]
+    assert float(np.std(rgb)) > 0.05
+    non_background = np.any(rgb < 0.9, axis=-1).mean()
+    assert non_background > 0.01
+
+
+def _px(inches: float) -> float:
+    return inches * plots.DPI
+
+
+CASES = ["proposed", "conventional", "no_obstacles", "no_diagnostics", "ended_at_0", "no_rows"]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_snapshots(runs, case, tmp_path):
+    out = plots.plot_snapshots(runs[case], tmp_path / "snap.png", every=2.0)
+    assert out == tmp_path / "snap.png"
+    _check_png(out, _px(10.0), (_px(3.5), _px(11.0)))
+
+
+def test_snapshots_at_given_times_including_after_the_end(runs, tmp_path):
+    out = plots.plot_snapshots(runs["proposed"], tmp_path / "sub" / "snap.png", times=[0, 3.3, 99])
+    _check_png(out, _px(10.0), (_px(3.5), _px(11.0)))
+
+
+def test_snapshots_rejects_non_positive_every(runs, tmp_path):
+    with pytest.raises(ValueError, match="every"):
+        plots.plot_snapshots(runs["proposed"], tmp_path / "x.png", every=0.0)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_snapshot_panels(runs, case, tmp_path):
+    times = [1.0, 4.0, 6.0, 15.0]  # the last is after the end of every run
+    out = plots.plot_snapshot_panels(runs[case], tmp_path / "panels.png", times)
+    _check_png(out, _px(16.0), (_px(5.0), _px(5.0)))
+
+
+def test_snapshot_panels_grid_and_whole_scene(runs, tmp_path):
+    out = plots.plot_snapshot_panels(runs["proposed"], tmp_path / "p.png", [1, 2, 3, 4, 5],
+                                     window=None)
+    _check_png(out, _px(16.0), (_px(9.0), _px(9.0)))
+    out = plots.plot_snapshot_panels(runs["proposed"], tmp_path / "none.png", [])
+    _check_png(out, _px(4.0), (_px(5.0), _px(5.0)))
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_inputs(runs, case, tmp_path):
+    out = plots.plot_inputs(runs[case], tmp_path / "inputs.png")
+    _check_png(out, _px(9.0), (_px(6.0), _px(6.0)))
+
+
+@pytest.mark.parametrize("pair", [("conventional", "proposed"), ("no_obstacles", "no_diagnostics"),
+                                  ("ended_at_0", "no_rows")])
+def test_prohibited_ranges(runs, pair, tmp_path):
+    trajs = {name: runs[name] for name in pair}
+    out = plots.plot_prohibited_ranges(trajs, 4.0, tmp_path / "ranges.png")
+    _check_png(out, _px(5.5 * 2 + 1.2), (_px(7.5), _px(11.5)))
+
+
+def test_prohibited_ranges_single_run_late_time(runs, tmp_path):
+    out = plots.plot_prohibited_ranges({"proposed": runs["proposed"]}, 1e3, tmp_path / "r.png")
+    _check_png(out, _px(5.5 + 1.2), (_px(7.5), _px(11.5)))
+
+
+@pytest.mark.parametrize("names", [("proposed", "conventional"), ("no_obstacles",),
+                                   ("ended_at_0", "no_rows", "no_diagnostics")])
+def test_comparison(runs, names, tmp_path):
+    out = plots.plot_comparison({n: runs[n] for n in names}, tmp_path / "cmp.png")
+    _check_png(out, _px(10.0), (_px(3.5), _px(11.0)))
+
+
+@pytest.mark.parametrize("fn", [plots.plot_comparison,
+                                lambda trajs, path: plots.plot_prohibited_ranges(trajs, 1.0, path)])
+def test_empty_mapping_is_an_error(fn, tmp_path):
+    with pytest.raises(ValueError, match="trajs"):
+        fn({}, tmp_path / "x.png")
+
+
+def test_wrapped_spans_split_at_the_seam():
+    def spans(lo_deg: float, hi_deg: float) -> np.ndarray:
+        return np.array(plots._spans(math.radians(lo_deg), math.radians(hi_deg)))
+
+    np.testing.assert_allclose(spans(-30, 60), [[-30.0, 90.0]])
+    np.testing.assert_allclose(spans(150, 250), [[150.0, 30.0], [-180.0, 70.0]])
+    np.testing.assert_allclose(spans(-200, -100), [[160.0, 20.0], [-180.0, 80.0]])
+    np.testing.assert_allclose(spans(0, 360), [[-180.0, 360.0]])
+
+
+def test_state_between_periods_follows_the_recorded_inputs(runs):
+    tr = runs["proposed"]
+    t = tr.column("t")
+    mid = 0.5 * (t[40] + t[41])
+    x = plots._state_at(tr, mid)
+    a, b = tr.rows[40, 1:3], tr.rows[41, 1:3]
+    assert np.linalg.norm(x[:2] - 0.5 * (a + b)) < 1e-3
+    assert np.allclose(plots._state_at(tr, 0.0), tr.rows[0, 1:5])
