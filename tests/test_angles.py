@@ -114,6 +114,16 @@ def test_unwrap_near(angle, ref):
 
 
 @settings(max_examples=200, deadline=None)
+@given(finite_angles)
+@example(0.1)
+@example(1e-20)
+def test_unwrap_near_is_exact_on_the_reference_branch(angle):
+    # angle + 2*pi*n with n = 0: nothing to round. (src rounds through reference + pi - pi, which
+    # moves e.g. 0.1 to 0.10000000000000009 and 1e-20 to 0.0.)
+    assert unwrap_near(angle, angle) == angle
+
+
+@settings(max_examples=200, deadline=None)
 @given(finite_angles, finite_angles)
 def test_angular_distance(a, b):
     d = angular_distance(a, b)

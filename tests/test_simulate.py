@@ -108,3 +108,17 @@ def test_collision_is_detected_on_the_true_rectangle():
     # front face at X + 0.2 touches the circle at 3.0 - 0.3: X = 2.5, t = 5 s, within a 1 cm check
     assert traj.event_time == pytest.approx(5.0, abs=0.01 / 0.5 + 1e-9)
     assert traj.min_clearance <= 0.0
+
+
+def test_angular_acceleration_limit_is_respected():
+    """With alpha_r_max set, consecutive attitude inputs differ by at most alpha_r_max * period."""
+    sc = load_scenario("case1")
+    limited = sc.controller.replace(alpha_r_max=2.0)
+    import dataclasses
+
+    traj = simulate(dataclasses.replace(sc, controller=limited), "proposed")
+    w = traj.column("omega_r")
+    assert traj.outcome is Outcome.REACHED_GOAL
+    assert np.max(np.abs(np.diff(w))) <= 2.0 * limited.control_period + 1e-7
+    unlimited = simulate(sc, "proposed").column("omega_r")
+    assert np.max(np.abs(np.diff(unlimited))) > 2.0 * limited.control_period  # the limit binds

@@ -22,6 +22,9 @@ ARC_EPS = 1e-12
 
 def wrap(angle: ArrayLike) -> NDArray[np.float64] | float:
     """Wrap angles onto ``[-pi, pi)`` [rad]."""
+    if isinstance(angle, float | int):
+        w = (angle + math.pi) % TWO_PI - math.pi
+        return w - TWO_PI if w >= math.pi else w
     a = np.asarray(angle, dtype=float)
     out = (a + math.pi) % TWO_PI - math.pi
     out = np.where(out >= math.pi, out - TWO_PI, out)  # rounding can land exactly on +pi
@@ -32,7 +35,7 @@ def unwrap_near(angle: ArrayLike, reference: ArrayLike) -> NDArray[np.float64] |
     """Return ``angle + 2*pi*n`` on the branch nearest ``reference`` [rad] (elementwise)."""
     a = np.asarray(angle, dtype=float)
     r = np.asarray(reference, dtype=float)
-    out = r + (a - r + math.pi) % TWO_PI - math.pi
+    out = a + TWO_PI * np.round((r - a) / TWO_PI)  # exact when already on the branch
     return float(out) if out.ndim == 0 else out
 
 
@@ -133,9 +136,34 @@ def nearest_arc(arcs: list[Arc], angle: float) -> Arc | None:
     return min(arcs, key=lambda a: a.distance_to(angle))
 
 
+def _intersect_pair(a: Arc, b: Arc) -> list[Arc]:
+    """Directions in both ``a`` and ``b`` (at most two arcs, when together they wrap the circle)."""
+    if a.is_full:
+        return [b]
+    if b.is_full:
+        return [a]
+    out: list[Arc] = []
+    off_b = (b.start - a.start) % TWO_PI  # where b starts, measured along a
+    if off_b <= a.length:
+        length = min(b.length, a.length - off_b)
+        if length > ARC_EPS:
+            out.append(Arc(b.start, length))
+    off_a = (a.start - b.start) % TWO_PI
+    if 0.0 < off_a <= b.length and off_b != 0.0:
+        length = min(a.length, b.length - off_a)
+        if length > ARC_EPS:
+            out.append(Arc(a.start, length))
+    return out
+
+
+def overlaps(a: Arc, b: Arc) -> bool:
+    """Whether two arcs share a direction (one of them holds the other's start)."""
+    return a.contains(b.start) or b.contains(a.start)
+
+
 def intersection(a: list[Arc], b: list[Arc]) -> list[Arc]:
-    """Directions covered by both arc sets."""
-    return complement(complement(a) + complement(b))
+    """Directions covered by both arc sets (each a list of disjoint arcs)."""
+    return union([p for x in a for y in b for p in _intersect_pair(x, y)])
 
 
 def channel(arcs: list[list[Arc]], targets: ArrayLike) -> list[Arc | None]:
@@ -152,13 +180,13 @@ def channel(arcs: list[list[Arc]], targets: ArrayLike) -> list[Arc | None]:
     if n:
         viable[-1] = list(arcs[-1])
     for k in range(n - 2, -1, -1):
-        viable[k] = [a for a in arcs[k] if any(intersection([a], [b]) for b in viable[k + 1])]
+        viable[k] = [a for a in arcs[k] if any(overlaps(a, b) for b in viable[k + 1])]
     chosen: list[Arc | None] = []
     prev: Arc | None = None
     for k in range(n):
         pool = viable[k] if n and viable[0] else arcs[k]
         if k > 0:
-            pool = [a for a in pool if prev is not None and intersection([a], [prev])]
+            pool = [a for a in pool if prev is not None and overlaps(a, prev)]
         prev = nearest_arc(pool, float(t[k]))
         chosen.append(prev)
     return chosen

@@ -48,6 +48,9 @@ def main(argv: list[str] | None = None) -> int:
     except FpmpcError as exc:
         print(f"fpmpc: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into a command that stopped reading
+        sys.stderr.close()
+        return 0
 
 
 def _simulate(args: argparse.Namespace) -> int:

@@ -123,9 +123,11 @@ class FPMPC:
         n, ts = p.steps, p.step_time
         self._times = ts * np.arange(n + 1)
         self._rot_qp = HorizonQP(n, ts, HorizonWeights(p.S_r, p.Q_r, p.R_r, p.P_r), p.omega_r_max,
-                                 tolerance=p.qp_tolerance, iter_limit=p.qp_iter_limit)
+                                 tolerance=p.qp_tolerance, iter_limit=p.qp_iter_limit,
+                                 accel_max=p.alpha_r_max, period=p.control_period)
         self._trans_qp = HorizonQP(n, ts, HorizonWeights(p.S_t, p.Q_t, p.R_t, p.P_t), p.omega_t_max,
-                                   tolerance=p.qp_tolerance, iter_limit=p.qp_iter_limit)
+                                   tolerance=p.qp_tolerance, iter_limit=p.qp_iter_limit,
+                                   accel_max=p.alpha_t_max, period=p.control_period)
         self.reset()
 
     def reset(self) -> None:

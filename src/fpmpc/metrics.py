@@ -48,6 +48,6 @@ def metrics(traj: Trajectory) -> dict[str, Any]:
         "max_abs_omega_r": _max_abs(applied[:, COLUMNS.index("omega_r")]) if applied.size else 0.0,
         "max_abs_omega_t": _max_abs(applied[:, COLUMNS.index("omega_t")]) if applied.size else 0.0,
         "steps": int(traj.rows.shape[0]),
-        "control_period": traj.settings.control_period,
+        "control_period": traj.control_period,
         "step_time_ms": step_time_summary(traj),
     }

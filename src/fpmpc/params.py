@@ -19,6 +19,8 @@ from fpmpc.errors import ParameterError
 class ControllerParams:
     """Parameters of :class:`fpmpc.controller.FPMPC`."""
 
+    # --- timing ---
+    control_period: float = 0.05  # [s] time between two calls of step (at most 0.1)
     # --- horizon (Table I) ---
     horizon: float = 3.5  # [s] predictive length T
     steps: int = 10  # [-] number of predictive steps N; Ts = T / N
@@ -35,6 +37,8 @@ class ControllerParams:
     # --- actuator limits ---
     omega_r_max: float = 0.5 * math.pi  # [rad/s] |omega_r| limit
     omega_t_max: float = math.pi  # [rad/s] |omega_t| limit (holds psi while theta_r turns at its limit)
+    alpha_r_max: float = math.inf  # [rad/s^2] |d omega_r / dt| limit (inf: none, as in the paper)
+    alpha_t_max: float = math.inf  # [rad/s^2] |d omega_t / dt| limit (inf: none, as in the paper)
     # --- PMF shapes ---
     rot_goal_grade: float = 0.5  # [-] rotational goal PMF at the goal bearing (1 at right angles)
     rot_dip_halfwidth: float = 0.25 * math.pi  # [rad] rotational obstacle dip half-width (curves only)
@@ -51,10 +55,13 @@ class ControllerParams:
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            if isinstance(v, bool) or not isinstance(v, int | float) or math.isnan(v):
                 raise ParameterError(f"controller.{f.name}: must be a finite number, got {v!r}")
-        positive = ("horizon", "omega_r_max", "omega_t_max", "rot_influence", "trans_influence",
-                    "prohibit_distance", "qp_tolerance", "rot_dip_halfwidth")
+            if not math.isfinite(v) and f.name not in ("alpha_r_max", "alpha_t_max"):
+                raise ParameterError(f"controller.{f.name}: must be a finite number, got {v!r}")
+        positive = ("horizon", "omega_r_max", "omega_t_max", "alpha_r_max", "alpha_t_max",
+                    "control_period", "rot_influence", "trans_influence", "prohibit_distance",
+                    "qp_tolerance", "rot_dip_halfwidth")
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ParameterError(f"controller.{name}: must be > 0, got {getattr(self, name)!r}")
@@ -68,6 +75,12 @@ class ControllerParams:
             raise ParameterError(
                 f"controller.qp_iter_limit: must be an integer >= 1, got {self.qp_iter_limit!r}"
             )
+        if self.control_period > 0.1:
+            raise ParameterError(
+                f"controller.control_period: must be at most 0.1 s, got {self.control_period!r}"
+            )
+        if self.control_period > self.step_time:
+            raise ParameterError("controller.control_period: must not exceed horizon / steps")
         for name in ("rot_goal_grade", "trans_goal_opposite"):
             if not 0.0 <= getattr(self, name) < 1.0:
                 raise ParameterError(f"controller.{name}: must be in [0, 1), got {getattr(self, name)!r}")

@@ -173,7 +173,7 @@ def plot_inputs(traj: Trajectory, path: str | Path) -> Path:
         _mark_end_time(ax, traj)
         ax.legend(loc="upper right", fontsize=8)
     ax_w.set_xlabel("time [s]")
-    ax_w.set_xlim(0.0, max(traj.end_time, traj.settings.control_period) * 1.02)
+    ax_w.set_xlim(0.0, max(traj.end_time, traj.control_period) * 1.02)
     fig.suptitle(_run_title(traj))
     return _save(fig, path)
 

@@ -136,15 +136,30 @@ class HorizonQP:
         backend: QPBackend | None = None,
         tolerance: float = 1e-9,
         iter_limit: int = 1000,
+        violation_limit: float = 1e-6,
+        accel_max: float = np.inf,
+        period: float | None = None,
     ) -> None:
         self.n, self.dt, self.weights, self.omega_max = n, dt, weights, omega_max
+        self.violation_limit = violation_limit  # [rad] largest accepted constraint violation
+        self.accel_max = accel_max  # [rad/s^2] limit on the input's rate of change
+        self.period = dt if period is None else period  # [s] time between this solve and the last
         self._H, f_slack, self._A = horizon_matrices(n, dt, weights)
         self._L = self._A[2 * n :, :n]
+        rows = 3 * n
+        if np.isfinite(accel_max):
+            # |omega_0 - omega_last| <= accel_max * period, |omega_k - omega_{k-1}| <= accel_max * dt
+            D = np.eye(n) - np.eye(n, k=-1)
+            self._A = np.vstack([self._A, np.hstack([D, np.zeros((n, n))])])
+            rows += n
         self._f = np.concatenate([np.zeros(n), f_slack])
         self._lower = np.concatenate([np.full(n, -omega_max), np.full(n, -INFINITE_BOUND),
-                                      np.zeros(3 * n)])
+                                      np.zeros(rows)])
         self._upper = np.concatenate([np.full(n, omega_max), np.full(n, INFINITE_BOUND),
-                                      np.full(3 * n, INFINITE_BOUND)])
+                                      np.full(rows, INFINITE_BOUND)])
+        if np.isfinite(accel_max):
+            step = np.r_[self.period, np.full(n - 1, dt)] * accel_max
+            self._lower[-n:], self._upper[-n:] = -step, step
         self._backend: QPBackend = backend or DaqpBackend(tolerance, iter_limit)
         self._backend.setup(self._H, self._f, self._A, self._lower, self._upper)
 
@@ -157,8 +172,11 @@ class HorizonQP:
         b = 2 * n  # offset of the general rows in the bound vectors
         self._lower[b : b + n] = theta0 - ref
         self._lower[b + n : b + 2 * n] = ref - theta0
-        self._lower[b + 2 * n :] = np.maximum(lo - theta0, -INFINITE_BOUND)
-        self._upper[b + 2 * n :] = np.minimum(hi - theta0, INFINITE_BOUND)
+        self._lower[b + 2 * n : b + 3 * n] = np.maximum(lo - theta0, -INFINITE_BOUND)
+        self._upper[b + 2 * n : b + 3 * n] = np.minimum(hi - theta0, INFINITE_BOUND)
+        if np.isfinite(self.accel_max):
+            reach = self.accel_max * self.period
+            self._lower[b + 3 * n], self._upper[b + 3 * n] = omega_last - reach, omega_last + reach
         z, status, solve_time, iters = self._backend.solve(self._f, self._lower, self._upper)
         if status is not SolveStatus.SOLVED:
             return self._failed(status, solve_time, iters)
@@ -166,6 +184,9 @@ class HorizonQP:
         theta = theta0 + self._L @ omega
         violation = float(max(0.0, np.max(lo - theta), np.max(theta - hi),
                               np.max(np.abs(omega)) - self.omega_max))
+        if violation > self.violation_limit:
+            # The solver's tolerances are far tighter; a larger violation means a numerical failure.
+            return self._failed(SolveStatus.NOT_CONVERGED, solve_time, iters)
         s = z[n:]
         objective = float(self._f[n:] @ s + 0.5 * omega @ self._H[:n, :n] @ omega
                           + self.dt * self.weights.P * omega_last**2 + self._f[0] * omega[0])

@@ -51,13 +51,10 @@ class Controller(Protocol):
 class SimulationSettings:
     """Settings of the closed loop (not of the controller)."""
 
-    control_period: float = 0.05  # [s] period at which the controller runs (the paper: unstated)
     check_spacing: float = 0.01  # [m] largest relative motion between two collision checks
     record_diagnostics: bool = True  # keep every period's diagnostics (figures, debugging)
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.control_period) and 0.0 < self.control_period <= 0.1):
-            raise ParameterError(f"control_period: must be in (0, 0.1] s, got {self.control_period!r}")
         if not (math.isfinite(self.check_spacing) and self.check_spacing > 0.0):
             raise ParameterError(f"check_spacing: must be > 0 m, got {self.check_spacing!r}")
 
@@ -69,6 +66,7 @@ class Trajectory:
     scenario: Scenario
     method: str
     settings: SimulationSettings
+    control_period: float  # [s]
     rows: F  # (steps, len(COLUMNS)), see COLUMNS
     outcome: Outcome
     end_time: float  # [s]
@@ -99,7 +97,7 @@ def simulate(
     ctrl = controller or make_controller(scenario, method)
     robot = scenario.robot
     obst = scenario.obstacles
-    dt = cfg.control_period
+    dt = scenario.controller.control_period  # the loop runs at the controller's period
     n_periods = math.ceil(scenario.duration / dt - 1e-9)
     half_diag = math.hypot(robot.half_width, robot.half_depth)
     max_obst_speed = float(np.max(np.linalg.norm(obst.velocities, axis=1), initial=0.0))
@@ -151,7 +149,7 @@ def simulate(
         x = sub[-1]
         t = t + dt
     end_time = event_time if event_time is not None else t
-    return Trajectory(scenario, method, cfg, np.array(rows).reshape(-1, len(COLUMNS)), outcome,
+    return Trajectory(scenario, method, cfg, dt, np.array(rows).reshape(-1, len(COLUMNS)), outcome,
                       float(end_time), event_time, float(min_clear), np.array(path), diags)
 
 

@@ -1,0 +1,224 @@
+"""Tests of fpmpc.qp.HorizonQP against an independent formulation solved by OSQP.
+
+The reference formulation keeps the angles ``theta_1..theta_N`` as decision variables tied to the
+inputs by equality constraints, and splits each error as ``theta_k - ref_k = p_k - n_k`` with
+``p, n >= 0`` (HorizonQP instead eliminates the states and uses epigraph slacks).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import osqp
+import pytest
+import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fpmpc.qp import HorizonQP, HorizonWeights, SolveStatus
+
+N = 10
+DT = 0.35
+
+
+def _log_uniform(rng, lo, hi):
+    return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+
+
+def _random_instance(rng):
+    w = HorizonWeights(S=_log_uniform(rng, 0.01, 10.0), Q=_log_uniform(rng, 0.1, 200.0),
+                       R=_log_uniform(rng, 0.005, 1.0), P=_log_uniform(rng, 0.1, 20.0))
+    omega_max = float(rng.uniform(0.3, 4.0))
+    theta0 = float(rng.uniform(-5.0, 5.0))
+    omega_last = float(rng.uniform(-omega_max, omega_max))
+    # bounds around a feasible trajectory, some of them infinite, some tight
+    omega_f = rng.uniform(-0.9, 0.9, N) * omega_max
+    theta_f = theta0 + DT * np.cumsum(omega_f)
+    lo = theta_f - rng.uniform(0.0, 1.5, N)
+    hi = theta_f + rng.uniform(0.0, 1.5, N)
+    lo[rng.random(N) < 0.3] = -np.inf
+    hi[rng.random(N) < 0.3] = np.inf
+    tight = rng.random(N) < 0.05
+    lo[tight] = theta_f[tight]
+    hi[tight] = theta_f[tight]
+    ref = theta0 + rng.uniform(-3.0, 3.0) + rng.uniform(-1.0, 1.0, N)
+    return w, omega_max, theta0, ref, lo, hi, omega_last
+
+
+def _cost(omega, theta0, ref, w, omega_last):
+    """The cost of qp.py's docstring, written out term by term."""
+    theta = theta0
+    total = 0.0
+    prev = omega_last
+    for k in range(N):
+        total += DT * w.R * omega[k] ** 2 + DT * w.P * (omega[k] - prev) ** 2
+        prev = omega[k]
+        theta = theta + DT * omega[k]  # theta_{k+1}
+        err = abs(theta - ref[k])
+        total += w.S * err if k == N - 1 else DT * w.Q * err
+    return total
+
+
+def _solve_reference(w, omega_max, theta0, ref, lo, hi, omega_last):
+    """Independent formulation: x = [theta_1..N, omega_0..N-1, p_1..N, n_1..N]."""
+    it, io, ip, ine = 0, N, 2 * N, 3 * N
+    nx = 4 * N
+    Pm = np.zeros((nx, nx))
+    q = np.zeros(nx)
+    for k in range(N):  # input magnitude and input change (omega_{-1} = omega_last)
+        Pm[io + k, io + k] += 2.0 * DT * w.R
+        Pm[io + k, io + k] += 2.0 * DT * w.P
+        if k == 0:
+            q[io] += -2.0 * DT * w.P * omega_last
+        else:
+            Pm[io + k - 1, io + k - 1] += 2.0 * DT * w.P
+            Pm[io + k, io + k - 1] -= 2.0 * DT * w.P
+            Pm[io + k - 1, io + k] -= 2.0 * DT * w.P
+    weights = np.full(N, DT * w.Q)
+    weights[-1] = w.S
+    q[ip:ip + N] = weights
+    q[ine:ine + N] = weights
+    rows, lower, upper = [], [], []
+
+    def row(entries, lb, ub):
+        r = np.zeros(nx)
+        for i, v in entries:
+            r[i] = v
+        rows.append(r)
+        lower.append(lb)
+        upper.append(ub)
+
+    for k in range(N):
+        # dynamics theta_{k+1} = theta_k + DT * omega_k
+        if k == 0:
+            row([(it, 1.0), (io, -DT)], theta0, theta0)
+        else:
+            row([(it + k, 1.0), (it + k - 1, -1.0), (io + k, -DT)], 0.0, 0.0)
+        # error split theta - ref = p - n
+        row([(it + k, 1.0), (ip + k, -1.0), (ine + k, 1.0)], ref[k], ref[k])
+        row([(it + k, 1.0)], lo[k], hi[k])
+        row([(io + k, 1.0)], -omega_max, omega_max)
+        row([(ip + k, 1.0)], 0.0, np.inf)
+        row([(ine + k, 1.0)], 0.0, np.inf)
+    solver = osqp.OSQP()
+    solver.setup(sp.csc_matrix(np.triu(Pm)), q, sp.csc_matrix(np.array(rows)), np.array(lower),
+                 np.array(upper), eps_abs=1e-10, eps_rel=1e-10, polishing=True, max_iter=200_000,
+                 verbose=False)
+    res = solver.solve(raise_error=True)
+    assert res.info.status == "solved", res.info.status
+    omega = res.x[io:io + N]
+    const = DT * w.P * omega_last**2
+    return omega, float(res.info.obj_val) + const
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_horizon_qp_matches_independent_formulation(seed):
+    rng = np.random.default_rng(seed)
+    w, omega_max, theta0, ref, lo, hi, omega_last = _random_instance(rng)
+    qp = HorizonQP(N, DT, w, omega_max)
+    res = qp.solve(theta0, ref, lo, hi, omega_last)
+    assert res.status is SolveStatus.SOLVED and res.ok
+    assert res.omega.shape == (N,) and res.theta.shape == (N,)
+    # constraints, recomputed from the inputs
+    theta = theta0 + DT * np.cumsum(res.omega)
+    np.testing.assert_allclose(res.theta, theta, atol=1e-12)
+    assert np.all(theta >= lo - 1e-6) and np.all(theta <= hi + 1e-6)
+    assert np.all(np.abs(res.omega) <= omega_max + 1e-6)
+    assert 0.0 <= res.max_violation < 1e-6
+    # the reported objective is the cost of the reported inputs
+    own = _cost(res.omega, theta0, ref, w, omega_last)
+    assert res.objective == pytest.approx(own, rel=1e-6, abs=1e-9)
+    # and it is the optimum of the independent formulation
+    omega_ref, obj_ref = _solve_reference(w, omega_max, theta0, ref, lo, hi, omega_last)
+    assert _cost(omega_ref, theta0, ref, w, omega_last) == pytest.approx(obj_ref, rel=1e-6, abs=1e-9)
+    assert own == pytest.approx(obj_ref, rel=1e-5, abs=1e-8)
+    assert res.objective == pytest.approx(obj_ref, rel=1e-5, abs=1e-8)
+    # the inputs are unique (R > 0 makes the cost strictly convex in omega)
+    np.testing.assert_allclose(res.omega, omega_ref, atol=1e-4)
+
+
+def test_horizon_qp_unconstrained_tracks_reference():
+    # the reference is reachable: theta_k = theta0 + k * DT * 0.5
+    w = HorizonWeights(S=1.0, Q=100.0, R=1e-6, P=1e-6)
+    qp = HorizonQP(N, DT, w, 2.0)
+    ref = 1.0 + DT * 0.5 * np.arange(1, N + 1)
+    res = qp.solve(1.0, ref, np.full(N, -np.inf), np.full(N, np.inf), 0.5)
+    assert res.ok
+    np.testing.assert_allclose(res.omega, 0.5, atol=1e-6)
+    np.testing.assert_allclose(res.theta, ref, atol=1e-6)
+    assert res.objective == pytest.approx(DT * 1e-6 * 0.25 * N, abs=1e-8)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(0, N - 1), st.floats(0.01, 2.0), st.booleans())
+def test_horizon_qp_infeasible_bounds(seed, k, excess, above):
+    rng = np.random.default_rng(seed)
+    w, omega_max, theta0, ref, lo, hi, omega_last = _random_instance(rng)
+    lo = np.full(N, -np.inf)
+    hi = np.full(N, np.inf)
+    reach = (k + 1) * DT * omega_max  # the farthest theta_{k+1} can get from theta0
+    if above:
+        lo[k], hi[k] = theta0 + reach + excess, theta0 + reach + excess + 1.0
+    else:
+        lo[k], hi[k] = theta0 - reach - excess - 1.0, theta0 - reach - excess
+    qp = HorizonQP(N, DT, w, omega_max)
+    res = qp.solve(theta0, ref, lo, hi, omega_last)
+    assert res.status is SolveStatus.INFEASIBLE
+    assert not res.ok
+    assert math.isnan(res.objective)
+    np.testing.assert_array_equal(res.omega, np.zeros(N))
+    # the same object still solves a feasible instance afterwards
+    ok = qp.solve(theta0, ref, np.full(N, -np.inf), np.full(N, np.inf), omega_last)
+    assert ok.ok
+    fresh = HorizonQP(N, DT, w, omega_max).solve(theta0, ref, np.full(N, -np.inf),
+                                                 np.full(N, np.inf), omega_last)
+    # (DAQP's proximal iterations stop early along flat directions of the cost: after an infeasible
+    # solve omega was seen to differ by up to 2e-5 while the costs agree to ~1e-11)
+    np.testing.assert_allclose(ok.omega, fresh.omega, atol=1e-4)
+    assert ok.objective == pytest.approx(fresh.objective, rel=1e-7, abs=1e-9)
+
+
+def test_horizon_qp_crossed_bounds_are_infeasible():
+    qp = HorizonQP(N, DT, HorizonWeights(1.0, 1.0, 1.0, 1.0), 1.0)
+    lo = np.zeros(N)
+    hi = np.ones(N)
+    lo[3], hi[3] = 0.5, 0.4
+    res = qp.solve(0.0, np.zeros(N), lo, hi, 0.0)
+    assert res.status is SolveStatus.INFEASIBLE
+
+
+@settings(max_examples=5, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_warm_start_gives_the_same_results_as_fresh_solvers(seed):
+    rng = np.random.default_rng(seed)
+    w, omega_max, theta0, ref, _, _, omega_last = _random_instance(rng)
+    warm = HorizonQP(N, DT, w, omega_max)
+    omega_f = rng.uniform(-0.8, 0.8, N) * omega_max
+    width_lo = rng.uniform(0.05, 1.0, N)
+    width_hi = rng.uniform(0.05, 1.0, N)
+    for step in range(50):
+        # a slowly changing instance
+        theta0 += 0.02 * rng.standard_normal()
+        ref = ref + 0.05 * rng.standard_normal(N)
+        omega_f = np.clip(omega_f + 0.05 * omega_max * rng.standard_normal(N), -0.9 * omega_max,
+                          0.9 * omega_max)
+        theta_f = theta0 + DT * np.cumsum(omega_f)
+        lo, hi = theta_f - width_lo, theta_f + width_hi
+        if step % 7 == 3:
+            lo[2:5] = -np.inf
+        if step == 25:  # one unreachable instance in the middle of the sequence
+            lo[5] = theta0 + 6 * DT * omega_max + 0.5
+            hi[5] = lo[5] + 1.0
+        a = warm.solve(theta0, ref, lo, hi, omega_last)
+        b = HorizonQP(N, DT, w, omega_max).solve(theta0, ref, lo, hi, omega_last)
+        assert a.status is b.status
+        if step == 25:
+            assert a.status is SolveStatus.INFEASIBLE
+            continue
+        assert a.ok
+        np.testing.assert_allclose(a.omega, b.omega, atol=1e-4)
+        assert a.objective == pytest.approx(b.objective, rel=1e-7, abs=1e-9)
+        assert a.max_violation < 1e-6
+        omega_last = float(a.omega[0])
