@@ -41,6 +41,8 @@ def unwrap_near(angle: ArrayLike, reference: ArrayLike) -> NDArray[np.float64] |
 
 def angular_distance(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64] | float:
     """Smallest unsigned angle between directions ``a`` and ``b``, in ``[0, pi]`` [rad]."""
+    if isinstance(a, float | int) and isinstance(b, float | int):
+        return abs(wrap(float(a) - float(b)))
     d = np.abs(wrap(np.asarray(a, dtype=float) - np.asarray(b, dtype=float)))
     return float(d) if np.ndim(d) == 0 else d
 

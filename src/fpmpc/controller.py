@@ -31,7 +31,7 @@ from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
     Notches,
     allowed_arcs,
-    attitude_free_arcs,
+    attitude_free_arcs_all,
     goal_bearings,
     prohibited_arcs,
     rotation_field,
@@ -154,8 +154,8 @@ class FPMPC:
         theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
         # A pose at which every attitude touches an obstacle leaves the attitude unbounded: the
         # translation constraints are what keep the robot away from such a pose.
-        free = [attitude_free_arcs(rf, i, ob.radii, a, r, p.margin) or [FULL_CIRCLE]
-                for i in range(p.steps)]
+        free = [arcs or [FULL_CIRCLE]
+                for arcs in attitude_free_arcs_all(rf, ob.radii, a, r, p.margin)]
         theta_bounds = chain_bounds(channel(free, theta_pred), theta_pred)
         rot = self._rot_qp.solve(x0[2], theta_ref, theta_bounds[:, 0], theta_bounds[:, 1], self._last[0])
         if not rot.ok:

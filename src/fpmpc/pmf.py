@@ -212,21 +212,35 @@ def attitude_free_arcs(
     capsule_radius: float,
     margin: float,
 ) -> list[Arc]:
-    """Free arcs of attitudes at pose ``k``: the capsule touches no obstacle grown by ``margin``.
+    """Free arcs of attitudes at pose ``k`` (see :func:`attitude_free_arcs_all`)."""
+    return attitude_free_arcs_all(rf, radii, half_length, capsule_radius, margin)[k]
+
+
+def attitude_free_arcs_all(
+    rf: RotationField,
+    radii: F,
+    half_length: float,
+    capsule_radius: float,
+    margin: float,
+) -> list[list[Arc]]:
+    """Free arcs of attitudes at every pose: the capsule touches no obstacle grown by ``margin``.
 
     The capsule touches obstacle j when its axis lies within the half-width of
     :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth` of the obstacle's bearing; the axis is at
     ``theta_r + pi/2`` and undirected, so each obstacle blocks two opposite arcs of attitudes.
-    An empty list means that every attitude touches.
+    An empty list for a pose means that every attitude touches there.
     """
-    reach = capsule_radius + radii + margin
-    half = capsule_blocked_axis_halfwidth(rf.distance[k], half_length, reach)
-    blocked: list[Arc] = []
-    for j in np.flatnonzero(half > 0.0):
-        centre = rf.bearings[k, j] - 0.5 * math.pi
-        for c in (centre, centre + math.pi):
-            blocked.append(Arc.from_bounds(c - half[j], c + half[j]))
-    return complement(blocked)
+    half = capsule_blocked_axis_halfwidth(rf.distance, half_length, capsule_radius + radii + margin)
+    centre = rf.bearings - 0.5 * math.pi
+    out: list[list[Arc]] = []
+    for k in range(half.shape[0]):
+        blocked: list[Arc] = []
+        for j in np.flatnonzero(half[k] > 0.0):
+            h, c = float(half[k, j]), float(centre[k, j])
+            blocked.append(Arc.from_bounds(c - h, c + h))
+            blocked.append(Arc.from_bounds(c + math.pi - h, c + math.pi + h))
+        out.append(complement(blocked))
+    return out
 
 
 def goal_bearings(poses: F, goal: F, reach: float) -> F:
