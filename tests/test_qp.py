@@ -60,8 +60,11 @@ def _cost(omega, theta0, ref, w, omega_last):
     return total
 
 
-def _solve_reference(w, omega_max, theta0, ref, lo, hi, omega_last):
-    """Independent formulation: x = [theta_1..N, omega_0..N-1, p_1..N, n_1..N]."""
+def _solve_reference(w, omega_max, theta0, ref, lo, hi, omega_last, accel=None):
+    """Independent formulation: x = [theta_1..N, omega_0..N-1, p_1..N, n_1..N].
+
+    ``accel = (alpha, period)`` adds the input-change limits.
+    """
     it, io, ip, ine = 0, N, 2 * N, 3 * N
     nx = 4 * N
     Pm = np.zeros((nx, nx))
@@ -101,6 +104,12 @@ def _solve_reference(w, omega_max, theta0, ref, lo, hi, omega_last):
         row([(io + k, 1.0)], -omega_max, omega_max)
         row([(ip + k, 1.0)], 0.0, np.inf)
         row([(ine + k, 1.0)], 0.0, np.inf)
+        if accel is not None:
+            alpha, period = accel
+            if k == 0:
+                row([(io, 1.0)], omega_last - alpha * period, omega_last + alpha * period)
+            else:
+                row([(io + k, 1.0), (io + k - 1, -1.0)], -alpha * DT, alpha * DT)
     solver = osqp.OSQP()
     solver.setup(sp.csc_matrix(np.triu(Pm)), q, sp.csc_matrix(np.array(rows)), np.array(lower),
                  np.array(upper), eps_abs=1e-10, eps_rel=1e-10, polishing=True, max_iter=200_000,
@@ -222,3 +231,20 @@ def test_warm_start_gives_the_same_results_as_fresh_solvers(seed):
         assert a.objective == pytest.approx(b.objective, rel=1e-7, abs=1e-9)
         assert a.max_violation < 1e-6
         omega_last = float(a.omega[0])
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_acceleration_limited_qp_matches_independent_formulation(seed):
+    rng = np.random.default_rng(seed)
+    w, omega_max, theta0, ref, _, _, omega_last = _random_instance(rng)
+    alpha, period = float(rng.uniform(0.5, 10.0)), 0.05
+    lo, hi = np.full(N, -np.inf), np.full(N, np.inf)  # rate limits alone are always feasible
+    qp = HorizonQP(N, DT, w, omega_max, accel_max=alpha, period=period)
+    res = qp.solve(theta0, ref, lo, hi, omega_last)
+    assert res.ok
+    steps = np.diff(np.r_[omega_last, res.omega])
+    assert abs(steps[0]) <= alpha * period + 1e-7
+    assert np.all(np.abs(steps[1:]) <= alpha * DT + 1e-7)
+    _, obj = _solve_reference(w, omega_max, theta0, ref, lo, hi, omega_last, (alpha, period))
+    assert res.objective == pytest.approx(obj, rel=1e-5, abs=1e-6)
