@@ -48,6 +48,17 @@ def test_case1_proposed_moves_up_sooner(case1):
     assert first_up(case1["proposed"]) < first_up(case1["conventional"])
 
 
+def test_case1_proposed_passes_behind_the_second_obstacle(case1):
+    """O2 crosses downwards; passing behind it means crossing its track above it."""
+    traj = case1["proposed"]
+    sc = traj.scenario
+    x_track = sc.obstacles.positions[1, 0]
+    i = int(np.argmax(traj.column("X") >= x_track))
+    assert traj.column("X")[i] >= x_track
+    o2_y = sc.obstacles_at(traj.column("t")[i])[1, 1]
+    assert traj.column("Y")[i] > o2_y + sc.obstacles.radii[1]
+
+
 def test_case2_outcomes(case2):
     assert case2["proposed"].outcome is Outcome.REACHED_GOAL
     conv = case2["conventional"]

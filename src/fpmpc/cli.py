@@ -58,8 +58,7 @@ def _simulate(args: argparse.Namespace) -> int:
     out = args.out or Path("out") / f"{scenario.name}-{args.method}"
     traj = simulate(scenario, args.method)
     record = write_run(traj, out, figures=not args.no_figures)
-    print(summary_line(record))
-    print(f"wrote {out}/metrics.json, {out}/trajectory.csv" + ("" if args.no_figures else " and figures"))
+    print(f"{summary_line(record)} -> {out}/")
     return 0
 
 
