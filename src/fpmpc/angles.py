@@ -33,6 +33,8 @@ def wrap(angle: ArrayLike) -> NDArray[np.float64] | float:
 
 def unwrap_near(angle: ArrayLike, reference: ArrayLike) -> NDArray[np.float64] | float:
     """Return ``angle + 2*pi*n`` on the branch nearest ``reference`` [rad] (elementwise)."""
+    if isinstance(angle, float | int) and isinstance(reference, float | int):
+        return angle + TWO_PI * round((reference - angle) / TWO_PI)
     a = np.asarray(angle, dtype=float)
     r = np.asarray(reference, dtype=float)
     out = a + TWO_PI * np.round((r - a) / TWO_PI)  # exact when already on the branch
@@ -82,7 +84,7 @@ class Arc:
 
     def bounds_near(self, reference: float) -> tuple[float, float]:
         """``(lo, hi)`` with ``hi - lo = length`` on the branch whose midpoint is nearest ``reference``."""
-        mid = unwrap_near(self.start + 0.5 * self.length, reference)
+        mid = unwrap_near(self.start + 0.5 * self.length, float(reference))
         return mid - 0.5 * self.length, mid + 0.5 * self.length
 
 
@@ -210,6 +212,7 @@ def chain_bounds(arcs: list[Arc | None], near: ArrayLike) -> NDArray[np.float64]
         elif arc.is_full:
             out[k] = (-np.inf, np.inf)
         else:
-            out[k] = arc.bounds_near(float(ref[k]) if anchor is None else anchor)
-            anchor = float(np.mean(out[k]))
+            lo, hi = arc.bounds_near(float(ref[k]) if anchor is None else anchor)
+            out[k] = lo, hi
+            anchor = 0.5 * (lo + hi)
     return out

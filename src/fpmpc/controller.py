@@ -171,14 +171,15 @@ class FPMPC:
         psi_pred = pred[:, 2] + pred[:, 3]
         psi_ref = unwrap_near(translational_reference(goal_bearing[1:], _rows(notches, 1),
                                                      p.trans_goal_opposite), psi_pred[1:])
-        psi_bounds = self._direction_bounds(notches, goal_bearing, psi_pred)
+        prohibited = prohibited_arcs(notches)
+        psi_bounds = self._direction_bounds(prohibited, goal_bearing, psi_pred)
         theta_r = pred[1:, 2]
         trans = self._trans_qp.solve(x0[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
                                      psi_bounds[:, 1] - theta_r, self._last[1])
-        prohibited = [prohibited_arcs(notches, k) for k in range(p.steps + 1)]
         if trans.ok:
             pred = rollout(x0, rot.omega, trans.omega, rb.speed, p.step_time)
-        diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds, prohibited,
+        diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds,
+                           [[(a.start, a.end) for a in arcs] for arcs in prohibited],
                            (starts, ends), rot, trans)
         solve_time = rot.solve_time + trans.solve_time
         if not trans.ok:
@@ -191,7 +192,7 @@ class FPMPC:
         return Command(float(rot.omega[0]), float(trans.omega[0]), float(ux), float(uy),
                        SolveStatus.SOLVED, None, solve_time, diag)
 
-    def _direction_bounds(self, notches: Notches, goal_bearing: F, psi_pred: F) -> F:
+    def _direction_bounds(self, prohibited: list[list[Arc]], goal_bearing: F, psi_pred: F) -> F:
         """Allowed world directions for ``psi_1..psi_N``.
 
         The allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`, nearest the
@@ -201,7 +202,7 @@ class FPMPC:
         ``psi_k`` is therefore bounded by the arcs of poses ``k`` and ``k - 1`` (their intersection).
         """
         n = self.params.steps
-        chain = channel([allowed_arcs(notches, k) for k in range(n + 1)], goal_bearing)
+        chain = channel([allowed_arcs(arcs) for arcs in prohibited], goal_bearing)
         pieces = [
             nearest_arc(intersection(_as_set(chain[k]), _as_set(chain[k - 1])), float(goal_bearing[k]))
             for k in range(1, n + 1)

@@ -126,16 +126,16 @@ def translational_reference(goal_bearing: F, notches: Notches, eta: float) -> F:
     return unwrap_near(psi, goal_bearing)
 
 
-def allowed_arcs(notches: Notches, k: int) -> list[Arc]:
-    """Allowed arcs of directions at pose ``k``: the complement of its prohibited ranges."""
-    sel = np.flatnonzero(notches.prohibits[k])
-    return complement([Arc.from_bounds(notches.lo[k, j], notches.hi[k, j]) for j in sel])
+def prohibited_arcs(notches: Notches) -> list[list[Arc]]:
+    """Prohibited ranges at every pose, as arcs."""
+    lo, hi, on = notches.lo.tolist(), notches.hi.tolist(), notches.prohibits.tolist()
+    return [[Arc.from_bounds(a, b) for a, b, p in zip(lo_k, hi_k, on_k, strict=True) if p]
+            for lo_k, hi_k, on_k in zip(lo, hi, on, strict=True)]
 
 
-def prohibited_arcs(notches: Notches, k: int) -> list[tuple[float, float]]:
-    """Prohibited ranges at pose ``k`` as ``(lo, hi)`` pairs [rad] (for diagnostics and figures)."""
-    sel = np.flatnonzero(notches.prohibits[k])
-    return [(float(notches.lo[k, j]), float(notches.hi[k, j])) for j in sel]
+def allowed_arcs(prohibited: list[Arc]) -> list[Arc]:
+    """Allowed arcs of directions at one pose: the complement of its prohibited ranges."""
+    return complement(prohibited)
 
 
 # ----------------------------------------------------------------------------------- rotation
