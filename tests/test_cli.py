@@ -40,3 +40,15 @@ def test_scenarios_lists_builtins(capsys):
     assert main(["scenarios"]) == 0
     names = [line.split("\t")[0] for line in capsys.readouterr().out.splitlines()]
     assert {"case1", "case2"} <= set(names)
+
+
+def test_bad_flag_exits_2_with_one_line(capsys):
+    assert main(["simulate", "case1", "--method", "bogus"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--method" in err[0]
+
+
+def test_unknown_scenario_exits_2_and_suggests(capsys):
+    assert main(["simulate", "case3"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "case1" in err[0]

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 from fpmpc.errors import FpmpcError
 from fpmpc.report import summary_line, write_run
@@ -15,9 +16,16 @@ from fpmpc.scenario import builtin_scenarios, load_scenario
 from fpmpc.simulate import METHODS, simulate
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr (exit status 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="fpmpc", description="Moving-obstacle avoidance by FPM + MPC.")
-    sub = p.add_subparsers(dest="command", required=True)
+    p = _OneLineParser(prog="fpmpc", description="Moving-obstacle avoidance by FPM + MPC.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
     s = sub.add_parser("simulate", help="run one scenario in closed loop")
     s.add_argument("scenario", help="a scenario file (.yaml) or a built-in name (see 'fpmpc scenarios')")
     s.add_argument("--method", choices=sorted(METHODS), default="proposed")
