@@ -139,48 +139,22 @@ class FPMPC:
 
     def step(self, obs: Observation) -> Command:
         """Compute the inputs for the next control period."""
-        p, rb = self.params, self.robot
-        a, r = rb.capsule_half_length, rb.capsule_radius
-        ob = obs.obstacles
-        x0 = obs.state
-        starts, ends = self.model.segments(ob, self._times)
+        p, x0 = self.params, obs.state
+        segments = self.model.segments(obs.obstacles, self._times)
 
         # 1-2. rotation at the poses predicted with the previous inputs
-        pred = rollout(x0, self._omega_r, self._omega_t, rb.speed, p.step_time)
-        reach = rb.speed * p.step_time
-        rf = rotation_field(pred[1:], starts[1:], ob.radii,
-                            goal_bearings(pred, obs.goal, reach)[1:], r, p.rot_influence)
-        theta_pred = pred[1:, 2]
-        theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
-        # A pose at which every attitude touches an obstacle leaves the attitude unbounded: the
-        # translation constraints are what keep the robot away from such a pose.
-        free = [arcs or [FULL_CIRCLE]
-                for arcs in attitude_free_arcs_all(rf, ob.radii, a, r, p.margin)]
-        theta_bounds = chain_bounds(channel(free, theta_pred), theta_pred)
-        rot = self._rot_qp.solve(x0[2], theta_ref, theta_bounds[:, 0], theta_bounds[:, 1], self._last[0])
+        pred, theta_ref, theta_bounds, rot = self._rotation(obs, segments)
         if not rot.ok:
-            diag = Diagnostics(pred, theta_ref, theta_bounds, np.full(p.steps, np.nan),
-                               np.full((p.steps, 2), np.nan), [], (starts, ends), rot, None)
+            nan = np.full(p.steps, np.nan)
+            diag = Diagnostics(pred, theta_ref, theta_bounds, nan, np.stack([nan, nan], axis=1),
+                               [], segments, rot, None)
             return self._failure(x0, rot.status, "rotation", rot.solve_time, diag)
 
         # 3-4. translation at the poses re-predicted with the new attitude inputs
-        pred = rollout(x0, rot.omega, self._omega_t, rb.speed, p.step_time)
-        notches = translational_notches(pred, starts, ends, ob.radii, a, r, p.margin,
-                                        p.trans_influence, p.prohibit_distance)
-        goal_bearing = goal_bearings(pred, obs.goal, reach)
-        psi_pred = pred[:, 2] + pred[:, 3]
-        psi_ref = unwrap_near(translational_reference(goal_bearing[1:], _rows(notches, 1),
-                                                     p.trans_goal_opposite), psi_pred[1:])
-        prohibited = prohibited_arcs(notches)
-        psi_bounds = self._direction_bounds(prohibited, goal_bearing, psi_pred)
-        theta_r = pred[1:, 2]
-        trans = self._trans_qp.solve(x0[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
-                                     psi_bounds[:, 1] - theta_r, self._last[1])
-        if trans.ok:
-            pred = rollout(x0, rot.omega, trans.omega, rb.speed, p.step_time)
+        pred, psi_ref, psi_bounds, prohibited, trans = self._translation(obs, segments, rot.omega)
         diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds,
-                           [[(a.start, a.end) for a in arcs] for arcs in prohibited],
-                           (starts, ends), rot, trans)
+                           [[(arc.start, arc.end) for arc in arcs] for arcs in prohibited],
+                           segments, rot, trans)
         solve_time = rot.solve_time + trans.solve_time
         if not trans.ok:
             return self._failure(x0, trans.status, "translation", solve_time, diag)
@@ -188,9 +162,48 @@ class FPMPC:
         # 5. keep the sequences for the next period and apply the first inputs
         self._omega_r, self._omega_t = rot.omega, trans.omega
         self._last = np.array([rot.omega[0], trans.omega[0]])
-        ux, uy = body_velocity(x0[3], rb.speed)
+        ux, uy = body_velocity(x0[3], self.robot.speed)
         return Command(float(rot.omega[0]), float(trans.omega[0]), float(ux), float(uy),
                        SolveStatus.SOLVED, None, solve_time, diag)
+
+    def _rotation(self, obs: Observation, segments: tuple[F, F]) -> tuple[F, F, F, SolveResult]:
+        """Rotational PMFs, attitude bounds (12) and the rotation QP (7)-(12)."""
+        p, rb, ob = self.params, self.robot, obs.obstacles
+        pred = rollout(obs.state, self._omega_r, self._omega_t, rb.speed, p.step_time)
+        goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
+        rf = rotation_field(pred[1:], segments[0][1:], ob.radii, goal_bearing[1:],
+                            rb.capsule_radius, p.rot_influence)
+        theta_pred = pred[1:, 2]
+        theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
+        # A pose at which every attitude touches an obstacle leaves the attitude unbounded: the
+        # translation constraints are what keep the robot away from such a pose.
+        free = [arcs or [FULL_CIRCLE] for arcs in attitude_free_arcs_all(
+            rf, ob.radii, rb.capsule_half_length, rb.capsule_radius, p.margin)]
+        bounds = chain_bounds(channel(free, theta_pred), theta_pred)
+        rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
+        return pred, theta_ref, bounds, rot
+
+    def _translation(
+        self, obs: Observation, segments: tuple[F, F], omega_r: F
+    ) -> tuple[F, F, F, list[list[Arc]], SolveResult]:
+        """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18)."""
+        p, rb, ob = self.params, self.robot, obs.obstacles
+        pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
+        notches = translational_notches(pred, *segments, ob.radii, rb.capsule_half_length,
+                                        rb.capsule_radius, p.margin, p.trans_influence,
+                                        p.prohibit_distance)
+        goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
+        psi_pred = pred[:, 2] + pred[:, 3]
+        psi_ref = unwrap_near(translational_reference(goal_bearing[1:], _rows(notches, 1),
+                                                      p.trans_goal_opposite), psi_pred[1:])
+        prohibited = prohibited_arcs(notches)
+        psi_bounds = self._direction_bounds(prohibited, goal_bearing, psi_pred)
+        theta_r = pred[1:, 2]
+        trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
+                                     psi_bounds[:, 1] - theta_r, self._last[1])
+        if trans.ok:
+            pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
+        return pred, psi_ref, psi_bounds, prohibited, trans
 
     def _direction_bounds(self, prohibited: list[list[Arc]], goal_bearing: F, psi_pred: F) -> F:
         """Allowed world directions for ``psi_1..psi_N``.
