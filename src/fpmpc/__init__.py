@@ -1,19 +1,21 @@
 """fpmpc: moving-obstacle avoidance for rectangular omnidirectional robots by FPM + MPC."""
 
-from fpmpc.controller import FPMPC, Command, Diagnostics, Observation
+from fpmpc.controller import FPMPC, Command, Controller, Diagnostics, Observation
 from fpmpc.errors import FpmpcError, ObservationError, ParameterError, ScenarioError
+from fpmpc.methods import METHODS, make_controller
 from fpmpc.metrics import metrics
 from fpmpc.obstacles import CurrentModel, Obstacles, SweptModel
 from fpmpc.params import ControllerParams
 from fpmpc.qp import SolveResult, SolveStatus
 from fpmpc.robot import RobotSpec
 from fpmpc.scenario import Scenario, builtin_scenarios, load_scenario, scenario_from_dict
-from fpmpc.simulate import METHODS, Outcome, SimulationSettings, Trajectory, simulate
+from fpmpc.simulate import Outcome, SimulationSettings, Trajectory, simulate
 
 __all__ = [
     "FPMPC",
     "METHODS",
     "Command",
+    "Controller",
     "ControllerParams",
     "CurrentModel",
     "Diagnostics",
@@ -33,6 +35,7 @@ __all__ = [
     "Trajectory",
     "builtin_scenarios",
     "load_scenario",
+    "make_controller",
     "metrics",
     "scenario_from_dict",
     "simulate",

@@ -11,9 +11,10 @@ from pathlib import Path
 from typing import NoReturn
 
 from fpmpc.errors import FpmpcError
+from fpmpc.methods import method_names
 from fpmpc.report import summary_line, write_run
 from fpmpc.scenario import builtin_scenarios, load_scenario
-from fpmpc.simulate import METHODS, simulate
+from fpmpc.simulate import simulate
 
 
 class _OneLineParser(argparse.ArgumentParser):
@@ -28,7 +29,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_OneLineParser)
     s = sub.add_parser("simulate", help="run one scenario in closed loop")
     s.add_argument("scenario", help="a scenario file (.yaml) or a built-in name (see 'fpmpc scenarios')")
-    s.add_argument("--method", choices=sorted(METHODS), default="proposed")
+    s.add_argument("--method", choices=method_names(), default="proposed")
     s.add_argument("--out", type=Path, default=None, help="output folder (default out/NAME-METHOD)")
     s.add_argument("--no-figures", action="store_true", help="write metrics and trajectory only")
     r = sub.add_parser("reproduce", help="the paper's Case 1 and Case 2 with both methods")

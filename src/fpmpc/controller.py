@@ -20,6 +20,7 @@ nothing else differs between conventional FPMPC and the proposed method.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -99,6 +100,12 @@ class Command:
     @property
     def ok(self) -> bool:
         return self.status is SolveStatus.SOLVED
+
+
+class Controller(Protocol):
+    """Anything with the one verb of the closed loop."""
+
+    def step(self, obs: Observation) -> Command: ...
 
 
 class FPMPC:

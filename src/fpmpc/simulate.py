@@ -11,13 +11,14 @@ import enum
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.controller import FPMPC, Command, Diagnostics, Observation
+from fpmpc.controller import Controller, Diagnostics, Observation
 from fpmpc.errors import ParameterError
+from fpmpc.methods import make_controller
 from fpmpc.obstacles import Obstacles
 from fpmpc.robot import step as robot_step
 
@@ -25,9 +26,6 @@ if TYPE_CHECKING:
     from fpmpc.scenario import Scenario
 
 F = NDArray[np.float64]
-
-#: Method name -> obstacle model of :class:`fpmpc.controller.FPMPC`.
-METHODS: dict[str, str] = {"proposed": "swept", "conventional": "current"}
 
 #: Columns of the recorded trajectory, one row per control period.
 COLUMNS = ("t", "X", "Y", "theta_r", "theta_t", "omega_r", "omega_t", "u_x", "u_y", "clearance",
@@ -39,12 +37,6 @@ class Outcome(enum.Enum):
     COLLISION = "collision"
     INFEASIBLE = "infeasible"
     TIMEOUT = "timeout"
-
-
-class Controller(Protocol):
-    """Anything with the one verb of the loop."""
-
-    def step(self, obs: Observation) -> Command: ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,13 +69,6 @@ class Trajectory:
 
     def column(self, name: str) -> F:
         return self.rows[:, COLUMNS.index(name)]
-
-
-def make_controller(scenario: Scenario, method: str) -> FPMPC:
-    """The FPMPC controller of ``method`` ("proposed" or "conventional") for a scenario."""
-    if method not in METHODS:
-        raise ParameterError(f"method: unknown method {method!r}; use one of {sorted(METHODS)}")
-    return FPMPC(scenario.robot, scenario.controller, METHODS[method])
 
 
 def simulate(

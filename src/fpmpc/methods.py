@@ -1,0 +1,54 @@
+"""The methods a run can use, by name: FPMPC with either obstacle model, and the baselines.
+
+Each method is a factory ``Scenario -> Controller``. Baselines are named as ``module:function`` and
+imported only when used, so that their optional dependencies (pyrvo, CasADi) are needed only by
+the runs that ask for them.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from fpmpc.controller import FPMPC, Controller
+from fpmpc.errors import ParameterError
+
+if TYPE_CHECKING:
+    from fpmpc.scenario import Scenario
+
+Factory = Callable[["Scenario"], Controller]
+
+
+def _proposed(scenario: Scenario) -> Controller:
+    return FPMPC(scenario.robot, scenario.controller, "swept")
+
+
+def _conventional(scenario: Scenario) -> Controller:
+    return FPMPC(scenario.robot, scenario.controller, "current")
+
+
+#: Method name -> factory, or "module:function" of a factory imported on first use.
+METHODS: dict[str, Factory | str] = {
+    "proposed": _proposed,
+    "conventional": _conventional,
+}
+
+#: The methods of the paper (``fpmpc simulate`` and ``fpmpc reproduce`` default to these).
+PAPER_METHODS = ("proposed", "conventional")
+
+
+def method_names() -> list[str]:
+    return list(METHODS)
+
+
+def make_controller(scenario: Scenario, method: str) -> Controller:
+    """A fresh controller of ``method`` for ``scenario``."""
+    try:
+        entry = METHODS[method]
+    except KeyError:
+        raise ParameterError(f"method: unknown method {method!r}; use one of {method_names()}") from None
+    if isinstance(entry, str):
+        module, _, name = entry.partition(":")
+        entry = getattr(importlib.import_module(module), name)
+    return entry(scenario)
