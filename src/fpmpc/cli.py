@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 from typing import NoReturn
 
-from fpmpc.errors import FpmpcError
+from fpmpc.errors import FpmpcError, ParameterError
 from fpmpc.methods import method_names
 from fpmpc.report import summary_line, write_run
 from fpmpc.scenario import builtin_scenarios, load_scenario
@@ -34,8 +34,44 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--no-figures", action="store_true", help="write metrics and trajectory only")
     r = sub.add_parser("reproduce", help="the paper's Case 1 and Case 2 with both methods")
     r.add_argument("--out", type=Path, default=Path("out/reproduce"))
-    sub.add_parser("scenarios", help="list the built-in scenarios")
+    sc = sub.add_parser("scenarios", help="list the built-in scenarios, or generate families")
+    sc_sub = sc.add_subparsers(dest="action", parser_class=_OneLineParser)
+    g = sc_sub.add_parser("generate", help="write generated scenario files of one family")
+    g.add_argument("--family", required=True, help="crossing, head_on, overtaking, gap, static, crowd")
+    g.add_argument("--count", type=int, required=True)
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--out", type=Path, required=True)
+    b = sub.add_parser("bench", help="every scenario with every method; records, summary, plots")
+    b.add_argument("--families", type=_csv, default=None,
+                   help="comma-separated generator families (default: all)")
+    b.add_argument("--count", type=int, default=10, help="scenarios per family")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--scenarios", type=Path, nargs="*", default=[],
+                   help="scenario files or folders to run as well")
+    b.add_argument("--methods", type=_csv, default=["proposed", "conventional"])
+    b.add_argument("--workers", type=int, default=2)
+    b.add_argument("--executor", choices=["local", "dask"], default="local")
+    b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
+    b.add_argument("--out", type=Path, default=Path("out/bench"))
+    b.add_argument("--no-progress", action="store_true")
+    pf = sub.add_parser("perf", help="time Controller.step on a fixed scene")
+    pf.add_argument("--obstacles", type=_ints, default=[0, 1, 2, 5, 10, 20, 50])
+    pf.add_argument("--steps", type=_ints, default=[10, 20, 40])
+    pf.add_argument("--samples", type=int, default=400, help="timed steps per configuration")
+    pf.add_argument("--reference", default="nmpc", help="method timed beside it ('' for none)")
+    pf.add_argument("--out", type=Path, default=Path("out/perf"))
     return p
+
+
+def _csv(text: str) -> list[str]:
+    return [t.strip() for t in text.split(",") if t.strip()]
+
+
+def _ints(text: str) -> list[int]:
+    try:
+        return [int(t) for t in _csv(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,6 +87,21 @@ def main(argv: list[str] | None = None) -> int:
             from fpmpc.reproduce import reproduce
 
             return reproduce(args.out)
+        if args.command == "bench":
+            return _bench(args)
+        if args.command == "perf":
+            from fpmpc.perf import run_perf
+
+            run_perf(args.obstacles, args.steps, args.out, samples=args.samples,
+                     reference=args.reference or None)
+            print(f"wrote {args.out}/perf.json and {args.out}/perf.png")
+            return 0
+        if args.action == "generate":
+            from fpmpc.generator import write_scenarios
+
+            paths = write_scenarios(args.family, args.count, args.seed, args.out)
+            print(f"wrote {len(paths)} {args.family} scenarios to {args.out}/")
+            return 0
         for name, desc in builtin_scenarios().items():
             print(f"{name}\t{desc}")
         return 0
@@ -68,6 +119,42 @@ def _simulate(args: argparse.Namespace) -> int:
     traj = simulate(scenario, args.method)
     record = write_run(traj, out, figures=not args.no_figures)
     print(f"{summary_line(record)} -> {out}/")
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from fpmpc.bench import (
+        DaskExecutor,
+        LocalExecutor,
+        campaign_tasks,
+        run_campaign,
+        scenario_files,
+        write_summary,
+    )
+    from fpmpc.generator import FAMILIES
+    from fpmpc.methods import METHODS
+
+    families = list(FAMILIES) if args.families is None else args.families
+    for m in args.methods:
+        if m not in METHODS:
+            raise ParameterError(f"methods: unknown method {m!r}; use some of {method_names()}")
+    if args.count < 0:
+        raise ParameterError(f"count: must be >= 0, got {args.count}")
+    if args.executor == "dask":
+        if not args.scheduler:
+            raise ParameterError("scheduler: --executor dask needs --scheduler tcp://HOST:PORT")
+        executor = DaskExecutor(args.scheduler)
+    else:
+        executor = LocalExecutor(args.workers)
+    tasks = campaign_tasks(families if args.count else [], args.count, args.seed, args.methods,
+                           args.scenarios)  # lazy: scenarios are generated as workers take them
+    total = (len(families) * args.count + len(scenario_files(args.scenarios))) * len(args.methods)
+    records = run_campaign(tasks, executor, args.out, total=total, progress=not args.no_progress)
+    from fpmpc.bench import summary_markdown
+
+    rows = write_summary(records, args.out)
+    print(summary_markdown(rows))
+    print(f"wrote {records}, {args.out}/summary.json, summary.md, rates.png, step_times.png")
     return 0
 
 

@@ -32,6 +32,9 @@ def _conventional(scenario: Scenario) -> Controller:
 METHODS: dict[str, Factory | str] = {
     "proposed": _proposed,
     "conventional": _conventional,
+    "fpm": "fpmpc.baselines.fpm:make",
+    "orca": "fpmpc.baselines.orca:make",
+    "nmpc": "fpmpc.baselines.nmpc:make",
 }
 
 #: The methods of the paper (``fpmpc simulate`` and ``fpmpc reproduce`` default to these).

@@ -29,6 +29,13 @@ def step_time_summary(traj: Trajectory) -> dict[str, float]:
     return {"median": float(np.median(ms)), "p95": float(np.percentile(ms, 95)), "max": float(ms.max())}
 
 
+def mean_abs_rate(values: np.ndarray, period: float) -> float:
+    """Mean of ``|d value / dt|`` between consecutive control periods (smoothness) [unit/s]."""
+    if values.size < 2:
+        return 0.0
+    return float(np.mean(np.abs(np.diff(values))) / period)
+
+
 def metrics(traj: Trajectory) -> dict[str, Any]:
     """The ``metrics.json`` record of a run."""
     ok = traj.rows[:, 0] <= traj.end_time if traj.rows.size else np.zeros(0, bool)
@@ -47,6 +54,8 @@ def metrics(traj: Trajectory) -> dict[str, Any]:
         "path_length": path_length(traj),
         "max_abs_omega_r": _max_abs(applied[:, COLUMNS.index("omega_r")]) if applied.size else 0.0,
         "max_abs_omega_t": _max_abs(applied[:, COLUMNS.index("omega_t")]) if applied.size else 0.0,
+        "mean_abs_domega_r_dt": mean_abs_rate(applied[:, COLUMNS.index("omega_r")], traj.control_period),
+        "mean_abs_domega_t_dt": mean_abs_rate(applied[:, COLUMNS.index("omega_t")], traj.control_period),
         "steps": int(traj.rows.shape[0]),
         "control_period": traj.control_period,
         "step_time_ms": step_time_summary(traj),

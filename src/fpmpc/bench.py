@@ -1,0 +1,333 @@
+"""``fpmpc bench``: every scenario with every method, in worker processes, records streamed to disk.
+
+A campaign is a list of :class:`Task` (one scenario mapping and one method). Tasks are run by an
+executor (local processes by default, or a Dask cluster), in submission order, and each finished
+run is appended at once to ``records.csv``; nothing but the current task lives in memory. The
+summary is computed afterwards from that file. Every column except the wall-clock step times is a
+deterministic function of the task, so results do not depend on the executor or the number of
+workers.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from fpmpc.errors import ParameterError
+
+#: Columns of ``records.csv``: the ``metrics.json`` keys (step times flattened) plus the task's.
+RECORD_FIELDS = (
+    "family", "seed", "index", "scenario", "method", "outcome", "end_time", "time_to_goal",
+    "failure_time", "min_clearance", "path_length", "max_abs_omega_r", "max_abs_omega_t",
+    "mean_abs_domega_r_dt", "mean_abs_domega_t_dt", "steps", "control_period",
+    "step_time_median_ms", "step_time_p95_ms", "step_time_max_ms",
+)
+#: Columns that hold wall-clock measurements (they differ from run to run).
+TIMING_FIELDS = ("step_time_median_ms", "step_time_p95_ms", "step_time_max_ms")
+OUTCOMES = ("reached_goal", "collision", "infeasible", "timeout")
+
+
+@dataclass(frozen=True, slots=True)
+class Task:
+    """One run of a campaign."""
+
+    family: str  # generator family, or "file" for a scenario given by path
+    seed: int | None  # generator seed (None for files)
+    index: int  # position within the family (or the file list)
+    method: str
+    scenario: dict[str, Any]  # schema-v1 mapping
+
+
+def run_task(task: Task) -> dict[str, Any]:
+    """Simulate one task and return its record (runs in a worker process)."""
+    from fpmpc.metrics import metrics
+    from fpmpc.scenario import scenario_from_dict
+    from fpmpc.simulate import SimulationSettings, simulate
+
+    scenario = scenario_from_dict(task.scenario, source=task.scenario.get("name"))
+    traj = simulate(scenario, task.method, SimulationSettings(record_diagnostics=False))
+    m = metrics(traj)
+    st = m.pop("step_time_ms")
+    record = {"family": task.family, "seed": task.seed, "index": task.index, **m,
+              "step_time_median_ms": st["median"], "step_time_p95_ms": st["p95"],
+              "step_time_max_ms": st["max"]}
+    return {k: record.get(k) for k in RECORD_FIELDS}
+
+
+def campaign_tasks(
+    families: Sequence[str],
+    count: int,
+    seed: int,
+    methods: Sequence[str],
+    scenario_paths: Sequence[Path] = (),
+) -> Iterator[Task]:
+    """Tasks for ``count`` generated scenarios per family and the given files, times each method."""
+    import yaml
+
+    from fpmpc.generator import generate
+    from fpmpc.scenario import load_scenario, scenario_to_dict
+
+    for family in families:
+        for i, mapping in enumerate(generate(family, count, seed)):
+            for method in methods:
+                yield Task(family, seed, i, method, mapping)
+    for i, path in enumerate(scenario_files(scenario_paths)):
+        mapping = scenario_to_dict(load_scenario(str(path)))
+        yaml.safe_dump(mapping)  # a mapping that cannot be sent to a worker fails here, not there
+        for method in methods:
+            yield Task("file", None, i, method, mapping)
+
+
+def scenario_files(paths: Sequence[Path]) -> list[Path]:
+    """Files as given, and the ``*.yaml`` / ``*.yml`` files of folders, sorted."""
+    out: list[Path] = []
+    for p in paths:
+        if p.is_dir():
+            out.extend(sorted([*p.glob("*.yaml"), *p.glob("*.yml")]))
+        else:
+            out.append(p)
+    return out
+
+
+class Executor(Protocol):
+    """Runs tasks and yields their records in the order of the tasks."""
+
+    def map(self, fn: Callable[[Task], dict[str, Any]], tasks: Iterable[Task]) -> Iterator[dict]: ...
+
+
+class LocalExecutor:
+    """Worker processes on this machine (``workers = 1``: in this process)."""
+
+    def __init__(self, workers: int) -> None:
+        if workers < 1:
+            raise ParameterError(f"workers: must be >= 1, got {workers}")
+        self.workers = workers
+
+    def map(self, fn: Callable[[Task], dict[str, Any]], tasks: Iterable[Task]) -> Iterator[dict]:
+        if self.workers == 1:
+            yield from map(fn, tasks)
+            return
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(self.workers) as pool:
+            yield from pool.imap(fn, tasks, chunksize=1)
+
+
+class DaskExecutor:
+    """A Dask distributed cluster at ``scheduler`` (``tcp://HOST:PORT``).
+
+    Tasks are submitted in bounded batches (``window``) and gathered in order, so the client holds
+    only a window of futures whatever the size of the campaign.
+    """
+
+    def __init__(self, scheduler: str, window: int = 64) -> None:
+        self.scheduler, self.window = scheduler, window
+
+    def map(self, fn: Callable[[Task], dict[str, Any]], tasks: Iterable[Task]) -> Iterator[dict]:
+        from distributed import Client
+
+        with Client(self.scheduler) as client:
+            batch: list[Task] = []
+            for task in tasks:
+                batch.append(task)
+                if len(batch) == self.window:
+                    yield from client.gather(client.map(fn, batch, pure=False))
+                    batch = []
+            if batch:
+                yield from client.gather(client.map(fn, batch, pure=False))
+
+
+def run_campaign(
+    tasks: Iterable[Task], executor: Executor, out: Path, total: int | None = None,
+    progress: bool = True,
+) -> Path:
+    """Run every task and stream its record to ``out/records.csv``; returns that path."""
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "records.csv"
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=total, unit="run", desc="bench", dynamic_ncols=True)
+    with path.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=RECORD_FIELDS)
+        writer.writeheader()
+        for record in executor.map(run_task, tasks):
+            writer.writerow(record)
+            fh.flush()
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix_str(f"{record['family']}/{record['method']}: {record['outcome']}")
+    if bar is not None:
+        bar.close()
+    return path
+
+
+def read_records(path: Path) -> Iterator[dict[str, Any]]:
+    """Records of ``records.csv`` with numbers parsed (empty cells are None)."""
+    with path.open(newline="") as fh:
+        for row in csv.DictReader(fh):
+            yield {k: _parse(v) for k, v in row.items()}
+
+
+def _parse(v: str) -> Any:
+    if v == "":
+        return None
+    try:
+        f = float(v)
+    except ValueError:
+        return v
+    return int(f) if f.is_integer() and "." not in v and "e" not in v.lower() else f
+
+
+def _quantiles(values: list[float], qs: Sequence[float]) -> list[float | None]:
+    if not values:
+        return [None for _ in qs]
+    return [float(np.percentile(values, 100 * q)) for q in qs]
+
+
+def summarize(path: Path) -> list[dict[str, Any]]:
+    """Per family and method: outcome rates, successes' time and length, inputs, clearance, step time."""
+    groups: dict[tuple[str, str], dict[str, list]] = {}
+    for r in read_records(path):
+        g = groups.setdefault((r["family"], r["method"]), {k: [] for k in (
+            "outcome", "ttg", "length", "wr", "dwr", "dwt", "clear", "st_med", "st_p95")})
+        g["outcome"].append(r["outcome"])
+        if r["outcome"] == "reached_goal":
+            g["ttg"].append(r["time_to_goal"])
+            g["length"].append(r["path_length"])
+        g["wr"].append(r["max_abs_omega_r"])
+        g["dwr"].append(r["mean_abs_domega_r_dt"])
+        g["dwt"].append(r["mean_abs_domega_t_dt"])
+        if r["min_clearance"] is not None:
+            g["clear"].append(r["min_clearance"])
+        for key, col in (("st_med", "step_time_median_ms"), ("st_p95", "step_time_p95_ms")):
+            if r[col] is not None and math.isfinite(r[col]):
+                g[key].append(r[col])
+    rows = []
+    for (family, method), g in sorted(groups.items()):
+        n = len(g["outcome"])
+        clear_min, clear_p5, clear_med = (
+            [min(g["clear"])] if g["clear"] else [None]
+        ) + _quantiles(g["clear"], (0.05, 0.5))
+        rows.append({
+            "family": family, "method": method, "runs": n,
+            **{f"{o}_rate": g["outcome"].count(o) / n for o in OUTCOMES},
+            "time_to_goal_mean": float(np.mean(g["ttg"])) if g["ttg"] else None,
+            "path_length_mean": float(np.mean(g["length"])) if g["length"] else None,
+            "max_abs_omega_r": max(g["wr"]),
+            "mean_abs_domega_r_dt": float(np.mean(g["dwr"])),
+            "mean_abs_domega_t_dt": float(np.mean(g["dwt"])),
+            "clearance_min": clear_min, "clearance_p5": clear_p5, "clearance_median": clear_med,
+            "step_time_median_ms": _quantiles(g["st_med"], (0.5,))[0],
+            "step_time_p95_ms": _quantiles(g["st_p95"], (0.5,))[0],
+        })
+    return rows
+
+
+SUMMARY_COLUMNS = (
+    ("family", "family", None), ("method", "method", None), ("runs", "runs", None),
+    ("reached_goal_rate", "success", "{:.0%}"), ("collision_rate", "collision", "{:.0%}"),
+    ("infeasible_rate", "infeasible", "{:.0%}"), ("timeout_rate", "timeout", "{:.0%}"),
+    ("time_to_goal_mean", "time to goal [s]", "{:.1f}"),
+    ("path_length_mean", "path [m]", "{:.2f}"),
+    ("max_abs_omega_r", "max abs omega_r [rad/s]", "{:.2f}"),
+    ("mean_abs_domega_r_dt", "mean abs d omega_r/dt [rad/s^2]", "{:.2f}"),
+    ("clearance_min", "clearance min [m]", "{:.3f}"),
+    ("clearance_p5", "clearance p5 [m]", "{:.3f}"),
+    ("clearance_median", "clearance median [m]", "{:.3f}"),
+    ("step_time_median_ms", "step median [ms]", "{:.2f}"),
+    ("step_time_p95_ms", "step p95 [ms]", "{:.2f}"),
+)
+
+
+def summary_markdown(rows: list[dict[str, Any]]) -> str:
+    """The summary as a Markdown table (rates in percent, successes' means)."""
+    head = "| " + " | ".join(c[1] for c in SUMMARY_COLUMNS) + " |"
+    lines = [head, "|" + "---|" * len(SUMMARY_COLUMNS)]
+    for r in rows:
+        cells = []
+        for key, _, fmt in SUMMARY_COLUMNS:
+            v = r[key]
+            cells.append("-" if v is None else (fmt.format(v) if fmt else str(v)))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_summary(path: Path, out: Path, plots: bool = True) -> list[dict[str, Any]]:
+    """``summary.json``, ``summary.md`` and (optionally) the plots, from ``records.csv``."""
+    rows = summarize(path)
+    (out / "summary.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (out / "summary.md").write_text(summary_markdown(rows) + "\n")
+    if plots:
+        plot_rates(rows, out / "rates.png")
+        plot_step_times(path, out / "step_times.png")
+    return rows
+
+
+def plot_rates(rows: list[dict[str, Any]], path: Path) -> Path:
+    """Stacked outcome rates per family (groups) and method (bars)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    families = sorted({r["family"] for r in rows})
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    by = {(r["family"], r["method"]): r for r in rows}
+    colours = {"reached_goal": "#2ca02c", "collision": "#d62728", "infeasible": "#ff7f0e",
+               "timeout": "#7f7f7f"}
+    fig = Figure(figsize=(max(6.0, 1.6 * len(families) * max(1, len(methods)) / 2), 4.5))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    width = 0.8 / max(1, len(methods))
+    for mi, method in enumerate(methods):
+        for fi, family in enumerate(families):
+            r = by.get((family, method))
+            if r is None:
+                continue
+            x, bottom = fi + (mi - (len(methods) - 1) / 2) * width, 0.0
+            for o in OUTCOMES:
+                h = r[f"{o}_rate"]
+                ax.bar(x, h, width * 0.92, bottom=bottom, color=colours[o],
+                       label=o if (mi, fi) == (0, 0) else None, edgecolor="white", linewidth=0.5)
+                bottom += h
+            ax.text(x, 1.01, method, rotation=90, ha="center", va="bottom", fontsize=7)
+    ax.set_xticks(range(len(families)), families)
+    ax.set_ylim(0, 1.35)
+    ax.set_ylabel("fraction of runs")
+    ax.set_title("Outcomes per family and method")
+    ax.legend(loc="upper right", ncols=4, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    return path
+
+
+def plot_step_times(records: Path, path: Path) -> Path:
+    """Distribution of the per-run median step time per method (box plot, log scale)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    per: dict[str, list[float]] = {}
+    for r in read_records(records):
+        v = r["step_time_median_ms"]
+        if v is not None and math.isfinite(v):
+            per.setdefault(r["method"], []).append(v)
+    fig = Figure(figsize=(6.0, 4.0))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    if per:
+        names = list(per)
+        ax.boxplot([per[n] for n in names], tick_labels=names)
+        ax.set_yscale("log")
+    ax.set_ylabel("median step time per run [ms]")
+    ax.set_title("Controller.step wall time")
+    ax.grid(True, axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    return path

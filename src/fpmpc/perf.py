@@ -1,0 +1,137 @@
+"""``fpmpc perf``: wall time of ``Controller.step`` on a fixed, reproducible scene.
+
+The scene: the robot starts at the origin heading for a goal 12 m away along +x; ``J`` obstacles of
+radius 0.3 m are placed from a fixed seed in the band 1.5-6 m around the straight path, moving
+slowly (at most 0.2 m/s), so that most of them are within the PMFs' influence. The closed loop is
+run and every step is timed (wall clock, this process, one thread); a run that ends early (goal,
+collision, infeasible) is restarted, until ``samples`` steps are timed. Beside the step time the QP
+solver's own time is recorded and their ratio reported. Medians and percentiles are of one run of
+this command.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Seed of the scene's obstacle layout.
+SCENE_SEED = 2024
+#: Obstacle radius [m], largest obstacle speed [m/s], lateral band [m] and goal distance [m].
+RADIUS, MAX_SPEED, BAND, GOAL_X = 0.3, 0.2, (1.5, 6.0), 12.0
+
+
+def scene(obstacles: int, steps: int) -> dict[str, Any]:
+    """The perf scene as a schema-v1 mapping, with ``steps`` predictive steps (same horizon)."""
+    rng = np.random.default_rng([SCENE_SEED, obstacles])
+    obs = []
+    while len(obs) < obstacles:
+        x = float(rng.uniform(1.0, GOAL_X))
+        y = float(rng.choice([-1.0, 1.0]) * rng.uniform(*BAND))
+        speed, ang = float(rng.uniform(0.0, MAX_SPEED)), float(rng.uniform(-np.pi, np.pi))
+        obs.append({"position": [x, y], "velocity": [speed * np.cos(ang), speed * np.sin(ang)],
+                    "radius": RADIUS})
+    return {"name": f"perf-{obstacles}-{steps}", "start": {"position": [0.0, 0.0]},
+            "goal": {"position": [GOAL_X, 0.0]}, "obstacles": obs, "duration": 30.0,
+            "controller": {"steps": steps}}
+
+
+def time_method(mapping: dict[str, Any], method: str, samples: int) -> dict[str, Any]:
+    """Time ``samples`` steps of ``method`` on the scene; step and solver times in ms."""
+    from fpmpc.controller import Observation
+    from fpmpc.methods import make_controller
+    from fpmpc.obstacles import Obstacles
+    from fpmpc.robot import step as robot_step
+    from fpmpc.scenario import scenario_from_dict
+
+    sc = scenario_from_dict(mapping)
+    dt = sc.controller.control_period
+    wall, solver = [], []
+    restarts = 0
+    while len(wall) < samples:
+        ctrl = make_controller(sc, method)
+        x = sc.start.copy()
+        for i in range(int(sc.duration / dt)):
+            t = i * dt
+            obs = Observation(x, sc.goal, Obstacles(sc.obstacles.at(t), sc.obstacles.velocities,
+                                                    sc.obstacles.radii))
+            t0 = time.perf_counter()
+            cmd = ctrl.step(obs)
+            wall.append(time.perf_counter() - t0)
+            solver.append(cmd.solve_time)
+            if not cmd.ok or len(wall) >= samples:
+                break
+            x = robot_step(x, np.array([cmd.omega_r, cmd.omega_t]), sc.robot.speed, dt)
+            if np.hypot(*(x[:2] - sc.goal)) <= sc.goal_tolerance:
+                break
+        restarts += 1
+    w, s = np.array(wall) * 1e3, np.array(solver) * 1e3
+    return {
+        "method": method, "samples": int(w.size), "restarts": restarts - 1,
+        "step_ms": {"median": float(np.median(w)), "p95": float(np.percentile(w, 95)),
+                    "p99": float(np.percentile(w, 99))},
+        "solver_ms": {"median": float(np.median(s)), "p95": float(np.percentile(s, 95)),
+                      "p99": float(np.percentile(s, 99))},
+        "step_over_solver": float(np.median(w) / np.median(s)) if np.median(s) > 0 else None,
+    }
+
+
+def run_perf(
+    obstacles: Sequence[int], steps: Sequence[int], out: Path, samples: int = 400,
+    reference: str | None = "nmpc", reference_samples: int = 60,
+) -> dict[str, Any]:
+    """Time the proposed controller over the grid, and ``reference`` at 10 obstacles, 10 steps."""
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for n_obs in obstacles:
+        for n_steps in steps:
+            r = time_method(scene(n_obs, n_steps), "proposed", samples)
+            rows.append({"obstacles": n_obs, "steps": n_steps, **r})
+            print(f"proposed  obstacles={n_obs:3d} steps={n_steps:3d}  step median "
+                  f"{r['step_ms']['median']:.3f} ms  p95 {r['step_ms']['p95']:.3f}  p99 "
+                  f"{r['step_ms']['p99']:.3f}  solver {r['solver_ms']['median']:.3f} ms  "
+                  f"ratio {r['step_over_solver']:.1f}", flush=True)
+    result: dict[str, Any] = {"proposed": rows}
+    if reference:
+        base = next((r for r in rows if r["obstacles"] == 10 and r["steps"] == 10), None)
+        ours = base or time_method(scene(10, 10), "proposed", samples)
+        ref = time_method(scene(10, 10), reference, reference_samples)
+        result["reference"] = {"scene": {"obstacles": 10, "steps": 10}, **ref,
+                               "proposed_step_ms_median": ours["step_ms"]["median"],
+                               "speedup": ref["step_ms"]["median"] / ours["step_ms"]["median"]}
+        print(f"{reference}  obstacles=10 steps=10  step median {ref['step_ms']['median']:.2f} ms;"
+              f" proposed is {result['reference']['speedup']:.1f}x faster (same run)", flush=True)
+    (out / "perf.json").write_text(json.dumps(result, indent=2) + "\n")
+    plot_perf(rows, out / "perf.png")
+    return result
+
+
+def plot_perf(rows: list[dict[str, Any]], path: Path) -> Path:
+    """Median step time (and p99) against the number of obstacles, one line per horizon length."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.5, 4.2))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    for n_steps in sorted({r["steps"] for r in rows}):
+        sel = sorted((r for r in rows if r["steps"] == n_steps), key=lambda r: r["obstacles"])
+        x = [r["obstacles"] for r in sel]
+        line = ax.plot(x, [r["step_ms"]["median"] for r in sel], marker="o",
+                       label=f"N = {n_steps}: step median")[0]
+        ax.plot(x, [r["step_ms"]["p99"] for r in sel], ls=":", color=line.get_color(),
+                label=f"N = {n_steps}: step p99")
+        ax.plot(x, [r["solver_ms"]["median"] for r in sel], ls="--", color=line.get_color(),
+                alpha=0.6, label=f"N = {n_steps}: QP solvers")
+    ax.set_xlabel("obstacles")
+    ax.set_ylabel("time per control period [ms]")
+    ax.set_title("FPMPC (proposed) step time")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    return path
