@@ -95,6 +95,7 @@ class Command:
     status: SolveStatus  # SOLVED when both QPs were solved
     failed_stage: str | None  # "rotation" or "translation" when status is not SOLVED
     solve_time: float  # [s] both QP solvers' own time
+    qp_time: float = 0.0  # [s] wall time of both QP solver calls from Python
     diagnostics: Diagnostics | None = field(default=None, repr=False)
 
     @property
@@ -155,7 +156,7 @@ class FPMPC:
             nan = np.full(p.steps, np.nan)
             diag = Diagnostics(pred, theta_ref, theta_bounds, nan, np.stack([nan, nan], axis=1),
                                [], segments, rot, None)
-            return self._failure(x0, rot.status, "rotation", rot.solve_time, diag)
+            return self._failure(x0, rot.status, "rotation", rot.solve_time, diag, rot.call_time)
 
         # 3-4. translation at the poses re-predicted with the new attitude inputs
         pred, psi_ref, psi_bounds, prohibited, trans = self._translation(obs, segments, rot.omega)
@@ -163,15 +164,16 @@ class FPMPC:
                            [[(arc.start, arc.end) for arc in arcs] for arcs in prohibited],
                            segments, rot, trans)
         solve_time = rot.solve_time + trans.solve_time
+        qp_time = rot.call_time + trans.call_time
         if not trans.ok:
-            return self._failure(x0, trans.status, "translation", solve_time, diag)
+            return self._failure(x0, trans.status, "translation", solve_time, diag, qp_time)
 
         # 5. keep the sequences for the next period and apply the first inputs
         self._omega_r, self._omega_t = rot.omega, trans.omega
         self._last = np.array([rot.omega[0], trans.omega[0]])
         ux, uy = body_velocity(x0[3], self.robot.speed)
         return Command(float(rot.omega[0]), float(trans.omega[0]), float(ux), float(uy),
-                       SolveStatus.SOLVED, None, solve_time, diag)
+                       SolveStatus.SOLVED, None, solve_time, qp_time, diag)
 
     def _rotation(self, obs: Observation, segments: tuple[F, F]) -> tuple[F, F, F, SolveResult]:
         """Rotational PMFs, attitude bounds (12) and the rotation QP (7)-(12)."""
@@ -230,9 +232,9 @@ class FPMPC:
         return chain_bounds(pieces, psi_pred[1:])
 
     def _failure(self, x0: F, status: SolveStatus, stage: str, solve_time: float,
-                 diag: Diagnostics) -> Command:
+                 diag: Diagnostics, qp_time: float = 0.0) -> Command:
         ux, uy = body_velocity(x0[3], self.robot.speed)
-        return Command(0.0, 0.0, float(ux), float(uy), status, stage, solve_time, diag)
+        return Command(0.0, 0.0, float(ux), float(uy), status, stage, solve_time, qp_time, diag)
 
 
 def _rows(notches: Notches, start: int) -> Notches:

@@ -50,7 +50,7 @@ def time_method(mapping: dict[str, Any], method: str, samples: int) -> dict[str,
 
     sc = scenario_from_dict(mapping)
     dt = sc.controller.control_period
-    wall, solver = [], []
+    wall, solver, calls = [], [], []
     restarts = 0
     while len(wall) < samples:
         ctrl = make_controller(sc, method)
@@ -63,20 +63,24 @@ def time_method(mapping: dict[str, Any], method: str, samples: int) -> dict[str,
             cmd = ctrl.step(obs)
             wall.append(time.perf_counter() - t0)
             solver.append(cmd.solve_time)
+            calls.append(cmd.qp_time)
             if not cmd.ok or len(wall) >= samples:
                 break
             x = robot_step(x, np.array([cmd.omega_r, cmd.omega_t]), sc.robot.speed, dt)
             if np.hypot(*(x[:2] - sc.goal)) <= sc.goal_tolerance:
                 break
         restarts += 1
-    w, s = np.array(wall) * 1e3, np.array(solver) * 1e3
+    w, s, c = np.array(wall) * 1e3, np.array(solver) * 1e3, np.array(calls) * 1e3
     return {
         "method": method, "samples": int(w.size), "restarts": restarts - 1,
         "step_ms": {"median": float(np.median(w)), "p95": float(np.percentile(w, 95)),
                     "p99": float(np.percentile(w, 99))},
         "solver_ms": {"median": float(np.median(s)), "p95": float(np.percentile(s, 95)),
                       "p99": float(np.percentile(s, 99))},
+        "qp_call_ms": {"median": float(np.median(c)), "p95": float(np.percentile(c, 95)),
+                       "p99": float(np.percentile(c, 99))},
         "step_over_solver": float(np.median(w) / np.median(s)) if np.median(s) > 0 else None,
+        "step_over_qp_call": float(np.median(w) / np.median(c)) if np.median(c) > 0 else None,
     }
 
 
@@ -93,8 +97,9 @@ def run_perf(
             rows.append({"obstacles": n_obs, "steps": n_steps, **r})
             print(f"proposed  obstacles={n_obs:3d} steps={n_steps:3d}  step median "
                   f"{r['step_ms']['median']:.3f} ms  p95 {r['step_ms']['p95']:.3f}  p99 "
-                  f"{r['step_ms']['p99']:.3f}  solver {r['solver_ms']['median']:.3f} ms  "
-                  f"ratio {r['step_over_solver']:.1f}", flush=True)
+                  f"{r['step_ms']['p99']:.3f}  solver own {r['solver_ms']['median']:.3f} ms "
+                  f"(x{r['step_over_solver']:.0f})  solver calls {r['qp_call_ms']['median']:.3f} ms "
+                  f"(x{r['step_over_qp_call']:.1f})", flush=True)
     result: dict[str, Any] = {"proposed": rows}
     if reference:
         base = next((r for r in rows if r["obstacles"] == 10 and r["steps"] == 10), None)

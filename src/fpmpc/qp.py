@@ -19,6 +19,7 @@ warm-started from its previous active set.
 from __future__ import annotations
 
 import enum
+import time
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -46,6 +47,7 @@ class SolveResult:
     theta: F  # [rad] (N,) predicted angles theta_1..theta_N
     objective: float  # [-] optimal cost (nan unless solved)
     solve_time: float  # [s] time reported by the solver itself
+    call_time: float  # [s] wall time of the solver call from Python (data update included)
     iterations: int
     max_violation: float  # [rad] largest violation of lo <= theta <= hi and of the input limits
 
@@ -177,22 +179,25 @@ class HorizonQP:
         if np.isfinite(self.accel_max):
             reach = self.accel_max * self.period
             self._lower[b + 3 * n], self._upper[b + 3 * n] = omega_last - reach, omega_last + reach
+        t0 = time.perf_counter()
         z, status, solve_time, iters = self._backend.solve(self._f, self._lower, self._upper)
+        call = time.perf_counter() - t0
         if status is not SolveStatus.SOLVED:
-            return self._failed(status, solve_time, iters)
+            return self._failed(status, solve_time, iters, call)
         omega = z[:n].copy()
         theta = theta0 + self._L @ omega
         violation = float(max(0.0, np.max(lo - theta), np.max(theta - hi),
                               np.max(np.abs(omega)) - self.omega_max))
         if violation > self.violation_limit:
             # The solver's tolerances are far tighter; a larger violation means a numerical failure.
-            return self._failed(SolveStatus.NOT_CONVERGED, solve_time, iters)
+            return self._failed(SolveStatus.NOT_CONVERGED, solve_time, iters, call)
         s = z[n:]
         objective = float(self._f[n:] @ s + 0.5 * omega @ self._H[:n, :n] @ omega
                           + self.dt * self.weights.P * omega_last**2 + self._f[0] * omega[0])
-        return SolveResult(status, omega, theta, objective, solve_time, iters, violation)
+        return SolveResult(status, omega, theta, objective, solve_time, call, iters, violation)
 
-    def _failed(self, status: SolveStatus, solve_time: float = 0.0, iters: int = 0) -> SolveResult:
+    def _failed(self, status: SolveStatus, solve_time: float = 0.0, iters: int = 0,
+                call: float = 0.0) -> SolveResult:
         n = self.n
-        return SolveResult(status, np.zeros(n), np.full(n, np.nan), float("nan"), solve_time, iters,
-                           float("nan"))
+        return SolveResult(status, np.zeros(n), np.full(n, np.nan), float("nan"), solve_time, call,
+                           iters, float("nan"))
