@@ -184,10 +184,13 @@ class FPMPC:
                             rb.capsule_radius, p.rot_influence)
         theta_pred = pred[1:, 2]
         theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
-        # A pose at which every attitude touches an obstacle leaves the attitude unbounded: the
-        # translation constraints are what keep the robot away from such a pose.
-        free = [arcs or [FULL_CIRCLE] for arcs in attitude_free_arcs_all(
-            rf, ob.radii, rb.capsule_half_length, rb.capsule_radius, p.margin)]
+        # A later pose at which every attitude touches an obstacle leaves that step's attitude
+        # unbounded: it was predicted with last period's inputs, and the translation constraints
+        # are what keep the robot away from it. At the first step it is imminent contact, and the
+        # empty bounds make the rotation QP report infeasible.
+        free = [arcs or ([] if i == 0 else [FULL_CIRCLE]) for i, arcs in enumerate(
+            attitude_free_arcs_all(rf, ob.radii, rb.capsule_half_length, rb.capsule_radius,
+                                   p.margin))]
         bounds = chain_bounds(channel(free, theta_pred), theta_pred)
         rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
         return pred, theta_ref, bounds, rot
