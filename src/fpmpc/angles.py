@@ -9,6 +9,7 @@ floats; the per-obstacle geometry that feeds it is vectorised in :mod:`fpmpc.geo
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -170,29 +171,50 @@ def intersection(a: list[Arc], b: list[Arc]) -> list[Arc]:
     return union([p for x in a for y in b for p in _intersect_pair(x, y)])
 
 
-def channel(arcs: list[list[Arc]], targets: ArrayLike) -> list[Arc | None]:
+def channel(
+    arcs: list[list[Arc]],
+    targets: ArrayLike,
+    first: Callable[[Arc], bool] | None = None,
+    after_break: Arc | None = None,
+) -> list[Arc | None]:
     """A chain of arcs, one per step, each overlapping the previous one, kept near ``targets``.
 
-    ``arcs[k]`` are the admissible arcs of step ``k``. A backward pass keeps the arcs from which a
-    chain can reach the last step; step 0 then takes the viable arc nearest ``targets[0]`` and each
-    later step the viable arc nearest its target among those overlapping the previous choice. Where
-    no chain spans all steps, the greedy chain is returned and is ``None`` from where it breaks.
+    ``arcs[k]`` are the admissible arcs of step ``k``. A backward pass gives every arc the length
+    of the longest chain that starts from it. Step 0 takes, among the arcs that pass ``first``
+    (all of them if none does), the one with the longest chain, ties going to the arc nearest
+    ``targets[0]``; each later step takes, among the arcs overlapping the previous choice, the one
+    with the longest chain, ties nearest its target. Where the chain cannot continue, the remaining
+    steps get ``after_break``. Step 0 is ``None`` only when ``arcs[0]`` is empty.
     """
     t = np.broadcast_to(np.asarray(targets, dtype=float), (len(arcs),))
     n = len(arcs)
-    viable: list[list[Arc]] = [[] for _ in range(n)]
-    if n:
-        viable[-1] = list(arcs[-1])
+    reach: list[list[int]] = [[0] * len(a) for a in arcs]  # further steps a chain can cover
     for k in range(n - 2, -1, -1):
-        viable[k] = [a for a in arcs[k] if any(overlaps(a, b) for b in viable[k + 1])]
-    chosen: list[Arc | None] = []
-    prev: Arc | None = None
-    for k in range(n):
-        pool = viable[k] if n and viable[0] else arcs[k]
-        if k > 0:
-            pool = [a for a in pool if prev is not None and overlaps(a, prev)]
-        prev = nearest_arc(pool, float(t[k]))
-        chosen.append(prev)
+        for i, a in enumerate(arcs[k]):
+            reach[k][i] = max((1 + reach[k + 1][j] for j, b in enumerate(arcs[k + 1])
+                               if overlaps(a, b)), default=0)
+
+    def best(k: int, pool: list[int]) -> int | None:
+        if not pool:
+            return None
+        return min(pool, key=lambda i: (-reach[k][i], arcs[k][i].distance_to(float(t[k]))))
+
+    chosen: list[Arc | None] = [None] * n
+    if n == 0:
+        return chosen
+    pool = list(range(len(arcs[0])))
+    if first is not None:
+        pool = [i for i in pool if first(arcs[0][i])] or pool
+    i0 = best(0, pool)
+    if i0 is None:
+        return chosen
+    chosen[0], prev = arcs[0][i0], arcs[0][i0]
+    for k in range(1, n):
+        ik = best(k, [i for i, a in enumerate(arcs[k]) if overlaps(a, prev)])
+        if ik is None:
+            chosen[k:] = [after_break] * (n - k)
+            break
+        chosen[k] = prev = arcs[k][ik]
     return chosen
 
 

@@ -191,7 +191,7 @@ class FPMPC:
         free = [arcs or ([] if i == 0 else [FULL_CIRCLE]) for i, arcs in enumerate(
             attitude_free_arcs_all(rf, ob.radii, rb.capsule_half_length, rb.capsule_radius,
                                    p.margin))]
-        bounds = chain_bounds(channel(free, theta_pred), theta_pred)
+        bounds = chain_bounds(channel(free, theta_pred, after_break=FULL_CIRCLE), theta_pred)
         rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
         return pred, theta_ref, bounds, rot
 
@@ -209,7 +209,9 @@ class FPMPC:
         psi_ref = unwrap_near(translational_reference(goal_bearing[1:], _rows(notches, 1),
                                                       p.trans_goal_opposite), psi_pred[1:])
         prohibited = prohibited_arcs(notches)
-        psi_bounds = self._direction_bounds(prohibited, goal_bearing, psi_pred)
+        # psi_1 can reach theta_r_1 + theta_t_0 +- Ts omega_t_max (theta_r_1 is fixed by now)
+        reach = (pred[1, 2] + obs.state[3], p.step_time * p.omega_t_max)
+        psi_bounds = self._direction_bounds(prohibited, goal_bearing, psi_pred, reach)
         theta_r = pred[1:, 2]
         trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
                                      psi_bounds[:, 1] - theta_r, self._last[1])
@@ -217,17 +219,24 @@ class FPMPC:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
         return pred, psi_ref, psi_bounds, prohibited, trans
 
-    def _direction_bounds(self, prohibited: list[list[Arc]], goal_bearing: F, psi_pred: F) -> F:
+    def _direction_bounds(self, prohibited: list[list[Arc]], goal_bearing: F, psi_pred: F,
+                          reach: tuple[float, float]) -> F:
         """Allowed world directions for ``psi_1..psi_N``.
 
-        The allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`, nearest the
-        goal). During interval ``k`` (from pose ``k`` to ``k+1``) the direction of motion sweeps
-        from ``psi_k`` to ``psi_{k+1}``; when both lie in the allowed arc of pose ``k`` the
-        displacement does too, so the robot cannot enter the grown obstacle model of step ``k``.
-        ``psi_k`` is therefore bounded by the arcs of poses ``k`` and ``k - 1`` (their intersection).
+        The allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`): at pose 0
+        an arc that ``psi_1`` can reach (``reach = (centre, half-width)``), then the arcs that carry
+        the channel furthest, nearest the goal. During interval ``k`` (from pose ``k`` to ``k+1``)
+        the direction of motion sweeps from ``psi_k`` to ``psi_{k+1}``; when both lie in the allowed
+        arc of pose ``k`` the displacement does too, so the robot cannot enter the grown obstacle
+        model of step ``k``. ``psi_k`` is therefore bounded by the arcs of poses ``k`` and ``k - 1``
+        (their intersection). Beyond a pose where the channel cannot continue (a dead end later in
+        the horizon) the directions are left free: the next periods re-plan before the robot gets
+        there, and only a dead end at the first step makes the QP infeasible.
         """
         n = self.params.steps
-        chain = channel([allowed_arcs(arcs) for arcs in prohibited], goal_bearing)
+        centre, half = reach
+        chain = channel([allowed_arcs(arcs) for arcs in prohibited], goal_bearing,
+                        first=lambda arc: arc.distance_to(centre) <= half, after_break=FULL_CIRCLE)
         pieces = [
             nearest_arc(intersection(_as_set(chain[k]), _as_set(chain[k - 1])), float(goal_bearing[k]))
             for k in range(1, n + 1)
