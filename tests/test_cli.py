@@ -52,3 +52,28 @@ def test_unknown_scenario_exits_2_and_suggests(capsys):
     assert main(["simulate", "case3"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "case1" in err[0]
+
+
+def test_generate_and_bench_from_the_command_line(tmp_path, capsys):
+    scen = tmp_path / "scen"
+    assert main(["scenarios", "generate", "--family", "static", "--count", "2", "--seed", "3",
+                 "--out", str(scen)]) == 0
+    files = sorted(scen.glob("*.yaml"))
+    assert len(files) == 2
+    out = tmp_path / "bench"
+    assert main(["bench", "--count", "0", "--scenarios", str(scen), "--methods", "fpm,proposed",
+                 "--workers", "1", "--out", str(out), "--no-progress"]) == 0
+    with (out / "records.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["index"], r["method"]) for r in rows] == [
+        ("0", "fpm"), ("0", "proposed"), ("1", "fpm"), ("1", "proposed")]
+    summary = json.loads((out / "summary.json").read_text())
+    assert {s["method"] for s in summary} == {"fpm", "proposed"}
+    assert all(s["runs"] == 2 for s in summary)
+    for name in ("summary.md", "rates.png", "step_times.png"):
+        assert (out / name).exists()
+
+
+def test_bench_rejects_an_unknown_method(capsys):
+    assert main(["bench", "--count", "1", "--methods", "proposd", "--no-progress"]) == 2
+    assert "methods" in capsys.readouterr().err

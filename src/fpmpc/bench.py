@@ -282,7 +282,7 @@ def plot_rates(rows: list[dict[str, Any]], path: Path) -> Path:
     by = {(r["family"], r["method"]): r for r in rows}
     colours = {"reached_goal": "#2ca02c", "collision": "#d62728", "infeasible": "#ff7f0e",
                "timeout": "#7f7f7f"}
-    fig = Figure(figsize=(max(6.0, 1.6 * len(families) * max(1, len(methods)) / 2), 4.5))
+    fig = Figure(figsize=(min(14.0, max(6.0, 2.0 + 0.38 * len(families) * len(methods))), 5.0))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     width = 0.8 / max(1, len(methods))

@@ -66,11 +66,12 @@ def solved(state: F, omega_r: float, omega_t: float, speed: float, solve_time: f
     """A SOLVED command; ``(u_x, u_y)`` is the body-frame velocity ``v_c (cos theta_t, sin theta_t)``."""
     ux, uy = body_velocity(float(state[3]), speed)
     return Command(float(omega_r), float(omega_t), float(ux), float(uy), SolveStatus.SOLVED, None,
-                   float(solve_time), None)
+                   solve_time=float(solve_time), qp_time=float(solve_time))
 
 
 def failed(state: F, stage: str, speed: float, solve_time: float,
            status: SolveStatus = SolveStatus.INFEASIBLE) -> Command:
     """A failed command (zero inputs, like FPMPC's); the closed loop stops the run as infeasible."""
     ux, uy = body_velocity(float(state[3]), speed)
-    return Command(0.0, 0.0, float(ux), float(uy), status, stage, float(solve_time), None)
+    return Command(0.0, 0.0, float(ux), float(uy), status, stage, solve_time=float(solve_time),
+                   qp_time=float(solve_time))

@@ -1,0 +1,32 @@
+"""``fpmpc perf``: the timing record (not a timing assertion: the machine is shared)."""
+
+from __future__ import annotations
+
+import json
+
+from fpmpc.perf import run_perf, scene
+from fpmpc.scenario import scenario_from_dict
+
+
+def test_scene_is_reproducible_and_valid():
+    a, b = scene(10, 10), scene(10, 10)
+    assert a == b
+    sc = scenario_from_dict(a)
+    assert sc.obstacles.count == 10 and sc.controller.steps == 10
+
+
+def test_perf_writes_every_configuration_and_the_reference(tmp_path):
+    result = run_perf([0, 2], [10, 20], tmp_path, samples=15, reference="fpm",
+                      reference_samples=10)
+    saved = json.loads((tmp_path / "perf.json").read_text())
+    assert saved == json.loads(json.dumps(result))
+    configs = {(r["obstacles"], r["steps"]) for r in saved["proposed"]}
+    assert configs == {(0, 10), (0, 20), (2, 10), (2, 20)}
+    for r in saved["proposed"]:
+        assert r["samples"] == 15
+        assert 0 < r["step_ms"]["median"] <= r["step_ms"]["p95"] <= r["step_ms"]["p99"]
+        assert 0 < r["qp_call_ms"]["median"] < r["step_ms"]["median"]
+    ref = saved["reference"]
+    assert ref["method"] == "fpm" and ref["samples"] == 10
+    assert ref["speedup"] == ref["step_ms"]["median"] / ref["proposed_step_ms_median"]
+    assert (tmp_path / "perf.png").stat().st_size > 0
