@@ -30,7 +30,7 @@ from fpmpc.pmf import (
     RotationField,
     allowed_arcs,
     attitude_free_arcs,
-    prohibited_arcs,
+    prohibited_ranges,
     rotation_field,
     rotational_pmf,
     rotational_reference,
@@ -254,8 +254,8 @@ def test_translational_reference_is_goal_bearing_without_near_obstacles(p, theta
     assert not np.any(n.prohibits)
     ref = translational_reference(np.array([goal_b]), n, eta)
     assert ref[0] == pytest.approx(goal_b, rel=0.0, abs=1e-12)
-    assert prohibited_arcs(n)[0] == []
-    assert allowed_arcs(prohibited_arcs(n)[0]) == [FULL_CIRCLE]
+    assert prohibited_ranges(n)[0] == []
+    assert allowed_arcs(n)[0] == [FULL_CIRCLE]
     # and with no obstacle at all
     empty = _notches(pose, np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), HALF_LENGTH,
                      CAPSULE_RADIUS, 0.05)
@@ -271,9 +271,8 @@ def test_allowed_arcs_are_the_complement_of_the_prohibited_notches(p, theta, obs
     starts, ends, radii = obst
     pose = np.array([p[0], p[1], theta])
     n = _notches(pose, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, 0.05, 2.0, 2.0)
-    pro_arcs = prohibited_arcs(n)[0]
-    allowed = allowed_arcs(pro_arcs)
-    pro = [(a.start, a.end) for a in pro_arcs]
+    allowed = allowed_arcs(n)[0]
+    pro = prohibited_ranges(n)[0]
     assert len(pro) == int(n.prohibits[0].sum())
     grid = np.linspace(-math.pi, math.pi, 5000, endpoint=False)
     blocked = np.zeros(grid.shape, dtype=bool)

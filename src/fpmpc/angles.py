@@ -134,6 +134,28 @@ def complement(arcs: list[Arc]) -> list[Arc]:
     return out
 
 
+def complement_of_intervals(lo: ArrayLike, hi: ArrayLike) -> list[Arc]:
+    """The directions outside every interval ``[lo_i, hi_i]`` (``hi_i >= lo_i``), as sorted arcs.
+
+    Vectorised :func:`complement` for many intervals: with the starts wrapped and sorted, a gap
+    opens before interval ``i`` when its start lies beyond the coverage so far; the coverage starts
+    at the largest end minus a turn, which accounts for the intervals that wrap past ``+pi``.
+    """
+    lo = np.asarray(lo, dtype=float).ravel()
+    length = np.asarray(hi, dtype=float).ravel() - lo
+    if lo.size == 0:
+        return [FULL_CIRCLE]
+    if np.any(length >= TWO_PI - ARC_EPS):
+        return []
+    start = (lo + math.pi) % TWO_PI - math.pi
+    order = np.argsort(start, kind="stable")
+    s, e = start[order], start[order] + length[order]
+    cover = np.maximum.accumulate(np.concatenate([[e.max() - TWO_PI], e[:-1]]))
+    gap = s - cover
+    return [Arc(float(wrap(float(c))), float(g)) for c, g in zip(cover[gap > ARC_EPS],
+                                                              gap[gap > ARC_EPS], strict=True)]
+
+
 def nearest_arc(arcs: list[Arc], angle: float) -> Arc | None:
     """The arc of ``arcs`` containing ``angle``, else the one at the smallest angle from it."""
     if not arcs:

@@ -34,7 +34,7 @@ from fpmpc.pmf import (
     allowed_arcs,
     attitude_free_arcs_all,
     goal_bearings,
-    prohibited_arcs,
+    prohibited_ranges,
     rotation_field,
     rotational_reference,
     translational_notches,
@@ -161,7 +161,7 @@ class FPMPC:
         # 3-4. translation at the poses re-predicted with the new attitude inputs
         pred, psi_ref, psi_bounds, prohibited, trans = self._translation(obs, segments, rot.omega)
         diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds,
-                           [[(arc.start, arc.end) for arc in arcs] for arcs in prohibited],
+                           prohibited,
                            segments, rot, trans)
         solve_time = rot.solve_time + trans.solve_time
         qp_time = rot.call_time + trans.call_time
@@ -197,7 +197,7 @@ class FPMPC:
 
     def _translation(
         self, obs: Observation, segments: tuple[F, F], omega_r: F
-    ) -> tuple[F, F, F, list[list[Arc]], SolveResult]:
+    ) -> tuple[F, F, F, list[list[tuple[float, float]]], SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18)."""
         p, rb, ob = self.params, self.robot, obs.obstacles
         pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
@@ -208,18 +208,18 @@ class FPMPC:
         psi_pred = pred[:, 2] + pred[:, 3]
         psi_ref = unwrap_near(translational_reference(goal_bearing[1:], _rows(notches, 1),
                                                       p.trans_goal_opposite), psi_pred[1:])
-        prohibited = prohibited_arcs(notches)
+        allowed = allowed_arcs(notches)
         # psi_1 can reach theta_r_1 + theta_t_0 +- Ts omega_t_max (theta_r_1 is fixed by now)
         reach = (pred[1, 2] + obs.state[3], p.step_time * p.omega_t_max)
-        psi_bounds = self._direction_bounds(prohibited, goal_bearing, psi_pred, reach)
+        psi_bounds = self._direction_bounds(allowed, goal_bearing, psi_pred, reach)
         theta_r = pred[1:, 2]
         trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
                                      psi_bounds[:, 1] - theta_r, self._last[1])
         if trans.ok:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
-        return pred, psi_ref, psi_bounds, prohibited, trans
+        return pred, psi_ref, psi_bounds, prohibited_ranges(notches), trans
 
-    def _direction_bounds(self, prohibited: list[list[Arc]], goal_bearing: F, psi_pred: F,
+    def _direction_bounds(self, allowed: list[list[Arc]], goal_bearing: F, psi_pred: F,
                           reach: tuple[float, float]) -> F:
         """Allowed world directions for ``psi_1..psi_N``.
 
@@ -235,7 +235,7 @@ class FPMPC:
         """
         n = self.params.steps
         centre, half = reach
-        chain = channel([allowed_arcs(arcs) for arcs in prohibited], goal_bearing,
+        chain = channel(allowed, goal_bearing,
                         first=lambda arc: arc.distance_to(centre) <= half, after_break=FULL_CIRCLE)
         pieces = [
             nearest_arc(intersection(_as_set(chain[k]), _as_set(chain[k - 1])), float(goal_bearing[k]))

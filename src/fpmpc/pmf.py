@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.angles import TWO_PI, Arc, complement, unwrap_near
+from fpmpc.angles import TWO_PI, Arc, complement_of_intervals, unwrap_near
 from fpmpc.geometry import (
     capsule_blocked_axis_halfwidth,
     closest_point_on_segment,
@@ -126,16 +126,16 @@ def translational_reference(goal_bearing: F, notches: Notches, eta: float) -> F:
     return unwrap_near(psi, goal_bearing)
 
 
-def prohibited_arcs(notches: Notches) -> list[list[Arc]]:
-    """Prohibited ranges at every pose, as arcs."""
-    lo, hi, on = notches.lo.tolist(), notches.hi.tolist(), notches.prohibits.tolist()
-    return [[Arc.from_bounds(a, b) for a, b, p in zip(lo_k, hi_k, on_k, strict=True) if p]
-            for lo_k, hi_k, on_k in zip(lo, hi, on, strict=True)]
+def prohibited_ranges(notches: Notches) -> list[list[tuple[float, float]]]:
+    """Prohibited ranges ``(lo, hi)`` [rad] at every pose (for diagnostics and figures)."""
+    return [list(zip(lo[on].tolist(), hi[on].tolist(), strict=True))
+            for lo, hi, on in zip(notches.lo, notches.hi, notches.prohibits, strict=True)]
 
 
-def allowed_arcs(prohibited: list[Arc]) -> list[Arc]:
-    """Allowed arcs of directions at one pose: the complement of its prohibited ranges."""
-    return complement(prohibited)
+def allowed_arcs(notches: Notches) -> list[list[Arc]]:
+    """Allowed arcs of directions at every pose: the complement of its prohibited ranges."""
+    return [complement_of_intervals(lo[on], hi[on])
+            for lo, hi, on in zip(notches.lo, notches.hi, notches.prohibits, strict=True)]
 
 
 # ----------------------------------------------------------------------------------- rotation
@@ -233,13 +233,11 @@ def attitude_free_arcs_all(
     half = capsule_blocked_axis_halfwidth(rf.distance, half_length, capsule_radius + radii + margin)
     centre = rf.bearings - 0.5 * math.pi
     out: list[list[Arc]] = []
-    for k in range(half.shape[0]):
-        blocked: list[Arc] = []
-        for j in np.flatnonzero(half[k] > 0.0):
-            h, c = float(half[k, j]), float(centre[k, j])
-            blocked.append(Arc.from_bounds(c - h, c + h))
-            blocked.append(Arc.from_bounds(c + math.pi - h, c + math.pi + h))
-        out.append(complement(blocked))
+    for h, c in zip(half, centre, strict=True):
+        on = h > 0.0
+        h, c = h[on], c[on]
+        lo = np.concatenate([c - h, c + math.pi - h])
+        out.append(complement_of_intervals(lo, lo + 2.0 * np.concatenate([h, h])))
     return out
 
 
