@@ -112,7 +112,7 @@ def _solve_reference(w, omega_max, theta0, ref, lo, hi, omega_last, accel=None):
                 row([(io + k, 1.0), (io + k - 1, -1.0)], -alpha * DT, alpha * DT)
     solver = osqp.OSQP()
     solver.setup(sp.csc_matrix(np.triu(Pm)), q, sp.csc_matrix(np.array(rows)), np.array(lower),
-                 np.array(upper), eps_abs=1e-10, eps_rel=1e-10, polishing=True, max_iter=200_000,
+                 np.array(upper), eps_abs=1e-10, eps_rel=1e-10, polishing=True, max_iter=2_000_000,
                  verbose=False)
     res = solver.solve(raise_error=True)
     assert res.info.status == "solved", res.info.status

@@ -137,23 +137,26 @@ def complement(arcs: list[Arc]) -> list[Arc]:
 def complement_of_intervals(lo: ArrayLike, hi: ArrayLike) -> list[Arc]:
     """The directions outside every interval ``[lo_i, hi_i]`` (``hi_i >= lo_i``), as sorted arcs.
 
-    Vectorised :func:`complement` for many intervals: with the starts wrapped and sorted, a gap
-    opens before interval ``i`` when its start lies beyond the coverage so far; the coverage starts
-    at the largest end minus a turn, which accounts for the intervals that wrap past ``+pi``.
+    One sweep instead of :func:`complement`'s merge: with the starts wrapped and sorted, a gap opens
+    before interval ``i`` when its start lies beyond the coverage so far; the coverage starts at the
+    largest end minus a turn, which accounts for the intervals that wrap past ``+pi``.
     """
-    lo = np.asarray(lo, dtype=float).ravel()
-    length = np.asarray(hi, dtype=float).ravel() - lo
-    if lo.size == 0:
+    lo_list = np.asarray(lo, dtype=float).ravel().tolist()
+    hi_list = np.asarray(hi, dtype=float).ravel().tolist()
+    if not lo_list:
         return [FULL_CIRCLE]
-    if np.any(length >= TWO_PI - ARC_EPS):
+    # A handful of intervals per pose is the usual case: plain floats beat array calls there.
+    spans = sorted(((a + math.pi) % TWO_PI - math.pi, b - a) for a, b in zip(lo_list, hi_list,
+                                                                            strict=True))
+    if any(length >= TWO_PI - ARC_EPS for _, length in spans):
         return []
-    start = (lo + math.pi) % TWO_PI - math.pi
-    order = np.argsort(start, kind="stable")
-    s, e = start[order], start[order] + length[order]
-    cover = np.maximum.accumulate(np.concatenate([[e.max() - TWO_PI], e[:-1]]))
-    gap = s - cover
-    return [Arc(float(wrap(float(c))), float(g)) for c, g in zip(cover[gap > ARC_EPS],
-                                                              gap[gap > ARC_EPS], strict=True)]
+    cover = max(s + length for s, length in spans) - TWO_PI
+    out: list[Arc] = []
+    for s, length in spans:
+        if s - cover > ARC_EPS:
+            out.append(Arc(float(wrap(cover)), s - cover))
+        cover = max(cover, s + length)
+    return out
 
 
 def nearest_arc(arcs: list[Arc], angle: float) -> Arc | None:

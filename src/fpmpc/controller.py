@@ -30,7 +30,6 @@ from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.obstacles import OBSTACLE_MODELS, ObstacleModel, Obstacles
 from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
-    Notches,
     allowed_arcs,
     attitude_free_arcs_all,
     goal_bearings,
@@ -206,7 +205,7 @@ class FPMPC:
                                         p.prohibit_distance)
         goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
         psi_pred = pred[:, 2] + pred[:, 3]
-        psi_ref = unwrap_near(translational_reference(goal_bearing[1:], _rows(notches, 1),
+        psi_ref = unwrap_near(translational_reference(goal_bearing[1:], notches.select(slice(1, None)),
                                                       p.trans_goal_opposite), psi_pred[1:])
         allowed = allowed_arcs(notches)
         # psi_1 can reach theta_r_1 + theta_t_0 +- Ts omega_t_max (theta_r_1 is fixed by now)
@@ -247,12 +246,6 @@ class FPMPC:
                  diag: Diagnostics, qp_time: float = 0.0) -> Command:
         ux, uy = body_velocity(x0[3], self.robot.speed)
         return Command(0.0, 0.0, float(ux), float(uy), status, stage, solve_time, qp_time, diag)
-
-
-def _rows(notches: Notches, start: int) -> Notches:
-    """The notches of poses ``start..`` only."""
-    return Notches(notches.lo[start:], notches.hi[start:], notches.depth[start:],
-                   notches.clearance[start:], notches.prohibits[start:])
 
 
 def _as_set(arc: Arc | None) -> list[Arc]:

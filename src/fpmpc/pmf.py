@@ -57,6 +57,13 @@ class Notches:
     clearance: F  # [m] (K, J) capsule-to-obstacle-model clearance
     prohibits: NDArray[np.bool_]  # (K, J) whether this notch is a prohibited range
 
+    def select(self, poses: slice | NDArray = slice(None), obstacles: slice | NDArray = slice(None)
+               ) -> Notches:
+        """The notches of some poses and obstacles."""
+        return Notches(self.lo[poses][:, obstacles], self.hi[poses][:, obstacles],
+                       self.depth[poses][:, obstacles], self.clearance[poses][:, obstacles],
+                       self.prohibits[poses][:, obstacles])
+
 
 def translational_notches(
     poses: F,
@@ -115,7 +122,11 @@ def translational_reference(goal_bearing: F, notches: Notches, eta: float) -> F:
     The obstacle part is piecewise constant between notch edges and the goal part falls off
     linearly from the goal bearing, so the maximum is at the goal bearing or at a notch edge (taken
     from either side); these candidates are evaluated exactly. Ties go to the goal bearing.
+    Obstacles whose notch has no depth at any pose leave the PMF unchanged and are skipped.
     """
+    active = np.any(notches.depth > 0.0, axis=0)
+    if not np.all(active):
+        notches = notches.select(obstacles=active)
     edges = np.concatenate([notches.lo, notches.hi], axis=1)
     cand = np.concatenate(
         [goal_bearing[:, None], edges - _EDGE_EPS, edges + _EDGE_EPS], axis=1
@@ -134,8 +145,12 @@ def prohibited_ranges(notches: Notches) -> list[list[tuple[float, float]]]:
 
 def allowed_arcs(notches: Notches) -> list[list[Arc]]:
     """Allowed arcs of directions at every pose: the complement of its prohibited ranges."""
-    return [complement_of_intervals(lo[on], hi[on])
-            for lo, hi, on in zip(notches.lo, notches.hi, notches.prohibits, strict=True)]
+    out = []
+    for lo_k, hi_k, on_k in zip(notches.lo.tolist(), notches.hi.tolist(),
+                                notches.prohibits.tolist(), strict=True):
+        pairs = [(a, b) for a, b, o in zip(lo_k, hi_k, on_k, strict=True) if o]
+        out.append(complement_of_intervals([a for a, _ in pairs], [b for _, b in pairs]))
+    return out
 
 
 # ----------------------------------------------------------------------------------- rotation
@@ -232,12 +247,12 @@ def attitude_free_arcs_all(
     """
     half = capsule_blocked_axis_halfwidth(rf.distance, half_length, capsule_radius + radii + margin)
     centre = rf.bearings - 0.5 * math.pi
+    lo, hi, on = (centre - half).tolist(), (centre + half).tolist(), (half > 0.0).tolist()
     out: list[list[Arc]] = []
-    for h, c in zip(half, centre, strict=True):
-        on = h > 0.0
-        h, c = h[on], c[on]
-        lo = np.concatenate([c - h, c + math.pi - h])
-        out.append(complement_of_intervals(lo, lo + 2.0 * np.concatenate([h, h])))
+    for lo_k, hi_k, on_k in zip(lo, hi, on, strict=True):
+        a = [x for x, o in zip(lo_k, on_k, strict=True) if o]
+        b = [x for x, o in zip(hi_k, on_k, strict=True) if o]
+        out.append(complement_of_intervals(a + [x + math.pi for x in a], b + [x + math.pi for x in b]))
     return out
 
 

@@ -25,13 +25,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.angles import Arc, angular_distance, complement, nearest_arc, unwrap_near
+from fpmpc.angles import Arc, angular_distance, nearest_arc, unwrap_near
 from fpmpc.baselines.common import failed, solved, tracking_inputs
 from fpmpc.controller import Command, Observation
 from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
+    allowed_arcs,
     goal_bearings,
-    prohibited_arcs,
     rotation_field,
     rotational_reference,
     translational_notches,
@@ -88,7 +88,7 @@ class FPM:
                                         rb.capsule_radius, p.margin, p.trans_influence,
                                         p.prohibit_distance)
         psi_ref = float(translational_reference(goal_bearing, notches, p.trans_goal_opposite)[0])
-        allowed = nearest_arc(complement(prohibited_arcs(notches)[0]), float(goal_bearing[0]))
+        allowed = nearest_arc(allowed_arcs(notches)[0], float(goal_bearing[0]))
         psi_star = clamp_to_arc(psi_ref, allowed) if allowed is not None else float("nan")
         rf = rotation_field(pose, centres, ob.radii, goal_bearing, rb.capsule_radius, p.rot_influence)
         theta_star = float(rotational_reference(rf, p.rot_goal_grade, obs.state[2:3])[0])
