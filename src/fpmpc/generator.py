@@ -224,46 +224,53 @@ def _crossing(rng: np.random.Generator, length: float) -> tuple[list[Obstacle], 
     return placed, f"{n} mover(s) crossing the straight path, timed to meet the robot there"
 
 
-def _head_on(rng: np.random.Generator, length: float) -> tuple[list[Obstacle], str]:
+def _timed_movers(
+    rng: np.random.Generator,
+    length: float,
+    speed: tuple[float, float],
+    base_heading: float,
+    heading: float,
+    meet_x: tuple[float, float],
+    lateral: float,
+    movers: tuple[int, int],
+    what: str,
+) -> list[Obstacle]:
+    """Movers placed so that a robot driving straight at ``v_c`` meets each one on its way.
+
+    Each mover has a speed drawn from ``speed`` [m/s] and a heading ``base_heading`` [rad] plus up
+    to ``heading`` [deg] either way; it is at ``(x_meet, y_meet)`` (``x_meet`` a fraction of the
+    length drawn from ``meet_x``, ``|y_meet| <= lateral`` [m]) when the straight robot reaches
+    ``x_meet``.
+    """
     v_c = ROBOT.speed
 
     def mover(rng: np.random.Generator) -> list[Obstacle]:
-        speed = _uniform(rng, HEAD_ON_SPEED)
-        heading = math.pi + math.radians(_symmetric(rng, HEAD_ON_HEADING))
-        vx, vy = speed * math.cos(heading), speed * math.sin(heading)
-        # A robot driving straight is at x_meet at t_meet; so is the mover, at y = y_meet.
-        x_meet = _uniform(rng, HEAD_ON_MEET_X) * length
-        y_meet = _symmetric(rng, HEAD_ON_LATERAL)
+        sp = _uniform(rng, speed)
+        hd = base_heading + math.radians(_symmetric(rng, heading))
+        vx, vy = sp * math.cos(hd), sp * math.sin(hd)
+        x_meet = _uniform(rng, meet_x) * length
+        y_meet = _symmetric(rng, lateral)
         t_meet = (x_meet - START[0]) / v_c
         radius = _uniform(rng, OBSTACLE_RADIUS)
         return [_obstacle(x_meet - vx * t_meet, y_meet - vy * t_meet, vx, vy, radius)]
 
     placed: list[Obstacle] = []
-    n = _integer(rng, HEAD_ON_MOVERS)
-    for _ in range(n):
-        _place(rng, mover, placed, length, "a head-on mover")
-    return placed, f"{n} mover(s) coming head-on along or near the path"
+    for _ in range(_integer(rng, movers)):
+        _place(rng, mover, placed, length, what)
+    return placed
+
+
+def _head_on(rng: np.random.Generator, length: float) -> tuple[list[Obstacle], str]:
+    placed = _timed_movers(rng, length, HEAD_ON_SPEED, math.pi, HEAD_ON_HEADING, HEAD_ON_MEET_X,
+                           HEAD_ON_LATERAL, HEAD_ON_MOVERS, "a head-on mover")
+    return placed, f"{len(placed)} mover(s) coming head-on along or near the path"
 
 
 def _overtaking(rng: np.random.Generator, length: float) -> tuple[list[Obstacle], str]:
-    v_c = ROBOT.speed
-
-    def mover(rng: np.random.Generator) -> list[Obstacle]:
-        speed = _uniform(rng, OVERTAKING_SPEED)
-        heading = math.radians(_symmetric(rng, OVERTAKING_HEADING))
-        vx, vy = speed * math.cos(heading), speed * math.sin(heading)
-        # A robot driving straight catches it at x_catch, where it is at y = y_catch.
-        x_catch = _uniform(rng, OVERTAKING_CATCH_X) * length
-        y_catch = _symmetric(rng, OVERTAKING_LATERAL)
-        t_catch = (x_catch - START[0]) / v_c
-        radius = _uniform(rng, OBSTACLE_RADIUS)
-        return [_obstacle(x_catch - vx * t_catch, y_catch - vy * t_catch, vx, vy, radius)]
-
-    placed: list[Obstacle] = []
-    n = _integer(rng, OVERTAKING_MOVERS)
-    for _ in range(n):
-        _place(rng, mover, placed, length, "a slow mover ahead")
-    return placed, f"{n} slower mover(s) ahead on or near the path, to be overtaken"
+    placed = _timed_movers(rng, length, OVERTAKING_SPEED, 0.0, OVERTAKING_HEADING,
+                           OVERTAKING_CATCH_X, OVERTAKING_LATERAL, OVERTAKING_MOVERS,
+                           "a slow mover ahead")
+    return placed, f"{len(placed)} slower mover(s) ahead on or near the path, to be overtaken"
 
 
 def _gap(rng: np.random.Generator, length: float) -> tuple[list[Obstacle], str]:
