@@ -355,3 +355,16 @@ def test_minkowski_with_capsule_broadcasts():
     c = minkowski_with_capsule(a, b, np.zeros((3, 1)), 0.5)
     assert c.shape == (3, 2, 4, 2)
     np.testing.assert_allclose(c[0, 0], [[-0.5, 0.0], [0.5, 0.0], [1.5, 1.0], [0.5, 1.0]])
+
+
+def test_segment_segment_distance_equals_the_closest_pair_distance():
+    from fpmpc.geometry import segment_segment_distance
+
+    rng = np.random.default_rng(7)
+    pts = rng.normal(size=(2000, 4, 2))
+    pts[:200, 1] = pts[:200, 0]  # degenerate first segments
+    pts[200:400, 3] = pts[200:400, 2]  # degenerate second segments
+    d = segment_segment_distance(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])
+    ref = segment_segment_closest(pts[:, 0], pts[:, 1], pts[:, 2], pts[:, 3])[0]
+    np.testing.assert_allclose(d, ref, rtol=0.0, atol=1e-12)
+    assert np.any(d == 0.0) and np.all(d >= 0.0)

@@ -63,6 +63,15 @@ def segments_intersect(p0: ArrayLike, p1: ArrayLike, q0: ArrayLike, q1: ArrayLik
     return (d1 * d2 < 0.0) & (d3 * d4 < 0.0)
 
 
+def segment_segment_distance(p0: ArrayLike, p1: ArrayLike, q0: ArrayLike, q1: ArrayLike) -> F:
+    """Distance between segments ``[p0, p1]`` and ``[q0, q1]`` [m] (see :func:`segment_segment_closest`)."""
+    d = np.minimum(
+        np.minimum(point_segment_distance(p0, q0, q1), point_segment_distance(p1, q0, q1)),
+        np.minimum(point_segment_distance(q0, p0, p1), point_segment_distance(q1, p0, p1)),
+    )
+    return np.where(segments_intersect(p0, p1, q0, q1), 0.0, d)
+
+
 def segment_segment_closest(
     p0: ArrayLike, p1: ArrayLike, q0: ArrayLike, q1: ArrayLike
 ) -> tuple[F, F, F]:

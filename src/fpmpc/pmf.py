@@ -37,7 +37,7 @@ from fpmpc.geometry import (
     closest_point_on_segment,
     hull_of_circles_view,
     minkowski_with_capsule,
-    segment_segment_closest,
+    segment_segment_distance,
     unit,
 )
 
@@ -80,7 +80,7 @@ def translational_notches(
     P = poses[:, None, :2]
     axis = poses[:, None, 2] + 0.5 * math.pi
     e = unit(axis) * half_length
-    dist, _, _ = segment_segment_closest(P - e, P + e, starts, ends)
+    dist = segment_segment_distance(P - e, P + e, starts, ends)
     clearance = dist - capsule_radius - radii[None, :]
     grown = capsule_radius + radii[None, :] + margin
     centres = minkowski_with_capsule(starts, ends, axis, half_length)
