@@ -37,9 +37,6 @@ METHODS: dict[str, Factory | str] = {
     "nmpc": "fpmpc.baselines.nmpc:make",
 }
 
-#: The methods of the paper (``fpmpc simulate`` and ``fpmpc reproduce`` default to these).
-PAPER_METHODS = ("proposed", "conventional")
-
 
 def method_names() -> list[str]:
     return list(METHODS)
