@@ -32,8 +32,10 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--method", choices=method_names(), default="proposed")
     s.add_argument("--out", type=Path, default=None, help="output folder (default out/NAME-METHOD)")
     s.add_argument("--no-figures", action="store_true", help="write metrics and trajectory only")
+    s.add_argument("--animate", action="store_true", help="also write animation.mp4 and .gif")
     r = sub.add_parser("reproduce", help="the paper's Case 1 and Case 2 with both methods")
     r.add_argument("--out", type=Path, default=Path("out/reproduce"))
+    r.add_argument("--animate", action="store_true", help="also write each run's animation")
     sc = sub.add_parser("scenarios", help="list the built-in scenarios, or generate families")
     sc_sub = sc.add_subparsers(dest="action", parser_class=_OneLineParser)
     g = sc_sub.add_parser("generate", help="write generated scenario files of one family")
@@ -86,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "reproduce":
             from fpmpc.reproduce import reproduce
 
-            return reproduce(args.out)
+            return reproduce(args.out, animate=args.animate)
         if args.command == "bench":
             return _bench(args)
         if args.command == "perf":
@@ -117,7 +119,7 @@ def _simulate(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     out = args.out or Path("out") / f"{scenario.name}-{args.method}"
     traj = simulate(scenario, args.method)
-    record = write_run(traj, out, figures=not args.no_figures)
+    record = write_run(traj, out, figures=not args.no_figures, animation=args.animate)
     print(f"{summary_line(record)} -> {out}/")
     return 0
 

@@ -21,3 +21,7 @@ class ParameterError(FpmpcError, ValueError):
 
 class ObservationError(FpmpcError, ValueError):
     """An observation passed to ``Controller.step`` has a wrong shape or non-finite values."""
+
+
+class AnimationDependencyError(FpmpcError, ImportError):
+    """A package needed to write an animation (``imageio-ffmpeg``) is not installed."""

@@ -11,8 +11,9 @@ from fpmpc.metrics import metrics
 from fpmpc.simulate import COLUMNS, Trajectory
 
 
-def write_run(traj: Trajectory, out: Path, figures: bool = True) -> dict[str, Any]:
-    """Write a run's files into ``out`` and return its metrics."""
+def write_run(traj: Trajectory, out: Path, figures: bool = True,
+              animation: bool = False) -> dict[str, Any]:
+    """Write a run's files into ``out`` (and its animation if asked) and return its metrics."""
     out.mkdir(parents=True, exist_ok=True)
     record = metrics(traj)
     (out / "metrics.json").write_text(json.dumps(record, indent=2) + "\n")
@@ -26,6 +27,10 @@ def write_run(traj: Trajectory, out: Path, figures: bool = True) -> dict[str, An
 
         plots.plot_snapshots(traj, out / "snapshots.png")
         plots.plot_inputs(traj, out / "inputs.png")
+    if animation:
+        from fpmpc.animate import animate
+
+        animate(traj, out)
     return record
 
 

@@ -17,7 +17,7 @@ CASES: dict[str, dict[str, list[float]]] = {
 METHOD_ORDER = ("conventional", "proposed")
 
 
-def run_case(name: str, out: Path) -> tuple[dict[str, Trajectory], list[dict]]:
+def run_case(name: str, out: Path, animate: bool = False) -> tuple[dict[str, Trajectory], list[dict]]:
     """Simulate one built-in case with both methods and write its files."""
     from fpmpc import plots
 
@@ -26,7 +26,7 @@ def run_case(name: str, out: Path) -> tuple[dict[str, Trajectory], list[dict]]:
     records = []
     for method in METHOD_ORDER:
         traj = simulate(scenario, method)
-        records.append(write_run(traj, out / name / method))
+        records.append(write_run(traj, out / name / method, animation=animate))
         trajs[method] = traj
         print(summary_line(records[-1]))
     plots.plot_comparison(trajs, out / name / "comparison.png")
@@ -39,11 +39,11 @@ def run_case(name: str, out: Path) -> tuple[dict[str, Trajectory], list[dict]]:
     return trajs, records
 
 
-def reproduce(out: Path) -> int:
+def reproduce(out: Path, animate: bool = False) -> int:
     """Run every case; print and write the comparison table."""
     records: list[dict] = []
     for name in CASES:
-        records.extend(run_case(name, out)[1])
+        records.extend(run_case(name, out, animate)[1])
     table = comparison_table(records)
     print()
     print(table)

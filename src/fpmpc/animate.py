@@ -1,0 +1,323 @@
+"""Animations of simulated runs: an H.264 MP4 and a small GIF from the same frames.
+
+:func:`animate` renders one frame per ``1/fps`` s of simulated time up to the run's end: the xy
+plane at fixed limits covering the whole run, the robot's true rectangle and (dashed) capsule, the
+obstacles at that time with velocity arrows, the path so far, the horizon poses the controller
+predicted in the nearest control period (when diagnostics were recorded), the goal with its
+tolerance circle, a clock and the method; the final frame, held for ``hold`` seconds, states the
+outcome (and marks a collision or infeasibility with a red cross).
+
+The figure is built once on a matplotlib Agg canvas (no pyplot) with the drawing helpers of
+:mod:`fpmpc.plots`; the static part (axes, grid, goal, legend) is rendered once and every frame
+only restores it and redraws the moving artists (blitting). The MP4 is written through
+``imageio-ffmpeg`` (which ships its own ffmpeg binary), the GIF with Pillow.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fpmpc import plots
+from fpmpc.errors import AnimationDependencyError
+from fpmpc.plots import (
+    _capsule_outline,
+    _diag_index,
+    _draw_obstacles,
+    _draw_robot,
+    _draw_start_goal,
+    _failed,
+    _figure,
+    _mark_end,
+    _obstacle_centres,
+    _path_xy,
+    _robot_capsule,
+    _robot_corners,
+    _scene_limits,
+    _set_box,
+    _state_at,
+    _xy_legend,
+)
+
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle, Polygon
+    from matplotlib.text import Annotation, Text
+
+    from fpmpc.robot import RobotSpec
+    from fpmpc.simulate import Trajectory
+
+F = NDArray[np.float64]
+U8 = NDArray[np.uint8]
+
+DPI = 100  #: frame resolution [dots per inch]; frame sizes are whole, even pixel counts
+FRAME_WIDTH = 960  #: [px] width of the MP4 frames
+GIF_WIDTH = 480  #: [px] default width of the GIF (downscaled from the MP4 frames)
+GIF_COLORS = 128  #: size of the GIF's (single, shared) palette
+MP4_NAME = "animation.mp4"
+GIF_NAME = "animation.gif"
+_EPS = 1e-9
+
+
+def frame_times(traj: Trajectory, fps: int = 10) -> F:
+    """Simulated times of the frames: ``0, 1/fps, 2/fps, ...`` up to ``end_time``, which is always
+    the last frame (so the final pose is shown). At least one frame (``t = 0``)."""
+    if fps <= 0:
+        raise ValueError(f"fps: must be > 0, got {fps!r}")
+    end = max(float(traj.end_time), 0.0)
+    n = math.floor(end * fps + 1e-6)
+    times = np.arange(n + 1, dtype=float) / fps
+    if end - times[-1] > 1e-6:
+        times = np.append(times, end)
+    return times
+
+
+def animate(
+    traj: Trajectory,
+    out_dir: Path,
+    fps: int = 10,
+    *,
+    hold: float = 1.0,
+    gif_width: int | None = GIF_WIDTH,
+) -> dict[str, Path]:
+    """Write ``out_dir/animation.mp4`` and ``out_dir/animation.gif`` of the run; return their paths.
+
+    ``fps`` frames per second of simulated time (played back in real time); the final frame,
+    which marks the outcome, is held for ``hold`` seconds. The MP4 is H.264 (yuv420p) at
+    ``FRAME_WIDTH`` px wide; the GIF is made from the same frames, downscaled to ``gif_width`` px
+    (``None``: full size) and quantised to one shared palette. Returns ``{"mp4": ..., "gif": ...}``.
+
+    Raises :class:`AnimationDependencyError` when ``imageio-ffmpeg`` is not installed.
+    """
+    try:
+        import imageio_ffmpeg
+    except ImportError as exc:
+        raise AnimationDependencyError(
+            "writing animations needs the 'imageio-ffmpeg' package: pip install imageio-ffmpeg"
+        ) from exc
+    from PIL import Image
+
+    if hold < 0.0 or not math.isfinite(hold):
+        raise ValueError(f"hold: must be a finite number >= 0 s, got {hold!r}")
+    if gif_width is not None and gif_width < 2:
+        raise ValueError(f"gif_width: must be >= 2 px or None, got {gif_width!r}")
+    times = frame_times(traj, fps)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"mp4": out / MP4_NAME, "gif": out / GIF_NAME}
+
+    scene = _Scene(traj)
+    width, height = scene.size
+    writer = imageio_ffmpeg.write_frames(
+        str(paths["mp4"]), (width, height), fps=fps, codec="libx264", pix_fmt_in="rgb24",
+        pix_fmt_out="yuv420p", quality=6, macro_block_size=2, ffmpeg_log_level="error",
+        output_params=["-movflags", "+faststart"],
+    )
+    writer.send(None)  # start ffmpeg
+    gif_frames: list[Any] = []
+    gif_size = _gif_size(width, height, gif_width)
+    try:
+        for t in times:
+            frame = scene.render(float(t))
+            writer.send(frame.tobytes())
+            img = Image.fromarray(frame)
+            if gif_size != (width, height):
+                img = img.resize(gif_size, Image.Resampling.BILINEAR)
+            gif_frames.append(img)
+        for _ in range(round(hold * fps)):
+            writer.send(frame.tobytes())
+    finally:
+        writer.close()
+    _write_gif(paths["gif"], gif_frames, fps, hold)
+    return paths
+
+
+# ------------------------------------------------------------------------------ the scene
+
+
+class _Robot:
+    """The artists of one robot drawing by :func:`fpmpc.plots._draw_robot`, movable to a pose."""
+
+    def __init__(self, ax: Axes, spec: RobotSpec, pose: ArrayLike, color: Any, **style: Any):
+        n_patches, n_lines = len(ax.patches), len(ax.lines)
+        _draw_robot(ax, spec, pose, color, **style)
+        new_patches: list[Polygon] = list(ax.patches[n_patches:])
+        self.rect = new_patches[0]
+        self.capsule = new_patches[1] if len(new_patches) > 1 else None
+        self.tick: Line2D = ax.lines[n_lines]
+        self.spec = spec
+
+    @property
+    def artists(self) -> list[Artist]:
+        return [a for a in (self.rect, self.tick, self.capsule) if a is not None]
+
+    def move(self, pose: ArrayLike) -> None:
+        p = np.asarray(pose, dtype=float)
+        self.rect.set_xy(_robot_corners(self.spec, p))
+        front = p[:2] + self.spec.half_depth * np.array([math.cos(p[2]), math.sin(p[2])])
+        self.tick.set_data([p[0], front[0]], [p[1], front[1]])
+        if self.capsule is not None:
+            a, b = _robot_capsule(self.spec, p)
+            self.capsule.set_xy(_capsule_outline(a, b, self.spec.capsule_radius))
+
+
+class _Scene:
+    """The figure of the animation, built once; :meth:`render` draws the frame at a time."""
+
+    def __init__(self, traj: Trajectory):
+        self.traj = traj
+        spec = traj.scenario.robot
+        x0, x1, y0, y1 = _scene_limits(traj)
+        aspect = (y1 - y0) / max(x1 - x0, _EPS)
+        width = FRAME_WIDTH
+        height = _even(float(np.clip(0.8 * width * aspect + 125.0, 320.0, 1080.0)))
+        self.size = (width, height)
+        fig: Figure = _figure(width / DPI, height / DPI)
+        fig.set_dpi(DPI)
+        self.fig = fig
+        ax = fig.add_subplot()
+        self.ax = ax
+        ax.grid(True, alpha=0.3)
+        ax.set_xlabel("X [m]")
+        ax.set_ylabel("Y [m]")
+        ax.set_title(f"{traj.scenario.name}: {traj.method}")
+        _draw_start_goal(ax, traj)
+
+        moving: list[Artist] = []
+        # Obstacles (circles, and arrows for the moving ones), in the order _draw_obstacles adds.
+        n_patches, n_texts = len(ax.patches), len(ax.texts)
+        _draw_obstacles(ax, traj, 0.0, plots.OBSTACLE_COLOR, arrows=True, alpha=0.5)
+        self.circles: list[Circle] = list(ax.patches[n_patches:])
+        self.arrows: list[Annotation] = list(ax.texts[n_texts:])
+        vel = traj.scenario.obstacles.velocities
+        self.arrow_of = np.flatnonzero(np.hypot(vel[:, 0], vel[:, 1]) > plots._EPS)
+        moving += [*self.circles, *self.arrows]
+
+        # Path so far.
+        (self.path,) = ax.plot([], [], color=plots.TRAJECTORY_COLOR, lw=1.6, zorder=5)
+        moving.append(self.path)
+
+        # Predicted horizon: a dotted line of every pose, outlines at every second step.
+        start = _state_at(traj, 0.0)
+        n_pred = max((d.predicted.shape[0] for d in traj.diagnostics), default=0)
+        self.pred_robots = [_Robot(ax, spec, start, plots.PREDICTION_COLOR, lw=0.7, alpha=0.55,
+                                   capsule=False, zorder=3) for _ in range(2, n_pred, 2)]
+        (self.pred_line,) = ax.plot([], [], "o-", color=plots.PREDICTION_COLOR, ms=2.5, lw=0.8,
+                                    zorder=4)
+        moving.append(self.pred_line)
+        for r in self.pred_robots:
+            moving += r.artists
+
+        # The robot.
+        self.robot = _Robot(ax, spec, start, "k", lw=1.8, zorder=6)
+        moving += self.robot.artists
+
+        # Clock, outcome banner and (for failures) the red cross of plots._mark_end.
+        box = {"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.6", "alpha": 0.85}
+        self.clock: Text = ax.text(0.015, 0.975, "", transform=ax.transAxes, ha="left", va="top",
+                                   fontsize=11, family="monospace", bbox=box, zorder=10)
+        colour = (plots.FAILURE_COLOR if _failed(traj)
+                  else "darkgreen" if traj.outcome.value == "reached_goal" else "0.3")
+        self.banner: Text = ax.text(
+            0.985, 0.975, f"{traj.outcome.value.replace('_', ' ')} at {traj.end_time:.2f} s",
+            transform=ax.transAxes, ha="right", va="top", fontsize=12, fontweight="bold",
+            color=colour, bbox=box | {"ec": colour}, zorder=10)
+        n_lines, n_texts = len(ax.lines), len(ax.texts)
+        _mark_end(ax, traj, _state_at(traj, traj.end_time))
+        self.final_marks: list[Artist] = [*ax.lines[n_lines:], *ax.texts[n_texts:]]
+        moving += [self.clock, self.banner, *self.final_marks]
+
+        _xy_legend(fig, traj, obstacle_color=plots.OBSTACLE_COLOR, arrows=True,
+                   extra=[("predicted horizon", {"color": plots.PREDICTION_COLOR, "lw": 0.8,
+                                                 "marker": "o", "ms": 3})])
+        for a in moving:
+            a.set_animated(True)
+        _set_box(ax, (np.array([x0, y0]), np.array([x1, y1])))  # the whole run, equal aspect
+        self.moving = sorted(moving, key=lambda a: a.get_zorder())
+        # Lay out and render the static part once, then freeze the layout.
+        canvas = fig.canvas
+        canvas.draw()
+        fig.set_layout_engine("none")
+        ax.set_autoscale_on(False)
+        self.canvas = canvas
+        self.background = canvas.copy_from_bbox(fig.bbox)
+        w, h = canvas.get_width_height()
+        if (w, h) != self.size:  # pragma: no cover - guards against rounding in matplotlib
+            raise RuntimeError(f"frame size {(w, h)} differs from the planned {self.size}")
+
+    def render(self, t: float) -> U8:
+        """The RGB frame at time ``t``, shape (height, width, 3)."""
+        traj = self.traj
+        final = t >= traj.end_time - 1e-6
+        pose = _state_at(traj, t)
+        self.robot.move(pose)
+        xy = _path_xy(traj, until=t)
+        self.path.set_data(xy[:, 0], xy[:, 1])
+        centres = _obstacle_centres(traj, t)
+        for c, centre in zip(self.circles, centres, strict=True):
+            c.set_center((float(centre[0]), float(centre[1])))
+        vel = traj.scenario.obstacles.velocities
+        for arrow, j in zip(self.arrows, self.arrow_of, strict=True):
+            arrow.set_position((float(centres[j, 0]), float(centres[j, 1])))  # the tail (xytext)
+            tip = centres[j] + vel[j] * plots.ARROW_TIME
+            arrow.xy = (float(tip[0]), float(tip[1]))
+        i = _diag_index(traj, t)
+        pred = None if i is None else traj.diagnostics[i].predicted
+        if pred is None:
+            self.pred_line.set_data([], [])
+        else:
+            self.pred_line.set_data(pred[:, 0], pred[:, 1])
+        for k, robot in zip(range(2, 10**9, 2), self.pred_robots, strict=False):
+            shown = pred is not None and k < pred.shape[0]
+            for a in robot.artists:
+                a.set_visible(shown)
+            if shown:
+                robot.move(pred[k])
+        self.clock.set_text(f"t = {t:.1f} s")
+        for a in [self.banner, *self.final_marks]:
+            a.set_visible(final)
+
+        canvas = self.canvas
+        canvas.restore_region(self.background)
+        for a in self.moving:
+            self.fig.draw_artist(a)
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+# ------------------------------------------------------------------------------ output helpers
+
+
+def _even(x: float) -> int:
+    """The nearest even whole number >= 2."""
+    return max(2, 2 * round(x / 2.0))
+
+
+def _gif_size(width: int, height: int, gif_width: int | None) -> tuple[int, int]:
+    if gif_width is None or gif_width >= width:
+        return width, height
+    return gif_width, max(1, round(height * gif_width / width))
+
+
+def _write_gif(path: Path, frames: list[Any], fps: int, hold: float) -> None:
+    """Quantise ``frames`` (PIL RGB images) to one palette taken from a few of them; save a GIF."""
+    from PIL import Image
+
+    picks = sorted({0, len(frames) // 2, len(frames) - 1})
+    w, h = frames[0].size
+    sample = Image.new("RGB", (w, h * len(picks)))
+    for n, idx in enumerate(picks):
+        sample.paste(frames[idx], (0, n * h))
+    palette = sample.quantize(GIF_COLORS, method=Image.Quantize.MEDIANCUT)
+    indexed = [f.quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
+    step = 1000.0 / fps
+    durations = [round(step)] * len(indexed)
+    durations[-1] = round(step + 1000.0 * hold)
+    indexed[0].save(path, format="GIF", save_all=True, append_images=indexed[1:],
+                    duration=durations, loop=0, optimize=False, disposal=1)
