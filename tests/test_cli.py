@@ -77,3 +77,16 @@ def test_generate_and_bench_from_the_command_line(tmp_path, capsys):
 def test_bench_rejects_an_unknown_method(capsys):
     assert main(["bench", "--count", "1", "--methods", "proposd", "--no-progress"]) == 2
     assert "methods" in capsys.readouterr().err
+
+
+def test_simulate_html_and_compare(tmp_path, capsys):
+    out = tmp_path / "one"
+    assert main(["simulate", "case1", "--no-figures", "--html", "--out", str(out)]) == 0
+    html = (out / "replay.html").read_text()
+    assert html.startswith("<!DOCTYPE html>")
+    assert "replay-data" in html
+    cmp = tmp_path / "cmp"
+    assert main(["compare", "case1:proposed", "case1:conventional", "--html", "--out", str(cmp)]) == 0
+    assert (cmp / "compare.html").stat().st_size > (out / "replay.html").stat().st_size
+    assert main(["compare", "case1", "case1:proposed", "--html"]) == 2
+    assert "SCENARIO:METHOD" in capsys.readouterr().err

@@ -12,6 +12,7 @@ from typing import NoReturn
 
 from fpmpc.errors import FpmpcError, ParameterError
 from fpmpc.methods import method_names
+from fpmpc.metrics import metrics
 from fpmpc.report import summary_line, write_run
 from fpmpc.scenario import builtin_scenarios, load_scenario
 from fpmpc.simulate import simulate
@@ -33,6 +34,12 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--out", type=Path, default=None, help="output folder (default out/NAME-METHOD)")
     s.add_argument("--no-figures", action="store_true", help="write metrics and trajectory only")
     s.add_argument("--animate", action="store_true", help="also write animation.mp4 and .gif")
+    s.add_argument("--html", action="store_true", help="also write replay.html (interactive replay)")
+    cmp = sub.add_parser("compare", help="two runs of one scenario side by side")
+    cmp.add_argument("runs", nargs=2, metavar="RUN",
+                     help="SCENARIO:METHOD, e.g. case1:proposed (SCENARIO a file or built-in name)")
+    cmp.add_argument("--html", action="store_true", help="write compare.html (the only output so far)")
+    cmp.add_argument("--out", type=Path, default=None, help="output folder (default out/compare-NAME)")
     r = sub.add_parser("reproduce", help="the paper's Case 1 and Case 2 with both methods")
     r.add_argument("--out", type=Path, default=Path("out/reproduce"))
     r.add_argument("--animate", action="store_true", help="also write each run's animation")
@@ -89,6 +96,8 @@ def main(argv: list[str] | None = None) -> int:
             from fpmpc.reproduce import reproduce
 
             return reproduce(args.out, animate=args.animate)
+        if args.command == "compare":
+            return _compare(args)
         if args.command == "bench":
             return _bench(args)
         if args.command == "perf":
@@ -120,7 +129,33 @@ def _simulate(args: argparse.Namespace) -> int:
     out = args.out or Path("out") / f"{scenario.name}-{args.method}"
     traj = simulate(scenario, args.method)
     record = write_run(traj, out, figures=not args.no_figures, animation=args.animate)
+    if args.html:
+        from fpmpc.replay import write_replay
+
+        write_replay([traj], out / "replay.html")
     print(f"{summary_line(record)} -> {out}/")
+    return 0
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from fpmpc.replay import write_replay
+
+    trajs = []
+    for spec in args.runs:
+        name, sep, method = spec.rpartition(":")
+        if not sep or not name:
+            raise ParameterError(f"run: expected SCENARIO:METHOD, got {spec!r}")
+        if method not in method_names():
+            raise ParameterError(f"run: unknown method {method!r} in {spec!r}; use {method_names()}")
+        trajs.append(simulate(load_scenario(name), method))
+    if trajs[0].scenario.name != trajs[1].scenario.name:
+        raise ParameterError("runs: the two runs must be of one scenario")
+    out = args.out or Path("out") / f"compare-{trajs[0].scenario.name}"
+    out.mkdir(parents=True, exist_ok=True)
+    for traj in trajs:
+        print(summary_line(metrics(traj)))
+    path = write_replay(trajs, out / "compare.html")
+    print(f"wrote {path}")
     return 0
 
 
