@@ -260,12 +260,13 @@ def goal_bearings(poses: F, goal: F, reach: float) -> F:
     """Bearing of the goal from each predicted pose [rad], held once the goal is within ``reach``.
 
     A constant-speed robot's predicted poses run past the goal; the bearing from a pose beyond it
-    points back and would turn the robot round before it arrives. From the first pose within
-    ``reach`` (one predictive step's travel) of the goal, later poses keep that pose's bearing.
+    points back and would turn the robot round before it arrives, and the bearing from a pose
+    almost on the goal is ill-conditioned. From the first pose within ``reach`` (one predictive
+    step's travel) of the goal on, every pose keeps the bearing of the pose before it.
     """
     rel = goal[None, :] - poses[:, :2]
     b = np.arctan2(rel[:, 1], rel[:, 0])
     near = np.flatnonzero(np.hypot(rel[:, 0], rel[:, 1]) <= reach)
     if near.size:
-        b[near[0] :] = b[near[0]]
+        b[near[0] :] = b[max(near[0] - 1, 0)]
     return b
