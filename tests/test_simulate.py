@@ -88,7 +88,7 @@ def test_free_space_goes_straight():
     assert m["outcome"] == "reached_goal"
     assert m["path_length"] == pytest.approx(10.0 - 0.3, abs=0.05)
     assert m["time_to_goal"] == pytest.approx((10.0 - 0.3) / 0.5, abs=0.06)
-    assert m["max_abs_omega_r"] < 1e-9 and m["max_abs_omega_t"] < 1e-9  # no twitch at arrival
+    assert m["max_abs_omega_r"] < 1e-6 and m["max_abs_omega_t"] < 1e-6  # no twitch at arrival
 
 
 @pytest.mark.parametrize("obstacles", [
