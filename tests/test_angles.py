@@ -15,7 +15,6 @@ from fpmpc.angles import (
     Arc,
     angular_distance,
     complement,
-    complement_of_intervals,
     nearest_arc,
     union,
     unwrap_near,
@@ -307,15 +306,3 @@ def test_nearest_arc_prefers_containing_arc():
     assert nearest_arc([a, b], 0.0) is a  # 0.5 from a's end, 2.0 from b's start
     assert nearest_arc([a, b], 3.0) is b  # 0.5 from b's end
     assert nearest_arc([a, b], -2.8) is b  # across the seam: 0.98 from b's end, 1.8 from a's start
-
-
-@settings(max_examples=300, deadline=None)
-@given(arc_lists)
-def test_vectorised_complement_equals_the_reference(arcs):
-    lo = np.array([a.start for a in arcs])
-    hi = np.array([a.start + a.length for a in arcs])
-    fast = complement_of_intervals(lo, hi)
-    ref = complement(arcs)
-    skip = _near_edges(arcs)
-    np.testing.assert_array_equal(_covered(fast)[~skip], _covered(ref)[~skip])
-    assert len(fast) == len(ref)

@@ -92,54 +92,23 @@ class Arc:
 FULL_CIRCLE = Arc(-math.pi, TWO_PI)
 
 
+def complement(arcs: list[Arc]) -> list[Arc]:
+    """The directions not covered by ``arcs`` (any arcs, overlapping or not), as sorted arcs."""
+    return complement_of_intervals([a.start for a in arcs], [a.end for a in arcs])
+
+
 def union(arcs: list[Arc]) -> list[Arc]:
     """Disjoint, sorted arcs covering the same directions as ``arcs``."""
-    if not arcs:
-        return []
-    if any(a.is_full for a in arcs):
-        return [FULL_CIRCLE]
-    ordered = sorted(arcs, key=lambda a: a.start)
-    merged: list[list[float]] = []
-    for a in ordered:
-        if merged and a.start <= merged[-1][1] + ARC_EPS:
-            merged[-1][1] = max(merged[-1][1], a.end)
-        else:
-            merged.append([a.start, a.end])
-    # The last interval may wrap past +pi onto the first ones.
-    while len(merged) > 1 and merged[-1][1] - TWO_PI >= merged[0][0] - ARC_EPS:
-        first = merged.pop(0)
-        merged[-1][1] = max(merged[-1][1], first[1] + TWO_PI)
-    if any(hi - lo >= TWO_PI - ARC_EPS for lo, hi in merged):
-        return [FULL_CIRCLE]
-    return [Arc(float(wrap(lo)), hi - lo) for lo, hi in merged]
-
-
-def complement(arcs: list[Arc]) -> list[Arc]:
-    """The directions not covered by ``arcs`` (any arcs; they are merged first)."""
-    merged = union(arcs)
-    if not merged:
-        return [FULL_CIRCLE]
-    if merged[0].is_full:
-        return []
-    # Gaps between consecutive merged arcs, in order around the circle.
-    ends = sorted(merged, key=lambda a: a.start)
-    out: list[Arc] = []
-    for i, a in enumerate(ends):
-        nxt = ends[(i + 1) % len(ends)]
-        gap = (nxt.start - a.end) % TWO_PI
-        if len(ends) == 1:
-            gap = TWO_PI - a.length
-        if gap > ARC_EPS:
-            out.append(Arc(float(wrap(a.end)), gap))
-    return out
+    return complement(complement(arcs))
 
 
 def complement_of_intervals(lo: ArrayLike, hi: ArrayLike) -> list[Arc]:
     """The directions outside every interval ``[lo_i, hi_i]`` (``hi_i >= lo_i``), as sorted arcs.
 
-    One sweep instead of :func:`complement`'s merge: with the starts wrapped and sorted, a gap opens
-    before interval ``i`` when its start lies beyond the coverage so far; the coverage starts at the
-    largest end minus a turn, which accounts for the intervals that wrap past ``+pi``.
+    One sweep: with the starts wrapped and sorted, a gap opens before interval ``i`` when its start
+    lies beyond the coverage so far; the coverage starts at the largest end minus a turn, which
+    accounts for the intervals that wrap past ``+pi``. :func:`complement` and :func:`union` of arcs
+    are built on it.
     """
     lo_list = np.asarray(lo, dtype=float).ravel().tolist()
     hi_list = np.asarray(hi, dtype=float).ravel().tolist()
