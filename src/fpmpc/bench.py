@@ -250,15 +250,13 @@ SUMMARY_COLUMNS = (
 
 def summary_markdown(rows: list[dict[str, Any]]) -> str:
     """The summary as a Markdown table (rates in percent, successes' means)."""
-    head = "| " + " | ".join(c[1] for c in SUMMARY_COLUMNS) + " |"
-    lines = [head, "|" + "---|" * len(SUMMARY_COLUMNS)]
-    for r in rows:
-        cells = []
-        for key, _, fmt in SUMMARY_COLUMNS:
-            v = r[key]
-            cells.append("-" if v is None else (fmt.format(v) if fmt else str(v)))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    from fpmpc.report import markdown_table
+
+    def cell(v: Any, fmt: str | None) -> str:
+        return "-" if v is None else (fmt.format(v) if fmt else str(v))
+
+    return markdown_table([c[1] for c in SUMMARY_COLUMNS],
+                          [[cell(r[key], fmt) for key, _, fmt in SUMMARY_COLUMNS] for r in rows])
 
 
 def write_summary(path: Path, out: Path, plots: bool = True) -> list[dict[str, Any]]:

@@ -58,9 +58,9 @@ class Obstacles:
     def count(self) -> int:
         return int(self.radii.shape[0])
 
-    def at(self, t: float) -> F:
-        """Centres at time ``t`` [s] from now under constant velocity, shape (J, 2)."""
-        return self.positions + self.velocities * t
+    def at(self, t: float | F) -> F:
+        """Centres at time ``t`` [s] from now under constant velocity: (J, 2), or (M, J, 2) for M times."""
+        return self.positions + self.velocities * np.asarray(t, dtype=float)[..., None, None]
 
 
 class ObstacleModel(Protocol):

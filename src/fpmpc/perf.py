@@ -12,7 +12,6 @@ this command.
 from __future__ import annotations
 
 import json
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -41,44 +40,33 @@ def scene(obstacles: int, steps: int) -> dict[str, Any]:
 
 
 def time_method(mapping: dict[str, Any], method: str, samples: int) -> dict[str, Any]:
-    """Time ``samples`` steps of ``method`` on the scene; step and solver times in ms."""
-    from fpmpc.controller import Observation
-    from fpmpc.methods import make_controller
-    from fpmpc.obstacles import Obstacles
-    from fpmpc.robot import step as robot_step
+    """Time ``samples`` steps of ``method`` on the scene; step and solver times in ms.
+
+    The closed loop is :func:`fpmpc.simulate.simulate`; a run that ends before ``samples`` steps
+    are timed is followed by another one from the start.
+    """
     from fpmpc.scenario import scenario_from_dict
+    from fpmpc.simulate import SimulationSettings, simulate
 
     sc = scenario_from_dict(mapping)
-    dt = sc.controller.control_period
-    wall, solver, calls = [], [], []
-    restarts = 0
-    while len(wall) < samples:
-        ctrl = make_controller(sc, method)
-        x = sc.start.copy()
-        for i in range(int(sc.duration / dt)):
-            t = i * dt
-            obs = Observation(x, sc.goal, Obstacles(sc.obstacles.at(t), sc.obstacles.velocities,
-                                                    sc.obstacles.radii))
-            t0 = time.perf_counter()
-            cmd = ctrl.step(obs)
-            wall.append(time.perf_counter() - t0)
-            solver.append(cmd.solve_time)
-            calls.append(cmd.qp_time)
-            if not cmd.ok or len(wall) >= samples:
-                break
-            x = robot_step(x, np.array([cmd.omega_r, cmd.omega_t]), sc.robot.speed, dt)
-            if np.hypot(*(x[:2] - sc.goal)) <= sc.goal_tolerance:
-                break
-        restarts += 1
-    w, s, c = np.array(wall) * 1e3, np.array(solver) * 1e3, np.array(calls) * 1e3
+    settings = SimulationSettings(record_diagnostics=False)
+    cols: dict[str, list[np.ndarray]] = {"step_time_ms": [], "solve_time_ms": [], "qp_time_ms": []}
+    runs = 0
+    while sum(c.size for c in cols["step_time_ms"]) < samples:
+        traj = simulate(sc, method, settings)
+        runs += 1
+        for name, parts in cols.items():
+            parts.append(traj.column(name))
+    w, s, c = (np.concatenate(cols[k])[:samples] for k in ("step_time_ms", "solve_time_ms",
+                                                            "qp_time_ms"))
+
+    def stats(v: np.ndarray) -> dict[str, float]:
+        return {"median": float(np.median(v)), "p95": float(np.percentile(v, 95)),
+                "p99": float(np.percentile(v, 99))}
+
     return {
-        "method": method, "samples": int(w.size), "restarts": restarts - 1,
-        "step_ms": {"median": float(np.median(w)), "p95": float(np.percentile(w, 95)),
-                    "p99": float(np.percentile(w, 99))},
-        "solver_ms": {"median": float(np.median(s)), "p95": float(np.percentile(s, 95)),
-                      "p99": float(np.percentile(s, 99))},
-        "qp_call_ms": {"median": float(np.median(c)), "p95": float(np.percentile(c, 95)),
-                       "p99": float(np.percentile(c, 99))},
+        "method": method, "samples": int(w.size), "restarts": runs - 1,
+        "step_ms": stats(w), "solver_ms": stats(s), "qp_call_ms": stats(c),
         "step_over_solver": float(np.median(w) / np.median(s)) if np.median(s) > 0 else None,
         "step_over_qp_call": float(np.median(w) / np.median(c)) if np.median(c) > 0 else None,
     }

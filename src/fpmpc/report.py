@@ -48,6 +48,13 @@ TABLE_KEYS = ("scenario", "method", "outcome", "end_time", "min_clearance", "pat
               "max_abs_omega_r", "max_abs_omega_t")
 
 
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    """A Markdown table of already formatted cells."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(cells) + " |" for cells in rows]
+    return "\n".join(lines)
+
+
 def comparison_table(records: list[dict[str, Any]]) -> str:
     """A Markdown table of several runs."""
 
@@ -58,9 +65,7 @@ def comparison_table(records: list[dict[str, Any]]) -> str:
             return f"{v:.3f}"
         return str(v)
 
-    lines = ["| " + " | ".join(TABLE_KEYS) + " | step median [ms] |",
-             "|" + "---|" * (len(TABLE_KEYS) + 1)]
-    for r in records:
-        cells = [fmt(r[k]) for k in TABLE_KEYS] + [fmt(r["step_time_ms"]["median"])]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    return markdown_table(
+        [*TABLE_KEYS, "step median [ms]"],
+        [[fmt(r[k]) for k in TABLE_KEYS] + [fmt(r["step_time_ms"]["median"])] for r in records],
+    )

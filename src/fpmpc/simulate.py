@@ -29,7 +29,7 @@ F = NDArray[np.float64]
 
 #: Columns of the recorded trajectory, one row per control period.
 COLUMNS = ("t", "X", "Y", "theta_r", "theta_t", "omega_r", "omega_t", "u_x", "u_y", "clearance",
-           "step_time_ms", "solve_time_ms")
+           "step_time_ms", "solve_time_ms", "qp_time_ms")
 
 
 class Outcome(enum.Enum):
@@ -91,7 +91,8 @@ def simulate(
     rows: list[list[float]] = []
     path: list[F] = [x[:2].copy()]
     diags: list[Diagnostics] = []
-    min_clear = _clearance(robot, x, obst.positions, obst.radii)
+    clear_now = float(_clearance(robot, x[None], obst.positions[None], obst.radii)[0])
+    min_clear = clear_now
     outcome, event_time, t = Outcome.TIMEOUT, None, 0.0
 
     for i in range(n_periods):
@@ -103,9 +104,8 @@ def simulate(
         wall = time.perf_counter() - t0
         if cfg.record_diagnostics and cmd.diagnostics is not None:
             diags.append(cmd.diagnostics)
-        clear_now = _clearance(robot, x, centres, obst.radii)
         rows.append([t, *x, cmd.omega_r, cmd.omega_t, cmd.u_x, cmd.u_y, clear_now,
-                     wall * 1e3, cmd.solve_time * 1e3])
+                     wall * 1e3, cmd.solve_time * 1e3, cmd.qp_time * 1e3])
         if not cmd.ok:
             outcome, event_time = Outcome.INFEASIBLE, t
             break
@@ -116,8 +116,7 @@ def simulate(
         n_sub = max(1, math.ceil(rel / cfg.check_spacing))
         taus = dt * np.arange(1, n_sub + 1) / n_sub
         sub = robot_step(x[None, :], u[None, :], robot.speed, taus)
-        sub_centres = obst.positions[None] + obst.velocities[None] * (t + taus)[:, None, None]
-        clear = _clearance_many(robot, sub, sub_centres, obst.radii)
+        clear = _clearance(robot, sub, obst.at(t + taus), obst.radii)
         min_clear = min(min_clear, float(np.min(clear)))
         goal_dist = np.linalg.norm(sub[:, :2] - scenario.goal, axis=1)
         hit = np.flatnonzero(clear <= 0.0)
@@ -131,20 +130,14 @@ def simulate(
             outcome, event_time, x = Outcome.REACHED_GOAL, t + taus[arrive[0]], sub[arrive[0]]
             break
         path.extend(sub[:, :2])
-        x = sub[-1]
+        x, clear_now = sub[-1], float(clear[-1])  # the next period starts from the last check
         t = t + dt
     end_time = event_time if event_time is not None else t
     return Trajectory(scenario, method, cfg, dt, np.array(rows).reshape(-1, len(COLUMNS)), outcome,
                       float(end_time), event_time, float(min_clear), np.array(path), diags)
 
 
-def _clearance(robot, x: F, centres: F, radii: F) -> float:
-    if radii.size == 0:
-        return math.inf
-    return float(np.min(robot.rectangle_clearance(x, centres, radii)))
-
-
-def _clearance_many(robot, states: F, centres: F, radii: F) -> F:
+def _clearance(robot, states: F, centres: F, radii: F) -> F:
     """Smallest rectangle clearance per state; ``centres`` (M, J, 2)."""
     if radii.size == 0:
         return np.full(states.shape[0], math.inf)
