@@ -16,12 +16,12 @@ from fpmpc.controller import Observation
 from fpmpc.qp import SolveStatus
 from fpmpc.robot import step as robot_step
 from fpmpc.scenario import scenario_from_dict
-from fpmpc.simulate import COLUMNS, Outcome, simulate
+from fpmpc.simulate import COLUMNS, TIMING_COLUMNS, Outcome, simulate
 
 DT = 0.05  # [s] the default control period
 WR_MAX, WT_MAX = 0.5 * math.pi, math.pi  # [rad/s] the default input limits
 SPEED = 0.5  # [m/s] the default robot speed
-TIMING = [COLUMNS.index("step_time_ms"), COLUMNS.index("solve_time_ms")]
+TIMING = [COLUMNS.index(c) for c in TIMING_COLUMNS]
 
 angle = st.floats(-10.0, 10.0, allow_nan=False)
 

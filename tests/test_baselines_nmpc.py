@@ -25,9 +25,9 @@ from fpmpc.obstacles import Obstacles
 from fpmpc.qp import SolveStatus
 from fpmpc.robot import RobotSpec, rollout
 from fpmpc.scenario import Scenario, scenario_from_dict
-from fpmpc.simulate import COLUMNS, Outcome, Trajectory, simulate
+from fpmpc.simulate import COLUMNS, TIMING_COLUMNS, Outcome, Trajectory, simulate
 
-TIMING = [COLUMNS.index("step_time_ms"), COLUMNS.index("solve_time_ms")]
+TIMING = [COLUMNS.index(c) for c in TIMING_COLUMNS]
 
 
 def _scenario(goal: list[float], obstacles: list[dict] | None = None, duration: float = 20.0,

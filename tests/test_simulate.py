@@ -9,7 +9,7 @@ import pytest
 
 from fpmpc.metrics import metrics
 from fpmpc.scenario import load_scenario, scenario_from_dict
-from fpmpc.simulate import Outcome, simulate
+from fpmpc.simulate import COLUMNS, TIMING_COLUMNS, Outcome, simulate
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +70,7 @@ def test_case2_outcomes(case2):
 def test_same_scenario_same_trajectory_bit_for_bit():
     sc = load_scenario("case1")
     a, b = simulate(sc, "proposed"), simulate(sc, "proposed")
-    cols = slice(0, 10)  # everything but the wall-clock timings
+    cols = [i for i, c in enumerate(COLUMNS) if c not in TIMING_COLUMNS]
     assert np.array_equal(a.rows[:, cols], b.rows[:, cols])
     assert a.outcome is b.outcome and a.end_time == b.end_time
 

@@ -30,6 +30,8 @@ F = NDArray[np.float64]
 #: Columns of the recorded trajectory, one row per control period.
 COLUMNS = ("t", "X", "Y", "theta_r", "theta_t", "omega_r", "omega_t", "u_x", "u_y", "clearance",
            "step_time_ms", "solve_time_ms", "qp_time_ms")
+#: The columns holding wall-clock measurements: everything else is deterministic.
+TIMING_COLUMNS = ("step_time_ms", "solve_time_ms", "qp_time_ms")
 
 
 class Outcome(enum.Enum):
