@@ -14,11 +14,16 @@ One control period (section III-C and IV):
 5. apply the first inputs for one control period.
 
 The obstacle model (``current`` or ``swept``) decides where each obstacle is at each predictive step;
-nothing else differs between conventional FPMPC and the proposed method.
+nothing else differs between conventional FPMPC and the proposed method. Walls (:mod:`fpmpc.walls`)
+join the obstacles as fixed capsules. An obstacle whose position is estimated (it carries a
+covariance) is grown by ``uncertainty_sigmas`` standard deviations. When a QP has no solution,
+``ControllerParams.fallback`` decides what happens (:mod:`fpmpc.fallback`).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -27,7 +32,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from fpmpc.angles import FULL_CIRCLE, Arc, chain_bounds, channel, intersection, nearest_arc, unwrap_near
 from fpmpc.errors import ObservationError, ParameterError
-from fpmpc.obstacles import OBSTACLE_MODELS, ObstacleModel, Obstacles
+from fpmpc.fallback import escape_direction, safest_attitude
+from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
 from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
     allowed_arcs,
@@ -41,6 +47,7 @@ from fpmpc.pmf import (
 )
 from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
 from fpmpc.robot import RobotSpec, body_velocity, rollout
+from fpmpc.walls import blocked_attitude_intervals, clip_to_disc, nearest_points
 
 F = NDArray[np.float64]
 
@@ -52,20 +59,25 @@ class Observation:
     state: F  # [m, m, rad, rad] (4,) X, Y, theta_r, theta_t
     goal: F  # [m] (2,)
     obstacles: Obstacles
+    walls: Walls = field(default_factory=Walls.empty)  # static walls (the map)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "state", _vector("observation.state", self.state, 4))
+        object.__setattr__(self, "goal", _vector("observation.goal", self.goal, 2))
+        if not isinstance(self.obstacles, Obstacles):
+            raise ObservationError("observation.obstacles: expected an fpmpc.Obstacles "
+                                   f"(got {type(self.obstacles).__name__})")
+        if not isinstance(self.walls, Walls):
+            raise ObservationError("observation.walls: expected an fpmpc.Walls "
+                                   f"(got {type(self.walls).__name__})")
+        if self.obstacles.count > MAX_OBSTACLES:
+            raise ObservationError(f"observation.obstacles: at most {MAX_OBSTACLES} obstacles "
+                                   f"(got {self.obstacles.count})")
 
     @staticmethod
-    def build(state: ArrayLike, goal: ArrayLike, obstacles: Obstacles) -> Observation:
-        s = np.array(state, dtype=float).reshape(-1)
-        g = np.array(goal, dtype=float).reshape(-1)
-        if s.shape != (4,):
-            raise ObservationError(f"observation.state: expected 4 values, got shape {s.shape}")
-        if g.shape != (2,):
-            raise ObservationError(f"observation.goal: expected 2 values, got shape {g.shape}")
-        if not np.all(np.isfinite(s)):
-            raise ObservationError("observation.state: must be finite numbers")
-        if not np.all(np.isfinite(g)):
-            raise ObservationError("observation.goal: must be finite numbers")
-        return Observation(s, g, obstacles)
+    def build(state: ArrayLike, goal: ArrayLike, obstacles: Obstacles, walls: Walls | None = None
+              ) -> Observation:
+        return Observation(state, goal, obstacles, walls if walls is not None else Walls.empty())  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,6 +93,8 @@ class Diagnostics:
     obstacle_segments: tuple[F, F]  # [m] (N+1, J, 2) start and end of each obstacle model
     rotation: SolveResult
     translation: SolveResult | None
+    observed: Obstacles | None = None  # the obstacles as the controller saw them (estimates, covariance)
+    fallback: str | None = None  # "brake" or "relax" when this period fell back
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,10 +110,19 @@ class Command:
     solve_time: float  # [s] both QP solvers' own time
     qp_time: float = 0.0  # [s] wall time of both QP solver calls from Python
     diagnostics: Diagnostics | None = field(default=None, repr=False)
+    speed: float = math.nan  # [m/s] commanded speed v <= v_c for the period (nan: the robot's v_c)
+    fallback: str | None = None  # "brake" or "relax" when the command comes from the fallback
+    relaxation: float = 0.0  # [rad] relax only: how far the plan enters prohibited directions
 
     @property
     def ok(self) -> bool:
+        """Both QPs were solved (no fallback needed)."""
         return self.status is SolveStatus.SOLVED
+
+    @property
+    def applicable(self) -> bool:
+        """The command can be applied: solved, or produced by a fallback."""
+        return self.ok or self.fallback is not None
 
 
 class Controller(Protocol):
@@ -129,78 +152,128 @@ class FPMPC:
         p = self.params
         n, ts = p.steps, p.step_time
         self._times = ts * np.arange(n + 1)
-        self._rot_qp = HorizonQP(n, ts, HorizonWeights(p.S_r, p.Q_r, p.R_r, p.P_r), p.omega_r_max,
-                                 tolerance=p.qp_tolerance, iter_limit=p.qp_iter_limit,
-                                 accel_max=p.alpha_r_max, period=p.control_period)
-        self._trans_qp = HorizonQP(n, ts, HorizonWeights(p.S_t, p.Q_t, p.R_t, p.P_t), p.omega_t_max,
-                                   tolerance=p.qp_tolerance, iter_limit=p.qp_iter_limit,
-                                   accel_max=p.alpha_t_max, period=p.control_period)
+        self._rot_qp = self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max)
+        self._trans_qp = self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max)
+        self._soft_qp: tuple[HorizonQP, HorizonQP] | None = None
+        if p.fallback == "relax":
+            self._soft_qp = (
+                self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max, p.relax_penalty),
+                self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max, p.relax_penalty),
+            )
         self.reset()
 
+    def _horizon_qp(self, S: float, Q: float, R: float, P: float, omega_max: float, accel_max: float,
+                    soft_penalty: float | None = None) -> HorizonQP:
+        p = self.params
+        return HorizonQP(p.steps, p.step_time, HorizonWeights(S, Q, R, P), omega_max,
+                         tolerance=p.qp_tolerance, iter_limit=p.qp_iter_limit, accel_max=accel_max,
+                         period=p.control_period, soft_penalty=soft_penalty)
+
     def reset(self) -> None:
-        """Forget the previous input sequences (start of a new run)."""
+        """Forget the previous input sequences and drive at ``v_c`` again (start of a new run)."""
         n = self.params.steps
         self._omega_r = np.zeros(n)
         self._omega_t = np.zeros(n)
         self._last = np.zeros(2)
+        self._speed = self.robot.speed
 
     def step(self, obs: Observation) -> Command:
         """Compute the inputs for the next control period."""
+        if not isinstance(obs, Observation):
+            raise ObservationError(f"observation: expected an fpmpc.Observation (got {type(obs).__name__})")
         p, x0 = self.params, obs.state
-        segments = self.model.segments(obs.obstacles, self._times)
+        movers = _grown(obs.obstacles, p.uncertainty_sigmas)
+        segments = self.model.segments(movers, self._times)
+        scene = _Scene(obs, movers, segments)
 
         # 1-2. rotation at the poses predicted with the previous inputs
-        pred, theta_ref, theta_bounds, rot = self._rotation(obs, segments)
+        pred, theta_ref, theta_bounds, rot = self._rotation(scene)
+        relaxation, fallback = 0.0, None
+        if not rot.ok and self._soft_qp is not None:
+            rot = self._soft_qp[0].solve(x0[2], theta_ref, theta_bounds[:, 0], theta_bounds[:, 1],
+                                         self._last[0])
+            relaxation, fallback = rot.relaxation, "relax"
         if not rot.ok:
             nan = np.full(p.steps, np.nan)
             diag = Diagnostics(pred, theta_ref, theta_bounds, nan, np.stack([nan, nan], axis=1),
-                               [], segments, rot, None)
-            return self._failure(x0, rot.status, "rotation", rot.solve_time, diag, rot.call_time)
+                               [], segments, rot, None, obs.obstacles)
+            return self._failure(scene, rot.status, "rotation", rot.solve_time, diag, rot.call_time,
+                                 None, None)
 
         # 3-4. translation at the poses re-predicted with the new attitude inputs
-        pred, psi_ref, psi_bounds, prohibited, trans = self._translation(obs, segments, rot.omega)
-        diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds,
-                           prohibited,
-                           segments, rot, trans)
+        pred, psi_ref, psi_bounds, prohibited, allowed0, trans = self._translation(scene, rot.omega)
         solve_time = rot.solve_time + trans.solve_time
         qp_time = rot.call_time + trans.call_time
+        if not trans.ok and self._soft_qp is not None:
+            theta_r = pred[1:, 2]
+            trans = self._soft_qp[1].solve(x0[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
+                                           psi_bounds[:, 1] - theta_r, self._last[1])
+            solve_time, qp_time = solve_time + trans.solve_time, qp_time + trans.call_time
+            relaxation, fallback = max(relaxation, trans.relaxation), "relax"
+            if trans.ok:
+                pred = rollout(x0, rot.omega, trans.omega, self.robot.speed, p.step_time)
+        diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds, prohibited, segments,
+                           rot, trans, obs.obstacles, fallback)
         if not trans.ok:
-            return self._failure(x0, trans.status, "translation", solve_time, diag, qp_time)
+            return self._failure(scene, trans.status, "translation", solve_time, diag, qp_time,
+                                 float(rot.omega[0]), allowed0)
 
         # 5. keep the sequences for the next period and apply the first inputs
         self._omega_r, self._omega_t = rot.omega, trans.omega
         self._last = np.array([rot.omega[0], trans.omega[0]])
-        ux, uy = body_velocity(x0[3], self.robot.speed)
+        self._speed = min(self.robot.speed, self._speed + p.resume_accel * p.control_period)
+        ux, uy = body_velocity(x0[3], self._speed)
         return Command(float(rot.omega[0]), float(trans.omega[0]), float(ux), float(uy),
-                       SolveStatus.SOLVED, None, solve_time, qp_time, diag)
+                       SolveStatus.SOLVED, None, solve_time, qp_time, diag, self._speed, fallback,
+                       relaxation)
 
-    def _rotation(self, obs: Observation, segments: tuple[F, F]) -> tuple[F, F, F, SolveResult]:
+    def _rotation(self, scene: _Scene) -> tuple[F, F, F, SolveResult]:
         """Rotational PMFs, attitude bounds (12) and the rotation QP (7)-(12)."""
-        p, rb, ob = self.params, self.robot, obs.obstacles
+        p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, self._omega_r, self._omega_t, rb.speed, p.step_time)
         goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
-        rf = rotation_field(pred[1:], segments[0][1:], ob.radii, goal_bearing[1:],
-                            rb.capsule_radius, p.rot_influence)
+        walls = obs.walls
+        positions, radii = scene.segments[0][1:], scene.movers.radii
+        blocked = None
+        if walls.count:
+            nearest = nearest_points(pred[1:], walls.starts, walls.ends)
+            positions = np.concatenate([positions, nearest], axis=1)
+            radii = np.concatenate([radii, walls.radii])
+        rf = rotation_field(pred[1:], positions, radii, goal_bearing[1:], rb.capsule_radius, p.rot_influence)
         theta_pred = pred[1:, 2]
         theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
+        # Walls block attitudes through their own exact check, not through the circle formula.
+        circles = slice(0, scene.movers.count)
+        circle_rf = rf if not walls.count else type(rf)(rf.bearings[:, circles], rf.distance[:, circles],
+                                                        rf.depth[:, circles], rf.goal_bearing)
+        if walls.count:
+            blocked = blocked_attitude_intervals(pred[1:], walls.starts, walls.ends, walls.radii,
+                                                 rb.capsule_half_length, rb.capsule_radius, p.margin)
         # A later pose at which every attitude touches an obstacle leaves that step's attitude
         # unbounded: it was predicted with last period's inputs, and the translation constraints
         # are what keep the robot away from it. At the first step it is imminent contact, and the
         # empty bounds make the rotation QP report infeasible.
         free = [arcs or ([] if i == 0 else [FULL_CIRCLE]) for i, arcs in enumerate(
-            attitude_free_arcs_all(rf, ob.radii, rb.capsule_half_length, rb.capsule_radius,
-                                   p.margin))]
+            attitude_free_arcs_all(circle_rf, scene.movers.radii, rb.capsule_half_length,
+                                   rb.capsule_radius, p.margin, blocked))]
         bounds = chain_bounds(channel(free, theta_pred, after_break=FULL_CIRCLE), theta_pred)
         rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
         return pred, theta_ref, bounds, rot
 
     def _translation(
-        self, obs: Observation, segments: tuple[F, F], omega_r: F
-    ) -> tuple[F, F, F, list[list[tuple[float, float]]], SolveResult]:
+        self, scene: _Scene, omega_r: F
+    ) -> tuple[F, F, F, list[list[tuple[float, float]]], list[Arc], SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18)."""
-        p, rb, ob = self.params, self.robot, obs.obstacles
+        p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
-        notches = translational_notches(pred, *segments, ob.radii, rb.capsule_half_length,
+        starts, ends, radii = scene.segments[0], scene.segments[1], scene.movers.radii
+        if obs.walls.count:
+            w_starts, w_ends = clip_to_disc(obs.walls.starts, obs.walls.ends, pred[:, :2],
+                                            p.wall_view_distance)
+            starts = np.concatenate([starts, w_starts], axis=1)
+            ends = np.concatenate([ends, w_ends], axis=1)
+            radii = np.concatenate([radii, obs.walls.radii])
+        notches = translational_notches(pred, starts, ends, radii, rb.capsule_half_length,
                                         rb.capsule_radius, p.margin, p.trans_influence,
                                         p.prohibit_distance)
         goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
@@ -216,7 +289,7 @@ class FPMPC:
                                      psi_bounds[:, 1] - theta_r, self._last[1])
         if trans.ok:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
-        return pred, psi_ref, psi_bounds, prohibited_ranges(notches), trans
+        return pred, psi_ref, psi_bounds, prohibited_ranges(notches), allowed[0], trans
 
     def _direction_bounds(self, allowed: list[list[Arc]], goal_bearing: F, psi_pred: F,
                           reach: tuple[float, float]) -> F:
@@ -242,10 +315,65 @@ class FPMPC:
         ]
         return chain_bounds(pieces, psi_pred[1:])
 
-    def _failure(self, x0: F, status: SolveStatus, stage: str, solve_time: float,
-                 diag: Diagnostics, qp_time: float = 0.0) -> Command:
-        ux, uy = body_velocity(x0[3], self.robot.speed)
-        return Command(0.0, 0.0, float(ux), float(uy), status, stage, solve_time, qp_time, diag)
+    def _failure(self, scene: _Scene, status: SolveStatus, stage: str, solve_time: float,
+                 diag: Diagnostics, qp_time: float, omega_r: float | None,
+                 allowed0: list[Arc] | None) -> Command:
+        """The command of a period whose QPs failed: the fallback's, or none (``fallback: none``)."""
+        p, rb, x0 = self.params, self.robot, scene.obs.state
+        if p.fallback == "none":
+            ux, uy = body_velocity(x0[3], self._speed)
+            return Command(0.0, 0.0, float(ux), float(uy), status, stage, solve_time, qp_time, diag,
+                           self._speed)
+        # brake (also the last resort of relax): slow down, turn to safety, keep computing
+        dt = p.control_period
+        self._speed = max(0.0, self._speed - p.brake_decel * dt)
+        if omega_r is None:
+            target = safest_attitude(rb, x0, scene.movers, scene.obs.walls, p.safe_attitude_samples)
+            omega_r = float(np.clip((target - x0[2]) / dt, -p.omega_r_max, p.omega_r_max))
+        psi_target = escape_direction(x0, scene.movers, scene.obs.walls, allowed0)
+        turn = (psi_target - (x0[2] + x0[3])) / dt - omega_r
+        omega_t = float(np.clip(turn, -p.omega_t_max, p.omega_t_max))
+        self._last = np.array([omega_r, omega_t])
+        self._omega_r = np.r_[self._omega_r[1:], 0.0]
+        self._omega_t = np.r_[self._omega_t[1:], 0.0]
+        ux, uy = body_velocity(x0[3], self._speed)
+        diag = _with_fallback(diag, "brake")
+        return Command(omega_r, omega_t, float(ux), float(uy), status, stage, solve_time, qp_time, diag,
+                       self._speed, "brake")
+
+
+@dataclass(frozen=True, slots=True)
+class _Scene:
+    """What one period works on: the observation, the (grown) movers and their model segments."""
+
+    obs: Observation
+    movers: Obstacles
+    segments: tuple[F, F]
+
+
+def _grown(obstacles: Obstacles, sigmas: float) -> Obstacles:
+    """Obstacles with an estimated position grown by ``sigmas`` standard deviations [m]."""
+    if obstacles.covariance is None or sigmas == 0.0 or obstacles.count == 0:
+        return obstacles
+    std = np.sqrt(np.max(np.linalg.eigvalsh(obstacles.covariance[:, :2, :2]), axis=1).clip(min=0.0))
+    return Obstacles(obstacles.positions, obstacles.velocities, obstacles.radii + sigmas * std,
+                     obstacles.covariance)
+
+
+def _with_fallback(diag: Diagnostics, fallback: str) -> Diagnostics:
+    return dataclasses.replace(diag, fallback=fallback)
+
+
+def _vector(name: str, value: ArrayLike, size: int) -> F:
+    try:
+        v = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ObservationError(f"{name}: expected {size} numbers (got {type(value).__name__})") from None
+    if v.shape != (size,):
+        raise ObservationError(f"{name}: expected {size} values, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ObservationError(f"{name}: must be finite numbers")
+    return v
 
 
 def _as_set(arc: Arc | None) -> list[Arc]:

@@ -139,6 +139,38 @@ def rectangle_circle_distance(
     return outside + inside - np.asarray(circle_radius, dtype=float)
 
 
+def rectangle_segment_distance(
+    center: ArrayLike,
+    attitude: ArrayLike,
+    half_depth: float,
+    half_width: float,
+    seg_start: ArrayLike,
+    seg_end: ArrayLike,
+) -> F:
+    """Distance between a rectangle and a segment [m], 0 when they touch or overlap.
+
+    The rectangle is as in :func:`rectangle_circle_distance`. Two disjoint convex sets are nearest
+    on their boundaries, so the distance is the least of the segment's distances to the four sides;
+    it is 0 when the segment crosses a side or lies inside (its first endpoint inside).
+    """
+    c = np.asarray(center, dtype=float)
+    th = np.asarray(attitude, dtype=float)
+    cos, sin = np.cos(th), np.sin(th)
+
+    def to_body(p: F) -> F:
+        rel = np.asarray(p, dtype=float) - c
+        return np.stack([cos * rel[..., 0] + sin * rel[..., 1], -sin * rel[..., 0] + cos * rel[..., 1]],
+                        axis=-1)
+
+    a, b = to_body(seg_start), to_body(seg_end)
+    corners = np.array([[half_depth, half_width], [-half_depth, half_width],
+                        [-half_depth, -half_width], [half_depth, -half_width]])
+    sides = [segment_segment_distance(a, b, corners[i], corners[(i + 1) % 4]) for i in range(4)]
+    d = np.minimum(np.minimum(sides[0], sides[1]), np.minimum(sides[2], sides[3]))
+    inside = (np.abs(a[..., 0]) <= half_depth) & (np.abs(a[..., 1]) <= half_width)
+    return np.where(inside, 0.0, d)
+
+
 def swept_capsule(
     position: ArrayLike, velocity: ArrayLike, t0: ArrayLike, t1: ArrayLike
 ) -> tuple[F, F]:

@@ -25,6 +25,9 @@ from fpmpc.geometry import swept_capsule
 
 F = NDArray[np.float64]
 
+#: [-] most obstacles one observation (or scenario) may hold: a clear limit, not minutes of work.
+MAX_OBSTACLES = 1000
+
 
 @dataclass(frozen=True, slots=True)
 class Obstacles:
@@ -33,26 +36,42 @@ class Obstacles:
     positions: F  # [m] shape (J, 2)
     velocities: F  # [m/s] shape (J, 2)
     radii: F  # [m] shape (J,)
+    #: [m^2, m^2/s, m^2/s^2] (J, 4, 4) covariance of the estimated [x, y, vx, vy], when estimated
+    covariance: F | None = None
 
-    @staticmethod
-    def from_arrays(positions: ArrayLike, velocities: ArrayLike | None, radii: ArrayLike) -> Obstacles:
-        """Validate and copy; ``velocities=None`` means all static."""
-        p = np.array(positions, dtype=float).reshape(-1, 2) if np.size(positions) else np.zeros((0, 2))
-        j = p.shape[0]
-        v = np.zeros((j, 2)) if velocities is None else np.array(velocities, dtype=float)
-        r = np.array(radii, dtype=float).reshape(-1)
-        if v.size == 0:
-            v = v.reshape(0, 2)
-        if v.shape != (j, 2):
-            raise ObservationError(f"obstacles.velocities: expected shape ({j}, 2), got {v.shape}")
-        if r.shape != (j,):
-            raise ObservationError(f"obstacles.radii: expected shape ({j},), got {r.shape}")
-        for name, arr in (("positions", p), ("velocities", v), ("radii", r)):
+    def __post_init__(self) -> None:
+        j = self.positions.shape[0] if isinstance(self.positions, np.ndarray) else None
+        for name in ("positions", "velocities", "radii", "covariance"):
+            value = getattr(self, name)
+            if value is None and name == "covariance":
+                continue
+            try:
+                arr = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ObservationError(f"obstacles.{name}: expected numbers (got {type(value).__name__})"
+                                       ) from None
+            if j is None:
+                j = arr.shape[0] if arr.ndim else -1
+            shape = {"positions": (j, 2), "velocities": (j, 2), "radii": (j,), "covariance": (j, 4, 4)}[name]
+            if arr.shape != shape:
+                raise ObservationError(f"obstacles.{name}: expected shape {shape}, got {arr.shape}")
             if not np.all(np.isfinite(arr)):
                 raise ObservationError(f"obstacles.{name}: must be finite numbers")
-        if np.any(r < 0.0):
-            raise ObservationError(f"obstacles.radii: must be >= 0, got min {r.min()}")
-        return Obstacles(p, v, r)
+            object.__setattr__(self, name, arr)
+        if np.any(self.radii < 0.0):
+            raise ObservationError(f"obstacles.radii: must be >= 0, got min {self.radii.min()}")
+
+    @staticmethod
+    def from_arrays(positions: ArrayLike, velocities: ArrayLike | None, radii: ArrayLike,
+                    covariance: ArrayLike | None = None) -> Obstacles:
+        """Validate and copy; ``velocities=None`` means all static."""
+        p = np.array(positions, dtype=float).reshape(-1, 2) if np.size(positions) else np.zeros((0, 2))
+        v = np.zeros((p.shape[0], 2)) if velocities is None else np.array(velocities, dtype=float)
+        if v.size == 0:
+            v = v.reshape(0, 2)
+        r = np.array(radii, dtype=float).reshape(-1)
+        c = None if covariance is None else np.array(covariance, dtype=float)
+        return Obstacles(p, v, r, c)
 
     @property
     def count(self) -> int:
@@ -94,6 +113,45 @@ class SweptModel:
         t0 = np.broadcast_to(step_times[:, None], (step_times.shape[0], obstacles.count))
         t1 = np.full_like(t0, step_times[-1])
         return swept_capsule(obstacles.positions[None], obstacles.velocities[None], t0, t1)
+
+
+@dataclass(frozen=True, slots=True)
+class Walls:
+    """Static walls: segments ``[starts_w, ends_w]`` grown by half their thickness (capsules)."""
+
+    starts: F  # [m] shape (W, 2)
+    ends: F  # [m] shape (W, 2)
+    thickness: F  # [m] shape (W,)
+
+    @staticmethod
+    def empty() -> Walls:
+        return Walls(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0))
+
+    @staticmethod
+    def from_arrays(starts: ArrayLike, ends: ArrayLike, thickness: ArrayLike) -> Walls:
+        """Validate and copy, raising :class:`ObservationError` naming ``walls.<field>``."""
+        a = np.array(starts, dtype=float).reshape(-1, 2) if np.size(starts) else np.zeros((0, 2))
+        b = np.array(ends, dtype=float).reshape(-1, 2) if np.size(ends) else np.zeros((0, 2))
+        t = np.array(thickness, dtype=float).reshape(-1)
+        if b.shape != a.shape:
+            raise ObservationError(f"walls.ends: expected shape {a.shape}, got {b.shape}")
+        if t.shape != (a.shape[0],):
+            raise ObservationError(f"walls.thickness: expected shape ({a.shape[0]},), got {t.shape}")
+        for name, arr in (("starts", a), ("ends", b), ("thickness", t)):
+            if not np.all(np.isfinite(arr)):
+                raise ObservationError(f"walls.{name}: must be finite numbers")
+        if np.any(t <= 0.0):
+            raise ObservationError(f"walls.thickness: must be > 0, got min {t.min()}")
+        return Walls(a, b, t)
+
+    @property
+    def count(self) -> int:
+        return int(self.thickness.shape[0])
+
+    @property
+    def radii(self) -> F:
+        """Half thicknesses [m]: the radius of each wall's capsule."""
+        return 0.5 * self.thickness
 
 
 OBSTACLE_MODELS: dict[str, ObstacleModel] = {"current": CurrentModel(), "swept": SweptModel()}

@@ -14,6 +14,11 @@ from typing import Any
 
 from fpmpc.errors import ParameterError
 
+#: What the controller does when a horizon QP has no solution (see ``ControllerParams.fallback``).
+FALLBACKS = ("none", "brake", "relax")
+#: Fields that are names rather than numbers.
+_CHOICES: dict[str, tuple[str, ...]] = {"fallback": FALLBACKS}
+
 
 @dataclass(frozen=True, slots=True)
 class ControllerParams:
@@ -48,12 +53,32 @@ class ControllerParams:
     trans_influence: float = 1.5  # [m] capsule clearance below which an obstacle notches the PMF
     prohibit_distance: float = 1.5  # [m] capsule clearance below which an obstacle prohibits directions
     margin: float = 0.05  # [m] safety margin added to every grown obstacle
+    # --- walls and uncertain obstacles ---
+    wall_view_distance: float = 3.0  # [m] only the part of a wall this close to the robot's centre
+    #                                  notches and prohibits directions
+    uncertainty_sigmas: float = 2.0  # [-] an estimated obstacle's radius grows by this many position
+    #                                  standard deviations (largest eigenvalue of its covariance)
+    # --- when a QP has no solution ---
+    fallback: str = "brake"  # "none": stop computing, the run ends infeasible (the paper);
+    #                          "brake": decelerate to a stop and turn to the safest attitude, resume
+    #                          when feasible; "relax": soften the bounds with an exact penalty
+    brake_decel: float = 1.0  # [m/s^2] deceleration while braking (and the fastest allowed)
+    resume_accel: float = 0.5  # [m/s^2] acceleration back to v_c once the QPs are solved again
+    relax_penalty: float = 1.0e4  # [1/rad] weight of the bound slack in the relaxed QPs (exact
+    #                               penalty: larger than any multiplier of the hard problem)
+    safe_attitude_samples: int = 72  # [-] attitudes tried over a half turn for the safest attitude
     # --- solver ---
     qp_tolerance: float = 1e-9  # [rad] primal feasibility tolerance of the QP solver
     qp_iter_limit: int = 1000  # [-] active-set iterations before "not converged"
 
     def __post_init__(self) -> None:
+        for name, choices in _CHOICES.items():
+            v = getattr(self, name)
+            if not isinstance(v, str) or v not in choices:
+                raise ParameterError(f"controller.{name}: must be one of {', '.join(choices)}, got {v!r}")
         for f in dataclasses.fields(self):
+            if f.name in _CHOICES:
+                continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, int | float) or math.isnan(v):
                 raise ParameterError(f"controller.{f.name}: must be a finite number, got {v!r}")
@@ -61,16 +86,20 @@ class ControllerParams:
                 raise ParameterError(f"controller.{f.name}: must be a finite number, got {v!r}")
         positive = ("horizon", "omega_r_max", "omega_t_max", "alpha_r_max", "alpha_t_max",
                     "control_period", "rot_influence", "trans_influence", "prohibit_distance",
-                    "qp_tolerance", "rot_dip_halfwidth")
+                    "qp_tolerance", "rot_dip_halfwidth", "wall_view_distance", "brake_decel",
+                    "resume_accel", "relax_penalty")
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ParameterError(f"controller.{name}: must be > 0, got {getattr(self, name)!r}")
-        nonneg = ("S_r", "Q_r", "R_r", "P_r", "S_t", "Q_t", "R_t", "P_t", "margin")
+        nonneg = ("S_r", "Q_r", "R_r", "P_r", "S_t", "Q_t", "R_t", "P_t", "margin", "uncertainty_sigmas")
         for name in nonneg:
             if getattr(self, name) < 0.0:
                 raise ParameterError(f"controller.{name}: must be >= 0, got {getattr(self, name)!r}")
         if not isinstance(self.steps, int) or not 2 <= self.steps <= 200:
             raise ParameterError(f"controller.steps: must be an integer in [2, 200], got {self.steps!r}")
+        if not isinstance(self.safe_attitude_samples, int) or not 4 <= self.safe_attitude_samples <= 3600:
+            raise ParameterError("controller.safe_attitude_samples: must be an integer in [4, 3600], "
+                                 f"got {self.safe_attitude_samples!r}")
         if not isinstance(self.qp_iter_limit, int) or self.qp_iter_limit < 1:
             raise ParameterError(
                 f"controller.qp_iter_limit: must be an integer >= 1, got {self.qp_iter_limit!r}"

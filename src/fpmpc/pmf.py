@@ -237,21 +237,26 @@ def attitude_free_arcs_all(
     half_length: float,
     capsule_radius: float,
     margin: float,
+    extra_blocked: list[tuple[list[float], list[float]]] | None = None,
 ) -> list[list[Arc]]:
     """Free arcs of attitudes at every pose: the capsule touches no obstacle grown by ``margin``.
 
     The capsule touches obstacle j when its axis lies within the half-width of
     :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth` of the obstacle's bearing; the axis is at
     ``theta_r + pi/2`` and undirected, so each obstacle blocks two opposite arcs of attitudes.
-    An empty list for a pose means that every attitude touches there.
+    ``extra_blocked[k]`` adds blocked intervals ``(lows, highs)`` at pose k (walls, see
+    :func:`fpmpc.walls.blocked_attitude_intervals`). An empty list for a pose means that every
+    attitude touches there.
     """
     half = capsule_blocked_axis_halfwidth(rf.distance, half_length, capsule_radius + radii + margin)
     centre = rf.bearings - 0.5 * math.pi
     lo, hi, on = (centre - half).tolist(), (centre + half).tolist(), (half > 0.0).tolist()
     out: list[list[Arc]] = []
-    for lo_k, hi_k, on_k in zip(lo, hi, on, strict=True):
+    for k, (lo_k, hi_k, on_k) in enumerate(zip(lo, hi, on, strict=True)):
         a = [x for x, o in zip(lo_k, on_k, strict=True) if o]
         b = [x for x, o in zip(hi_k, on_k, strict=True) if o]
+        if extra_blocked is not None:
+            a, b = a + extra_blocked[k][0], b + extra_blocked[k][1]
         out.append(complement_of_intervals(a + [x + math.pi for x in a], b + [x + math.pi for x in b]))
     return out
 

@@ -50,6 +50,8 @@ class SolveResult:
     call_time: float  # [s] wall time of the solver call from Python (data update included)
     iterations: int
     max_violation: float  # [rad] largest violation of lo <= theta <= hi and of the input limits
+    #: [rad] soft QPs only: how far the solution lies outside ``lo <= theta <= hi`` (0: inside)
+    relaxation: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -141,24 +143,39 @@ class HorizonQP:
         violation_limit: float = 1e-6,
         accel_max: float = np.inf,
         period: float | None = None,
+        soft_penalty: float | None = None,
     ) -> None:
         self.n, self.dt, self.weights, self.omega_max = n, dt, weights, omega_max
         self.violation_limit = violation_limit  # [rad] largest accepted constraint violation
         self.accel_max = accel_max  # [rad/s^2] limit on the input's rate of change
         self.period = dt if period is None else period  # [s] time between this solve and the last
-        self._H, f_slack, self._A = horizon_matrices(n, dt, weights)
-        self._L = self._A[2 * n :, :n]
-        rows = 3 * n
+        #: [1/rad] soft bounds: ``lo - sigma <= theta <= hi + sigma``, ``sigma >= 0`` costing
+        #: ``soft_penalty * sum(sigma)`` (an exact penalty); None: hard bounds
+        self.soft_penalty = soft_penalty
+        H, f_slack, A = horizon_matrices(n, dt, weights)
+        self._L = A[2 * n :, :n]
+        soft = soft_penalty is not None
+        width = 3 * n if soft else 2 * n  # decision variables
+        zeros, eye = np.zeros((n, n)), np.eye(n)
+        blocks = [np.hstack([A, np.zeros((3 * n, n))]) if soft else A]
+        if soft:  # replace the bound rows (L omega) by (L omega + sigma) and (L omega - sigma)
+            blocks = [blocks[0][: 2 * n], np.hstack([self._L, zeros, eye]),
+                      np.hstack([self._L, zeros, -eye])]
         if np.isfinite(accel_max):
             # |omega_0 - omega_last| <= accel_max * period, |omega_k - omega_{k-1}| <= accel_max * dt
-            D = np.eye(n) - np.eye(n, k=-1)
-            self._A = np.vstack([self._A, np.hstack([D, np.zeros((n, n))])])
-            rows += n
-        self._f = np.concatenate([np.zeros(n), f_slack])
+            D = eye - np.eye(n, k=-1)
+            blocks.append(np.hstack([D, np.zeros((n, width - n))]))
+        self._A = np.vstack(blocks)
+        rows = self._A.shape[0]
+        self._H = np.zeros((width, width))
+        self._H[: 2 * n, : 2 * n] = H
+        self._f = np.concatenate([np.zeros(n), f_slack, np.full(n, soft_penalty)] if soft
+                                 else [np.zeros(n), f_slack])
+        sigma_bounds = ([np.zeros(n)], [np.full(n, INFINITE_BOUND)]) if soft else ([], [])
         self._lower = np.concatenate([np.full(n, -omega_max), np.full(n, -INFINITE_BOUND),
-                                      np.zeros(rows)])
+                                      *sigma_bounds[0], np.zeros(rows)])
         self._upper = np.concatenate([np.full(n, omega_max), np.full(n, INFINITE_BOUND),
-                                      np.full(rows, INFINITE_BOUND)])
+                                      *sigma_bounds[1], np.full(rows, INFINITE_BOUND)])
         if np.isfinite(accel_max):
             step = np.r_[self.period, np.full(n - 1, dt)] * accel_max
             self._lower[-n:], self._upper[-n:] = -step, step
@@ -168,13 +185,21 @@ class HorizonQP:
     def solve(self, theta0: float, ref: F, lo: F, hi: F, omega_last: float) -> SolveResult:
         """Solve for the inputs given ``theta_0``, references and bounds for ``theta_1..theta_N``."""
         n = self.n
-        if np.any(lo > hi):
+        soft = self.soft_penalty is not None
+        if soft:  # a step with nothing admissible is left unbounded; the others are softened
+            empty = lo > hi
+            lo, hi = np.where(empty, -np.inf, lo), np.where(empty, np.inf, hi)
+        elif np.any(lo > hi):
             return self._failed(SolveStatus.INFEASIBLE)
         self._f[0] = -2.0 * self.dt * self.weights.P * omega_last
-        b = 2 * n  # offset of the general rows in the bound vectors
+        b = 3 * n if soft else 2 * n  # offset of the general rows in the bound vectors
         self._lower[b : b + n] = theta0 - ref
         self._lower[b + n : b + 2 * n] = ref - theta0
         self._lower[b + 2 * n : b + 3 * n] = np.maximum(lo - theta0, -INFINITE_BOUND)
+        if soft:
+            self._upper[b + 2 * n : b + 3 * n] = INFINITE_BOUND
+            b += n
+            self._lower[b + 2 * n : b + 3 * n] = -INFINITE_BOUND
         self._upper[b + 2 * n : b + 3 * n] = np.minimum(hi - theta0, INFINITE_BOUND)
         if np.isfinite(self.accel_max):
             reach = self.accel_max * self.period
@@ -186,15 +211,21 @@ class HorizonQP:
             return self._failed(status, solve_time, iters, call)
         omega = z[:n].copy()
         theta = theta0 + self._L @ omega
-        violation = float(max(0.0, np.max(lo - theta), np.max(theta - hi),
-                              np.max(np.abs(omega)) - self.omega_max))
+        outside = float(max(0.0, np.max(lo - theta), np.max(theta - hi)))
+        relaxation = 0.0
+        if soft:  # judge convergence against the softened bounds; report how far outside
+            sigma = z[2 * n : 3 * n]
+            outside = float(max(0.0, np.max(lo - sigma - theta), np.max(theta - hi - sigma)))
+            relaxation = float(max(0.0, np.max(lo - theta), np.max(theta - hi)))
+        violation = max(outside, float(np.max(np.abs(omega))) - self.omega_max)
         if violation > self.violation_limit:
             # The solver's tolerances are far tighter; a larger violation means a numerical failure.
             return self._failed(SolveStatus.NOT_CONVERGED, solve_time, iters, call)
         s = z[n:]
         objective = float(self._f[n:] @ s + 0.5 * omega @ self._H[:n, :n] @ omega
                           + self.dt * self.weights.P * omega_last**2 + self._f[0] * omega[0])
-        return SolveResult(status, omega, theta, objective, solve_time, call, iters, violation)
+        return SolveResult(status, omega, theta, objective, solve_time, call, iters, violation,
+                           relaxation)
 
     def _failed(self, status: SolveStatus, solve_time: float = 0.0, iters: int = 0,
                 call: float = 0.0) -> SolveResult:

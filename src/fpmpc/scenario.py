@@ -22,12 +22,13 @@ Robot sizes are further limited to at most ``MAX_ROBOT_SIZE`` metres.
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 from dataclasses import dataclass, field
 from importlib import resources
 from importlib.resources.abc import Traversable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import yaml
@@ -35,16 +36,28 @@ from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from fpmpc.errors import ParameterError, ScenarioError
-from fpmpc.obstacles import Obstacles
+from fpmpc.geometry import point_segment_distance
+from fpmpc.motion import ConstantMotion, ObstacleMotion, WaypointsMotion, WeaveMotion
+from fpmpc.obstacles import Obstacles, Walls
 from fpmpc.params import ControllerParams
 from fpmpc.robot import RobotSpec
+from fpmpc.sensing import MAX_LATENCY, SensingSpec
 
 F = NDArray[np.float64]
 
 SCHEMA_VERSION = 1
-MAX_ROBOT_SIZE = 100.0  # [m] upper bound on robot width and depth
+MAX_ROBOT_SIZE = 100.0  # [m] upper bound on robot width and depth, obstacle radius, wall thickness
+MAX_COORDINATE = 1.0e6  # [m] upper bound on |x| and |y| of every position
+MAX_SPEED = 100.0  # [m/s] upper bound on each component of a velocity, and on the robot's speed
+MAX_DURATION = 86_400.0  # [s] longest run (a day)
+MAX_OBSTACLES = 1000  # [-] most obstacles in one scenario
+MAX_WALLS = 1000  # [-] most walls in one scenario
+MAX_WAYPOINTS = 10_000  # [-] most points of one waypoint motion
+MAX_FILE_BYTES = 10_000_000  # [B] largest scenario file read
 _ROBOT = RobotSpec()
-_VECTOR_FIELDS = ("position", "velocity")
+_SENSING = SensingSpec()
+_VECTOR_FIELDS = ("position", "velocity", "from", "to")
+MOTION_TYPES = ("constant", "waypoints", "weave")
 
 
 # --------------------------------------------------------------------------- schema (pydantic)
@@ -54,13 +67,17 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
 
 
-Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
+Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
+Vec2 = Annotated[list[Coordinate], Field(min_length=2, max_length=2)]
+Velocity = Annotated[list[Annotated[float, Field(ge=-MAX_SPEED, le=MAX_SPEED)]],
+                     Field(min_length=2, max_length=2)]
+Waypoint = Annotated[list[float], Field(min_length=3, max_length=3)]
 
 
 class _Robot(_Model):
     width: float = Field(_ROBOT.width, gt=0, le=MAX_ROBOT_SIZE)
     depth: float = Field(_ROBOT.depth, gt=0, le=MAX_ROBOT_SIZE)
-    speed: float = Field(_ROBOT.speed, gt=0)
+    speed: float = Field(_ROBOT.speed, gt=0, le=MAX_SPEED)
 
 
 class _Start(_Model):
@@ -74,10 +91,45 @@ class _Goal(_Model):
     tolerance: float = Field(0.3, gt=0)
 
 
+class _Constant(_Model):
+    type: Literal["constant"]
+
+
+class _Waypoints(_Model):
+    type: Literal["waypoints"]
+    points: list[Waypoint] = Field(min_length=1, max_length=MAX_WAYPOINTS)
+
+
+class _Weave(_Model):
+    type: Literal["weave"]
+    amplitude: float = Field(ge=0, le=MAX_ROBOT_SIZE)
+    period: float = Field(gt=0, le=MAX_DURATION)
+
+
+Motion = Annotated[_Constant | _Waypoints | _Weave, Field(discriminator="type")]
+
+
 class _Obstacle(_Model):
-    position: Vec2
-    velocity: Vec2 = Field(default_factory=lambda: [0.0, 0.0])
-    radius: float = Field(ge=0)
+    position: Vec2 | None = None  # required unless the motion is waypoints
+    velocity: Velocity | None = None  # default [0, 0]; not with waypoints
+    radius: float = Field(ge=0, le=MAX_ROBOT_SIZE)
+    motion: Motion | None = None  # default constant
+
+
+class _Wall(_Model):
+    start: Vec2 = Field(alias="from")
+    to: Vec2
+    thickness: float = Field(gt=0, le=MAX_ROBOT_SIZE)
+
+
+class _Sensing(_Model):
+    position_noise: float = Field(_SENSING.position_noise, ge=0, le=MAX_ROBOT_SIZE)
+    velocity: Literal["known", "estimated"] = "known"
+    latency: float = Field(_SENSING.latency, ge=0, le=MAX_LATENCY)
+    seed: int = Field(_SENSING.seed, ge=0, le=2**63 - 1)
+    process_noise: float = Field(_SENSING.process_noise, gt=0, le=1e6)
+    initial_velocity_std: float = Field(_SENSING.initial_velocity_std, gt=0, le=MAX_SPEED)
+    min_measurement_std: float = Field(_SENSING.min_measurement_std, gt=0, le=MAX_ROBOT_SIZE)
 
 
 class _Scenario(_Model):
@@ -88,7 +140,9 @@ class _Scenario(_Model):
     start: _Start
     goal: _Goal
     obstacles: list[_Obstacle] | None = None
-    duration: float = Field(60.0, gt=0)
+    walls: list[_Wall] | None = None
+    sensing: _Sensing | None = None
+    duration: float = Field(60.0, gt=0, le=MAX_DURATION)
     controller: dict[str, Any] | None = None
 
     @field_validator("version", mode="before")
@@ -113,7 +167,27 @@ _LEVELS: dict[tuple[str, ...], type[_Model]] = {
     ("start",): _Start,
     ("goal",): _Goal,
     ("obstacles",): _Obstacle,
+    ("obstacles", "motion", "constant"): _Constant,
+    ("obstacles", "motion", "waypoints"): _Waypoints,
+    ("obstacles", "motion", "weave"): _Weave,
+    ("walls",): _Wall,
+    ("sensing",): _Sensing,
 }
+
+
+def _keys(model: type[_Model]) -> list[str]:
+    """The keys a level accepts, as written in files (aliases)."""
+    return [f.alias or name for name, f in model.model_fields.items()]
+
+
+def _strip_tags(loc: tuple[Any, ...]) -> tuple[Any, ...]:
+    """Drop the union tag pydantic inserts after ``motion`` (``motion.weave.period`` -> ``motion.period``)."""
+    out: list[Any] = []
+    for i, part in enumerate(loc):
+        if i and loc[i - 1] == "motion" and part in MOTION_TYPES:
+            continue
+        out.append(part)
+    return tuple(out)
 
 
 # --------------------------------------------------------------------------- error messages
@@ -153,12 +227,20 @@ def _show(value: Any) -> str:
 
 def _describe(err: Any) -> str:
     """One readable line for one pydantic error, starting with the field path."""
-    loc, kind, value = tuple(err["loc"]), err["type"], err.get("input")
+    raw_loc, kind, value = tuple(err["loc"]), err["type"], err.get("input")
     ctx = err.get("ctx") or {}
     if kind == "extra_forbidden":
-        names = tuple(p for p in loc[:-1] if isinstance(p, str))
-        allowed = list(_LEVELS[names].model_fields) if names in _LEVELS else []
-        return f"{_path(loc)}: unknown key; {_suggest(str(loc[-1]), allowed)}"
+        names = tuple(p for p in raw_loc[:-1] if isinstance(p, str))
+        allowed = _keys(_LEVELS[names]) if names in _LEVELS else []
+        return f"{_path(_strip_tags(raw_loc))}: unknown key; {_suggest(str(raw_loc[-1]), allowed)}"
+    loc = _strip_tags(raw_loc)
+    if kind == "union_tag_invalid":
+        return (f"{_path(loc)}.type: unknown motion type {ctx.get('tag')!r}; use one of "
+                f"{', '.join(MOTION_TYPES)}")
+    if kind == "union_tag_not_found":
+        return f"{_path(loc)}.type: required key missing (one of {', '.join(MOTION_TYPES)})"
+    if kind == "literal_error":
+        return f"{_path(loc)}: must be one of {ctx.get('expected', '')} (got {_show(value)})"
     if kind == "invalid_key" or (kind == "string_type" and loc[-2:-1] and loc[-1] == "[key]"):
         key, loc = (loc[-1], loc[:-1]) if kind == "invalid_key" else (loc[-2], loc[:-2])
         return f"{_path(loc)}: key {key!r} is not a string"
@@ -177,6 +259,8 @@ def _describe(err: Any) -> str:
         "int_type": f"expected an integer (got {_show(value)})",
         "string_type": f"expected a string (got {_show(value)})",
         "list_type": f"expected a list (got {_show(value)})",
+        "too_short": f"expected at least {ctx.get('min_length')} items (got {_show(value)})",
+        "too_long": f"expected at most {ctx.get('max_length')} items (got {_show(value)})",
         "model_type": f"expected a mapping (got {_show(value)})",
         "dict_type": f"expected a mapping (got {_show(value)})",
         "value_error": str(err["msg"]).removeprefix("Value error, "),
@@ -185,7 +269,8 @@ def _describe(err: Any) -> str:
 
 
 def _first_error(exc: ValidationError) -> str:
-    errors = exc.errors()
+    # An unknown key usually explains a "missing" one next to it (a typo): report it first.
+    errors = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")
     more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
     return _describe(errors[0]) + more
 
@@ -203,15 +288,33 @@ class Scenario:
     start: F  # [X, Y, theta_r, theta_t] ([m], [m], [rad], [rad]), shape (4,)
     goal: F  # [m] goal position, shape (2,)
     goal_tolerance: float  # [m] the goal is reached within this distance
-    obstacles: Obstacles  # at t = 0
+    obstacles: Obstacles  # at t = 0 (positions, velocities, radii)
     duration: float  # [s] the run ends as a timeout after this
     controller: ControllerParams  # defaults with the overrides applied
     controller_overrides: dict[str, Any] = field(default_factory=dict)  # as written in the scenario
     source: str | None = None  # file path or built-in name it came from
+    motion: ObstacleMotion | None = None  # how the obstacles really move (None: constant velocity)
+    walls: Walls = field(default_factory=Walls.empty)  # static walls
+    sensing: SensingSpec = field(default_factory=SensingSpec)  # how the controller perceives obstacles
 
-    def obstacles_at(self, t: float) -> F:
-        """Obstacle centres at time ``t`` [s] under constant velocity, shape (J, 2) [m]."""
-        return self.obstacles.at(float(t))
+    def __post_init__(self) -> None:
+        if self.motion is None:
+            object.__setattr__(self, "motion", ObstacleMotion.constant(self.obstacles.positions,
+                                                                       self.obstacles.velocities))
+
+    @property
+    def true_motion(self) -> ObstacleMotion:
+        """The obstacles' real motion (the controller only ever sees what its sensing gives it)."""
+        assert self.motion is not None
+        return self.motion
+
+    def obstacles_at(self, t: float | F) -> F:
+        """True obstacle centres at time(s) ``t`` [s]: (J, 2), or (M, J, 2) for M times [m]."""
+        return self.true_motion.positions(t)
+
+    def velocities_at(self, t: float | F) -> F:
+        """True obstacle velocities at time(s) ``t`` [s]: (J, 2), or (M, J, 2) [m/s]."""
+        return self.true_motion.velocities(t)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Scenario):
@@ -278,7 +381,18 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None) -> Scena
         raise ScenarioError(f"{exc} (in {source})") from None
 
 
+def _check_counts(data: Any) -> None:
+    """Refuse absurd sizes before validating item by item (a clear limit, not minutes of work)."""
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario: expected a mapping (got {_show(data)})")
+    for key, limit in (("obstacles", MAX_OBSTACLES), ("walls", MAX_WALLS)):
+        items = data.get(key)
+        if isinstance(items, list) and len(items) > limit:
+            raise ScenarioError(f"{key}: at most {limit} allowed (got {len(items)})")
+
+
 def _build(data: dict[str, Any], source: str | None) -> Scenario:
+    _check_counts(data)
     try:
         m = _Scenario.model_validate(data)
     except ValidationError as exc:
@@ -290,24 +404,77 @@ def _build(data: dict[str, Any], source: str | None) -> Scenario:
     overrides = dict(m.controller or {})
     controller = _controller(overrides)
     obs = m.obstacles or []
-    obstacles = Obstacles.from_arrays(
-        [o.position for o in obs], [o.velocity for o in obs], [o.radius for o in obs]
-    )
+    motion = ObstacleMotion([_motion(j, o) for j, o in enumerate(obs)])
+    obstacles = Obstacles.from_arrays(motion.positions(0.0), motion.velocities(0.0),
+                                      [o.radius for o in obs])
+    walls = Walls.from_arrays([w.start for w in m.walls or []], [w.to for w in m.walls or []],
+                              [w.thickness for w in m.walls or []])
+    try:
+        sensing = SensingSpec(**(m.sensing.model_dump() if m.sensing else {}))
+    except ParameterError as exc:
+        raise ScenarioError(str(exc)) from None
     start = _frozen([*m.start.position, m.start.theta_r, m.start.theta_t])
+    goal = _frozen(m.goal.position)
     _check_start_clear(robot, start, obstacles)
+    _check_walls(robot, start, goal, walls)
     return Scenario(
         name=m.name,
         description=m.description,
         robot=robot,
         start=start,
-        goal=_frozen(m.goal.position),
+        goal=goal,
         goal_tolerance=m.goal.tolerance,
         obstacles=obstacles,
         duration=m.duration,
         controller=controller,
         controller_overrides=overrides,
         source=source,
+        motion=motion,
+        walls=walls,
+        sensing=sensing,
     )
+
+
+def _motion(j: int, o: _Obstacle) -> ConstantMotion | WaypointsMotion | WeaveMotion:
+    """The true motion of obstacle ``j``; errors name ``obstacles[j].<field>``."""
+    where = f"obstacles[{j}]"
+    kind = o.motion.type if o.motion is not None else "constant"
+    try:
+        if isinstance(o.motion, _Waypoints):
+            first = o.motion.points[0]
+            if o.velocity is not None:
+                raise ScenarioError(f"{where}.velocity: not allowed with waypoints motion "
+                                    "(the points give the velocity)")
+            if o.position is not None and not np.allclose(o.position, first[1:], rtol=0, atol=1e-9):
+                raise ScenarioError(f"{where}.position: must equal the first waypoint {first[1:]} "
+                                    "(or be left out)")
+            return WaypointsMotion(np.array(o.motion.points, dtype=float))
+        if o.position is None:
+            raise ScenarioError(f"{where}.position: required key missing")
+        velocity = o.velocity if o.velocity is not None else [0.0, 0.0]
+        if isinstance(o.motion, _Weave):
+            return WeaveMotion(o.position, velocity, o.motion.amplitude, o.motion.period)
+        return ConstantMotion(o.position, velocity)
+    except ParameterError as exc:
+        raise ScenarioError(f"{where}.{exc}" if str(exc).startswith("motion.") else
+                            f"{where}.motion ({kind}): {exc}") from None
+
+
+def _check_walls(robot: RobotSpec, start: F, goal: F, walls: Walls) -> None:
+    """Raise if the robot at the start touches a wall, or the goal lies inside one."""
+    if walls.count == 0:
+        return
+    from fpmpc.geometry import rectangle_segment_distance
+
+    gap = rectangle_segment_distance(start[:2], start[2], robot.half_depth, robot.half_width,
+                                     walls.starts, walls.ends) - walls.radii
+    touching = np.flatnonzero(gap <= 0.0)
+    if touching.size:
+        w = int(touching[0])
+        raise ScenarioError(f"walls[{w}]: touches the robot at the start (clearance {gap[w]:.3g} m)")
+    inside = np.flatnonzero(point_segment_distance(goal, walls.starts, walls.ends) <= walls.radii)
+    if inside.size:
+        raise ScenarioError(f"goal.position: inside walls[{int(inside[0])}]")
 
 
 def scenario_to_dict(s: Scenario) -> dict[str, Any]:
@@ -325,12 +492,26 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
         },
         "goal": {"position": s.goal.tolist(), "tolerance": s.goal_tolerance},
         "obstacles": [
-            {"position": p.tolist(), "velocity": v.tolist(), "radius": float(r)}
-            for p, v, r in zip(o.positions, o.velocities, o.radii, strict=True)
+            _obstacle_dict(p, v, float(r), m)
+            for p, v, r, m in zip(o.positions, o.velocities, o.radii, s.true_motion.motions, strict=True)
         ],
+        **({"walls": [{"from": a.tolist(), "to": b.tolist(), "thickness": float(t)}
+                      for a, b, t in zip(s.walls.starts, s.walls.ends, s.walls.thickness, strict=True)]}
+           if s.walls.count else {}),
+        **({"sensing": dataclasses.asdict(s.sensing)} if s.sensing != SensingSpec() else {}),
         "duration": s.duration,
         "controller": dict(s.controller_overrides),
     }
+
+
+def _obstacle_dict(p: F, v: F, radius: float, motion: Any) -> dict[str, Any]:
+    if isinstance(motion, WaypointsMotion):
+        return {"radius": radius, "motion": motion.to_dict()}
+    # constant and weave motions keep their own t = 0 position and mean velocity
+    out: dict[str, Any] = {"position": motion.p0.tolist(), "velocity": motion.v.tolist(), "radius": radius}
+    if not isinstance(motion, ConstantMotion):
+        out["motion"] = motion.to_dict()
+    return out
 
 
 # --------------------------------------------------------------------------- files and built-ins
@@ -354,6 +535,9 @@ def _parse_yaml(text: str, filename: str) -> dict[str, Any]:
 
 def _read(file: Path | Traversable) -> dict[str, Any]:
     try:
+        if isinstance(file, Path) and file.stat().st_size > MAX_FILE_BYTES:
+            raise ScenarioError(f"{file}: larger than the {MAX_FILE_BYTES // 1_000_000} MB a scenario "
+                                f"file may have ({file.stat().st_size} bytes)")
         text = file.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{file}: cannot read: {exc}") from None

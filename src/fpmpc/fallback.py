@@ -1,0 +1,93 @@
+"""What FPMPC does in a period whose horizon QP has no solution (``ControllerParams.fallback``).
+
+* ``none``: nothing; the command reports the failure and the closed loop stops (the paper).
+* ``brake``: the robot decelerates at ``brake_decel`` towards a stop. Its attitude follows the
+  rotation QP when that one was solved, otherwise it turns towards :func:`safest_attitude`; its
+  direction of motion turns towards :func:`escape_direction`. Once both QPs are solved again the
+  robot accelerates back to ``v_c`` at ``resume_accel``.
+* ``relax``: the failed QP is solved again with soft bounds (an exact L1 penalty on the bound slack,
+  :class:`fpmpc.qp.HorizonQP` with ``soft_penalty``); the command carries how far the solution lies
+  inside prohibited directions or attitudes. Should even that fail, the robot brakes.
+
+The helpers here are pure functions of the observation; :class:`fpmpc.controller.FPMPC` owns the
+state (the commanded speed).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fpmpc.angles import Arc, angular_distance, nearest_arc, unwrap_near
+from fpmpc.geometry import closest_point_on_segment, rectangle_segment_distance
+from fpmpc.obstacles import Obstacles, Walls
+from fpmpc.robot import RobotSpec
+
+F = NDArray[np.float64]
+
+
+def clearances(robot: RobotSpec, states: F, obstacles: Obstacles, walls: Walls) -> F:
+    """Least clearance [m] of the true rectangle at each of ``states`` (M, 4) to obstacles and walls."""
+    out = np.full(states.shape[0], math.inf)
+    if obstacles.count:
+        d = robot.rectangle_clearance(states, obstacles.positions[None], obstacles.radii)
+        out = np.minimum(out, np.min(d, axis=-1))
+    if walls.count:
+        s = states[:, None, :]
+        d = rectangle_segment_distance(s[..., :2], s[..., 2], robot.half_depth, robot.half_width,
+                                       walls.starts[None], walls.ends[None]) - walls.radii[None]
+        out = np.minimum(out, np.min(d, axis=-1))
+    return out
+
+
+def safest_attitude(robot: RobotSpec, state: F, obstacles: Obstacles, walls: Walls, samples: int) -> float:
+    """The attitude [rad] within a quarter turn either way whose rectangle clearance is largest.
+
+    The rectangle looks the same after a half turn, so ``samples`` attitudes over one half turn
+    centred on the current one cover every pose. Ties go to the smallest turn. With nothing around,
+    the current attitude.
+    """
+    theta0 = float(state[2])
+    turns = math.pi * (np.arange(samples) / samples - 0.5)
+    states = np.repeat(state[None, :], samples, axis=0)
+    states[:, 2] = theta0 + turns
+    clear = clearances(robot, states, obstacles, walls)
+    if not np.any(np.isfinite(clear)):
+        return theta0
+    best = np.flatnonzero(clear >= np.max(clear) - 1e-9)
+    return theta0 + float(turns[best[np.argmin(np.abs(turns[best]))]])
+
+
+def escape_direction(state: F, obstacles: Obstacles, walls: Walls, allowed: list[Arc] | None) -> float:
+    """World direction of motion [rad] for braking, on the branch of the current one.
+
+    The allowed direction nearest the current one when some direction is allowed; otherwise away from
+    the nearest obstacle surface point (circle centre or wall point); with nothing around, the
+    current direction.
+    """
+    psi = float(state[2] + state[3])
+    if allowed:
+        arc = nearest_arc(allowed, psi)
+        if arc is not None:
+            if arc.contains(psi):
+                return psi
+            edge = min(arc.bounds_near(psi), key=lambda a: float(angular_distance(a, psi)))
+            return float(unwrap_near(edge, psi))
+    p = state[:2]
+    points, gaps = [], []
+    if obstacles.count:
+        points.append(obstacles.positions)
+        gaps.append(np.linalg.norm(obstacles.positions - p, axis=1) - obstacles.radii)
+    if walls.count:
+        q = closest_point_on_segment(p, walls.starts, walls.ends)
+        points.append(q)
+        gaps.append(np.linalg.norm(q - p, axis=1) - walls.radii)
+    if not points:
+        return psi
+    pts, gap = np.concatenate(points), np.concatenate(gaps)
+    away = p - pts[int(np.argmin(gap))]
+    if np.hypot(*away) < 1e-12:
+        return psi
+    return float(unwrap_near(math.atan2(away[1], away[0]), psi))
