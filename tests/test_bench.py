@@ -93,4 +93,4 @@ def test_summary_rates_and_means(tmp_path):
     assert s["clearance_min"] == pytest.approx(-0.01)
     assert s["step_time_median_ms"] == pytest.approx(2.0)
     table = summary_markdown([s])
-    assert "| f | m | 3 | 67% | 33% | 0% | 0% |" in table
+    assert "| f | m | - | 3 | 67% | 33% | 0% | 0% | 0% |" in table

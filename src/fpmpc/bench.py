@@ -6,6 +6,9 @@ run is appended at once to ``records.csv``; nothing but the current task lives i
 summary is computed afterwards from that file. Every column except the wall-clock step times is a
 deterministic function of the task, so results do not depend on the executor or the number of
 workers.
+
+A campaign can also sweep *settings* of every scenario (:class:`Setting`): the controller's
+fallback, sensing noise (with estimated velocities) and weaving movers, to measure what each costs.
 """
 
 from __future__ import annotations
@@ -24,14 +27,61 @@ from fpmpc.errors import ParameterError
 
 #: Columns of ``records.csv``: the ``metrics.json`` keys (step times flattened) plus the task's.
 RECORD_FIELDS = (
-    "family", "seed", "index", "scenario", "method", "outcome", "end_time", "time_to_goal",
-    "failure_time", "min_clearance", "path_length", "max_abs_omega_r", "max_abs_omega_t",
-    "mean_abs_domega_r_dt", "mean_abs_domega_t_dt", "steps", "control_period",
-    "step_time_median_ms", "step_time_p95_ms", "step_time_max_ms",
+    "family", "seed", "index", "scenario", "method", "fallback", "noise", "motion", "outcome",
+    "end_time", "time_to_goal", "failure_time", "collision_while_stopped", "min_clearance",
+    "path_length", "max_abs_omega_r", "max_abs_omega_t", "mean_abs_domega_r_dt",
+    "mean_abs_domega_t_dt", "fallback_steps", "fallback_time", "max_relaxation", "steps",
+    "control_period", "step_time_median_ms", "step_time_p95_ms", "step_time_max_ms",
 )
 #: Columns that hold wall-clock measurements (they differ from run to run).
 TIMING_FIELDS = ("step_time_median_ms", "step_time_p95_ms", "step_time_max_ms")
-OUTCOMES = ("reached_goal", "collision", "infeasible", "timeout")
+OUTCOMES = ("reached_goal", "collision", "collision_while_stopped", "infeasible", "timeout")
+
+WEAVE_AMPLITUDE = 0.5  # [m] ``motion="weave"``: every mover's sideways swing ...
+WEAVE_PERIOD = 4.0  # [s] ... and its period (the controller still predicts constant velocity)
+MOTIONS = ("constant", "weave")
+
+
+@dataclass(frozen=True, slots=True)
+class Setting:
+    """Changes a campaign applies to every scenario (the defaults change nothing)."""
+
+    fallback: str | None = None  # controller fallback; None: the scenario's own
+    noise: float = 0.0  # [m] position noise std; > 0 also switches to estimated velocities
+    motion: str = "constant"  # "weave": movers with a constant velocity weave across it
+
+    def __post_init__(self) -> None:
+        from fpmpc.params import FALLBACKS
+
+        if self.fallback is not None and self.fallback not in FALLBACKS:
+            raise ParameterError(f"fallbacks: unknown fallback {self.fallback!r}; use some of "
+                                 f"{', '.join(FALLBACKS)}")
+        if isinstance(self.noise, bool) or not isinstance(self.noise, int | float) or not (
+                math.isfinite(self.noise) and 0.0 <= self.noise <= 1.0):
+            raise ParameterError(f"noise: each level must be a number in [0, 1] m, got {self.noise!r}")
+        if self.motion not in MOTIONS:
+            raise ParameterError(f"motions: unknown motion {self.motion!r}; use some of {', '.join(MOTIONS)}")
+
+    def label(self) -> str:
+        parts = [f"fallback {self.fallback}" if self.fallback else "",
+                 f"noise {self.noise:g} m" if self.noise else "", "weave" if self.motion == "weave" else ""]
+        return ", ".join(p for p in parts if p) or "as given"
+
+    def apply(self, mapping: dict[str, Any], index: int) -> dict[str, Any]:
+        """A copy of the schema-v1 ``mapping`` with this setting; noise seeded by ``index``."""
+        out = dict(mapping)
+        if self.fallback is not None:
+            out["controller"] = {**(mapping.get("controller") or {}), "fallback": self.fallback}
+        if self.noise > 0.0:
+            out["sensing"] = {**(mapping.get("sensing") or {}), "position_noise": float(self.noise),
+                              "velocity": "estimated", "seed": int(index)}
+        if self.motion == "weave":
+            out["obstacles"] = [
+                {**o, "motion": {"type": "weave", "amplitude": WEAVE_AMPLITUDE, "period": WEAVE_PERIOD}}
+                if "motion" not in o and any(o.get("velocity") or [0.0]) else o
+                for o in mapping.get("obstacles") or []
+            ]
+        return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,6 +93,7 @@ class Task:
     index: int  # position within the family (or the file list)
     method: str
     scenario: dict[str, Any]  # schema-v1 mapping
+    setting: Setting = Setting()
 
 
 def run_task(task: Task) -> dict[str, Any]:
@@ -51,11 +102,14 @@ def run_task(task: Task) -> dict[str, Any]:
     from fpmpc.scenario import scenario_from_dict
     from fpmpc.simulate import SimulationSettings, simulate
 
-    scenario = scenario_from_dict(task.scenario, source=task.scenario.get("name"))
-    traj = simulate(scenario, task.method, SimulationSettings(record_diagnostics=False))
+    mapping = task.setting.apply(task.scenario, task.index)
+    scenario = scenario_from_dict(mapping, source=mapping.get("name"))
+    traj = simulate(scenario, task.method, SimulationSettings(record_diagnostics=False, record_path=False))
     m = metrics(traj)
     st = m.pop("step_time_ms")
     record = {"family": task.family, "seed": task.seed, "index": task.index, **m,
+              "fallback": scenario.controller.fallback, "noise": task.setting.noise,
+              "motion": task.setting.motion,
               "step_time_median_ms": st["median"], "step_time_p95_ms": st["p95"],
               "step_time_max_ms": st["max"]}
     return {k: record.get(k) for k in RECORD_FIELDS}
@@ -67,8 +121,10 @@ def campaign_tasks(
     seed: int,
     methods: Sequence[str],
     scenario_paths: Sequence[Path] = (),
+    settings: Sequence[Setting] = (Setting(),),
 ) -> Iterator[Task]:
-    """Tasks for ``count`` generated scenarios per family and the given files, times each method."""
+    """Tasks for ``count`` generated scenarios per family and the given files, times each method
+    and each setting."""
     import yaml
 
     from fpmpc.generator import generate
@@ -76,13 +132,15 @@ def campaign_tasks(
 
     for family in families:
         for i, mapping in enumerate(generate(family, count, seed)):
-            for method in methods:
-                yield Task(family, seed, i, method, mapping)
+            for setting in settings:
+                for method in methods:
+                    yield Task(family, seed, i, method, mapping, setting)
     for i, path in enumerate(scenario_files(scenario_paths)):
         mapping = scenario_to_dict(load_scenario(str(path)))
         yaml.safe_dump(mapping)  # a mapping that cannot be sent to a worker fails here, not there
-        for method in methods:
-            yield Task("file", None, i, method, mapping)
+        for setting in settings:
+            for method in methods:
+                yield Task("file", None, i, method, mapping, setting)
 
 
 def scenario_files(paths: Sequence[Path]) -> list[Path]:
@@ -195,11 +253,13 @@ def _quantiles(values: list[float], qs: Sequence[float]) -> list[float | None]:
 
 def summarize(path: Path) -> list[dict[str, Any]]:
     """Per family and method: outcome rates, successes' time and length, inputs, clearance, step time."""
-    groups: dict[tuple[str, str], dict[str, list]] = {}
+    groups: dict[tuple[str, str, str], dict[str, list]] = {}
     for r in read_records(path):
-        g = groups.setdefault((r["family"], r["method"]), {k: [] for k in (
-            "outcome", "ttg", "length", "wr", "dwr", "dwt", "clear", "st_med", "st_p95")})
+        setting = setting_label(r)
+        g = groups.setdefault((r["family"], r["method"], setting), {k: [] for k in (
+            "outcome", "ttg", "length", "wr", "dwr", "dwt", "clear", "st_med", "st_p95", "fbt")})
         g["outcome"].append(r["outcome"])
+        g["fbt"].append(r.get("fallback_time") or 0.0)
         if r["outcome"] == "reached_goal":
             g["ttg"].append(r["time_to_goal"])
             g["length"].append(r["path_length"])
@@ -212,13 +272,13 @@ def summarize(path: Path) -> list[dict[str, Any]]:
             if r[col] is not None and math.isfinite(r[col]):
                 g[key].append(r[col])
     rows = []
-    for (family, method), g in sorted(groups.items()):
+    for (family, method, setting), g in sorted(groups.items()):
         n = len(g["outcome"])
         clear_min, clear_p5, clear_med = (
             [min(g["clear"])] if g["clear"] else [None]
         ) + _quantiles(g["clear"], (0.05, 0.5))
         rows.append({
-            "family": family, "method": method, "runs": n,
+            "family": family, "method": method, "setting": setting, "runs": n,
             **{f"{o}_rate": g["outcome"].count(o) / n for o in OUTCOMES},
             "time_to_goal_mean": float(np.mean(g["ttg"])) if g["ttg"] else None,
             "path_length_mean": float(np.mean(g["length"])) if g["length"] else None,
@@ -226,15 +286,28 @@ def summarize(path: Path) -> list[dict[str, Any]]:
             "mean_abs_domega_r_dt": float(np.mean(g["dwr"])),
             "mean_abs_domega_t_dt": float(np.mean(g["dwt"])),
             "clearance_min": clear_min, "clearance_p5": clear_p5, "clearance_median": clear_med,
+            "fallback_time_mean": float(np.mean(g["fbt"])),
             "step_time_median_ms": _quantiles(g["st_med"], (0.5,))[0],
             "step_time_p95_ms": _quantiles(g["st_p95"], (0.5,))[0],
         })
     return rows
 
 
+def setting_label(record: dict[str, Any]) -> str:
+    """The campaign setting a record ran under, e.g. ``brake, noise 0.05 m, weave``."""
+    parts = [str(record.get("fallback") or "")]
+    if record.get("noise"):
+        parts.append(f"noise {record['noise']:g} m")
+    if record.get("motion") == "weave":
+        parts.append("weave")
+    return ", ".join(p for p in parts if p) or "-"
+
+
 SUMMARY_COLUMNS = (
-    ("family", "family", None), ("method", "method", None), ("runs", "runs", None),
+    ("family", "family", None), ("method", "method", None), ("setting", "setting", None),
+    ("runs", "runs", None),
     ("reached_goal_rate", "success", "{:.0%}"), ("collision_rate", "collision", "{:.0%}"),
+    ("collision_while_stopped_rate", "hit while stopped", "{:.0%}"),
     ("infeasible_rate", "infeasible", "{:.0%}"), ("timeout_rate", "timeout", "{:.0%}"),
     ("time_to_goal_mean", "time to goal [s]", "{:.1f}"),
     ("path_length_mean", "path [m]", "{:.2f}"),
@@ -243,6 +316,7 @@ SUMMARY_COLUMNS = (
     ("clearance_min", "clearance min [m]", "{:.3f}"),
     ("clearance_p5", "clearance p5 [m]", "{:.3f}"),
     ("clearance_median", "clearance median [m]", "{:.3f}"),
+    ("fallback_time_mean", "fallback [s]", "{:.1f}"),
     ("step_time_median_ms", "step median [ms]", "{:.2f}"),
     ("step_time_p95_ms", "step p95 [ms]", "{:.2f}"),
 )
@@ -276,10 +350,14 @@ def plot_rates(rows: list[dict[str, Any]], path: Path) -> Path:
     from matplotlib.figure import Figure
 
     families = sorted({r["family"] for r in rows})
-    methods = list(dict.fromkeys(r["method"] for r in rows))
-    by = {(r["family"], r["method"]): r for r in rows}
-    colours = {"reached_goal": "#2ca02c", "collision": "#d62728", "infeasible": "#ff7f0e",
-               "timeout": "#7f7f7f"}
+
+    def name(r: dict[str, Any]) -> str:
+        return r["method"] if r.get("setting", "-") == "-" else f"{r['method']} ({r['setting']})"
+
+    methods = list(dict.fromkeys(name(r) for r in rows))
+    by = {(r["family"], name(r)): r for r in rows}
+    colours = {"reached_goal": "#2ca02c", "collision": "#d62728", "collision_while_stopped": "#9467bd",
+               "infeasible": "#ff7f0e", "timeout": "#7f7f7f"}
     fig = Figure(figsize=(min(14.0, max(6.0, 2.0 + 0.38 * len(families) * len(methods))), 5.0))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
@@ -300,7 +378,7 @@ def plot_rates(rows: list[dict[str, Any]], path: Path) -> Path:
     ax.set_ylim(0, 1.35)
     ax.set_ylabel("fraction of runs")
     ax.set_title("Outcomes per family and method")
-    ax.legend(loc="upper right", ncols=4, fontsize=8)
+    ax.legend(loc="upper right", ncols=5, fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     return path

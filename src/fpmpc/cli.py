@@ -6,6 +6,7 @@ Parsing only; the work is done by the library. Bad input exits with status 2 and
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 from typing import NoReturn
@@ -13,6 +14,7 @@ from typing import NoReturn
 from fpmpc.errors import FpmpcError, ParameterError
 from fpmpc.methods import method_names
 from fpmpc.metrics import metrics
+from fpmpc.params import FALLBACKS
 from fpmpc.report import summary_line, write_run
 from fpmpc.scenario import builtin_scenarios, load_scenario
 from fpmpc.simulate import simulate
@@ -35,6 +37,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--no-figures", action="store_true", help="write metrics and trajectory only")
     s.add_argument("--animate", action="store_true", help="also write animation.mp4 and .gif")
     s.add_argument("--html", action="store_true", help="also write replay.html (interactive replay)")
+    s.add_argument("--fallback", choices=FALLBACKS, default=None,
+                   help="what to do when a QP has no solution (default: the scenario's, else brake)")
     cmp = sub.add_parser("compare", help="two runs of one scenario side by side")
     cmp.add_argument("runs", nargs=2, metavar="RUN",
                      help="SCENARIO:METHOD, e.g. case1:proposed (SCENARIO a file or built-in name)")
@@ -58,6 +62,12 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--scenarios", type=Path, nargs="*", default=[],
                    help="scenario files or folders to run as well")
     b.add_argument("--methods", type=_csv, default=["proposed", "conventional"])
+    b.add_argument("--fallbacks", type=_csv, default=None,
+                   help="comma-separated fallbacks to sweep: none, brake, relax (default: each scenario's)")
+    b.add_argument("--noise", type=_floats, default=[0.0],
+                   help="comma-separated position noise levels [m] to sweep; > 0 estimates velocities")
+    b.add_argument("--motions", type=_csv, default=["constant"],
+                   help="comma-separated mover motions to sweep: constant, weave")
     b.add_argument("--workers", type=int, default=2)
     b.add_argument("--executor", choices=["local", "dask"], default="local")
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
@@ -81,6 +91,13 @@ def _ints(text: str) -> list[int]:
         return [int(t) for t in _csv(text)]
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(t) for t in _csv(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -126,6 +143,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def _simulate(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
+    if args.fallback is not None:
+        params = scenario.controller.replace(fallback=args.fallback)
+        scenario = dataclasses.replace(scenario, controller=params)
     out = args.out or Path("out") / f"{scenario.name}-{args.method}"
     traj = simulate(scenario, args.method)
     record = write_run(traj, out, figures=not args.no_figures, animation=args.animate)
@@ -163,6 +183,7 @@ def _bench(args: argparse.Namespace) -> int:
     from fpmpc.bench import (
         DaskExecutor,
         LocalExecutor,
+        Setting,
         campaign_tasks,
         run_campaign,
         scenario_files,
@@ -183,9 +204,14 @@ def _bench(args: argparse.Namespace) -> int:
         executor = DaskExecutor(args.scheduler)
     else:
         executor = LocalExecutor(args.workers)
+    settings = [Setting(fallback, noise, motion) for fallback in (args.fallbacks or [None])
+                for noise in args.noise for motion in args.motions]
+    if args.workers < 1:
+        raise ParameterError(f"workers: must be >= 1, got {args.workers}")
     tasks = campaign_tasks(families if args.count else [], args.count, args.seed, args.methods,
-                           args.scenarios)  # lazy: scenarios are generated as workers take them
-    total = (len(families) * args.count + len(scenario_files(args.scenarios))) * len(args.methods)
+                           args.scenarios, settings)  # lazy: scenarios are generated as workers take them
+    total = ((len(families) * args.count + len(scenario_files(args.scenarios))) * len(args.methods)
+             * len(settings))
     records = run_campaign(tasks, executor, args.out, total=total, progress=not args.no_progress)
     from fpmpc.bench import summary_markdown
 

@@ -12,9 +12,7 @@ from fpmpc.simulate import COLUMNS, Outcome, Trajectory
 
 def path_length(traj: Trajectory) -> float:
     """Length of the robot centre's path [m] (sum over the collision-check samples)."""
-    if traj.path.shape[0] < 2:
-        return 0.0
-    return float(np.sum(np.linalg.norm(np.diff(traj.path, axis=0), axis=1)))
+    return float(traj.path_length)
 
 
 def _max_abs(values: np.ndarray) -> float:
@@ -43,13 +41,19 @@ def metrics(traj: Trajectory) -> dict[str, Any]:
     if traj.outcome is Outcome.INFEASIBLE:
         applied = applied[:-1]  # the failed period applied no input
     reached = traj.outcome is Outcome.REACHED_GOAL
+    collided = traj.outcome in (Outcome.COLLISION, Outcome.COLLISION_WHILE_STOPPED)
+    fallback = applied[:, COLUMNS.index("fallback")] if applied.size else np.zeros(0)
     return {
         "scenario": traj.scenario.name,
         "method": traj.method,
         "outcome": traj.outcome.value,
         "end_time": traj.end_time,
         "time_to_goal": traj.event_time if reached else None,
-        "failure_time": traj.event_time if traj.outcome in (Outcome.COLLISION, Outcome.INFEASIBLE) else None,
+        "failure_time": traj.event_time if collided or traj.outcome is Outcome.INFEASIBLE else None,
+        "collision_while_stopped": traj.outcome is Outcome.COLLISION_WHILE_STOPPED,
+        "fallback_steps": int(np.count_nonzero(fallback)),
+        "fallback_time": float(np.count_nonzero(fallback) * traj.control_period),
+        "max_relaxation": _max_abs(applied[:, COLUMNS.index("relaxation")]) if applied.size else 0.0,
         "min_clearance": traj.min_clearance if math.isfinite(traj.min_clearance) else None,
         "path_length": path_length(traj),
         "max_abs_omega_r": _max_abs(applied[:, COLUMNS.index("omega_r")]) if applied.size else 0.0,

@@ -1,8 +1,15 @@
 """The closed loop: observe -> ``Controller.step`` -> apply for one control period -> check.
 
-The robot follows the exact solution of (1)-(4) under the commanded inputs; obstacles move as the
-scenario says. Collisions are judged on the true rectangle (not the controller's capsule) at
-sub-steps chosen so that no two checks are more than ``check_spacing`` of relative motion apart.
+The robot follows the exact solution of (1)-(4) under the commanded inputs and speed (constant over
+a period); obstacles move as the scenario's motions say, and the controller sees them through the
+scenario's sensing (:mod:`fpmpc.sensing`): exactly, or noisy, late and estimated. Walls are known
+exactly. Collisions are judged on the true rectangle (not the controller's capsule) against the true
+obstacles and walls, at sub-steps chosen so that no two checks are more than ``check_spacing`` of
+relative motion apart. A collision during a period in which the robot stood still (commanded speed
+0) is reported apart, as ``collision_while_stopped``.
+
+Memory grows by one row of :data:`COLUMNS` per period; diagnostics (tens of kilobytes per period)
+and the fine path are optional, and ``diagnostics_sink`` streams the diagnostics instead.
 """
 
 from __future__ import annotations
@@ -10,6 +17,7 @@ from __future__ import annotations
 import enum
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -18,9 +26,11 @@ from numpy.typing import NDArray
 
 from fpmpc.controller import Controller, Diagnostics, Observation
 from fpmpc.errors import ParameterError
+from fpmpc.fallback import clearances
 from fpmpc.methods import make_controller
 from fpmpc.obstacles import Obstacles
 from fpmpc.robot import step as robot_step
+from fpmpc.sensing import Sensor
 
 if TYPE_CHECKING:
     from fpmpc.scenario import Scenario
@@ -29,7 +39,9 @@ F = NDArray[np.float64]
 
 #: Columns of the recorded trajectory, one row per control period.
 COLUMNS = ("t", "X", "Y", "theta_r", "theta_t", "omega_r", "omega_t", "u_x", "u_y", "clearance",
-           "step_time_ms", "solve_time_ms", "qp_time_ms")
+           "step_time_ms", "solve_time_ms", "qp_time_ms", "speed", "fallback", "relaxation")
+#: Codes of the ``fallback`` column: which fallback produced the period's command.
+FALLBACK_CODES = {None: 0, "brake": 1, "relax": 2}
 #: The columns holding wall-clock measurements: everything else is deterministic.
 TIMING_COLUMNS = ("step_time_ms", "solve_time_ms", "qp_time_ms")
 
@@ -37,6 +49,7 @@ TIMING_COLUMNS = ("step_time_ms", "solve_time_ms", "qp_time_ms")
 class Outcome(enum.Enum):
     REACHED_GOAL = "reached_goal"
     COLLISION = "collision"
+    COLLISION_WHILE_STOPPED = "collision_while_stopped"
     INFEASIBLE = "infeasible"
     TIMEOUT = "timeout"
 
@@ -47,9 +60,13 @@ class SimulationSettings:
 
     check_spacing: float = 0.01  # [m] largest relative motion between two collision checks
     record_diagnostics: bool = True  # keep every period's diagnostics (figures, debugging)
+    record_path: bool = True  # keep the robot centre at every collision check (figures)
+    #: called with (period index, diagnostics) for every period, e.g. to stream them to disk
+    diagnostics_sink: Callable[[int, Diagnostics], None] | None = None
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.check_spacing) and self.check_spacing > 0.0):
+        if isinstance(self.check_spacing, bool) or not isinstance(self.check_spacing, int | float) or not (
+                math.isfinite(self.check_spacing) and self.check_spacing > 0.0):
             raise ParameterError(f"check_spacing: must be > 0 m, got {self.check_spacing!r}")
 
 
@@ -66,8 +83,9 @@ class Trajectory:
     end_time: float  # [s]
     event_time: float | None  # [s] time of reaching the goal, collision or failure
     min_clearance: float  # [m] over every collision check of the run
-    path: F  # (M, 2) robot centre at every collision check, for the path length [m]
+    path: F  # (M, 2) robot centre at every collision check (empty unless record_path) [m]
     diagnostics: list[Diagnostics] = field(default_factory=list)
+    path_length: float = 0.0  # [m] length of the centre's path over the collision checks
 
     def column(self, name: str) -> F:
         return self.rows[:, COLUMNS.index(name)]
@@ -83,64 +101,82 @@ def simulate(
     cfg = settings or SimulationSettings()
     ctrl = controller or make_controller(scenario, method)
     robot = scenario.robot
-    obst = scenario.obstacles
+    motion, radii, walls = scenario.true_motion, scenario.obstacles.radii, scenario.walls
+    sensor = Sensor(scenario.sensing, motion.positions, motion.velocities, motion.count)
     dt = scenario.controller.control_period  # the loop runs at the controller's period
     n_periods = math.ceil(scenario.duration / dt - 1e-9)
     half_diag = math.hypot(robot.half_width, robot.half_depth)
-    max_obst_speed = float(np.max(np.linalg.norm(obst.velocities, axis=1), initial=0.0))
 
     x = scenario.start.astype(float).copy()
     rows: list[list[float]] = []
     path: list[F] = [x[:2].copy()]
+    length = 0.0
     diags: list[Diagnostics] = []
-    clear_now = float(_clearance(robot, x[None], obst.positions[None], obst.radii)[0])
+    clear_now = float(_clearance(robot, x[None], motion.positions(0.0)[None], radii, walls)[0])
     min_clear = clear_now
     outcome, event_time, t = Outcome.TIMEOUT, None, 0.0
 
     for i in range(n_periods):
         t = i * dt
-        centres = obst.at(t)
-        obs = Observation(x.copy(), scenario.goal, Obstacles(centres, obst.velocities, obst.radii))
+        seen = sensor.observe(t)
+        obs = Observation(x.copy(), scenario.goal,
+                          Obstacles(seen.positions, seen.velocities, radii, seen.covariance), walls)
         t0 = time.perf_counter()
         cmd = ctrl.step(obs)
         wall = time.perf_counter() - t0
-        if cfg.record_diagnostics and cmd.diagnostics is not None:
-            diags.append(cmd.diagnostics)
+        if cmd.diagnostics is not None:
+            if cfg.record_diagnostics:
+                diags.append(cmd.diagnostics)
+            if cfg.diagnostics_sink is not None:
+                cfg.diagnostics_sink(i, cmd.diagnostics)
+        speed = robot.speed if math.isnan(cmd.speed) else min(max(cmd.speed, 0.0), robot.speed)
         rows.append([t, *x, cmd.omega_r, cmd.omega_t, cmd.u_x, cmd.u_y, clear_now,
-                     wall * 1e3, cmd.solve_time * 1e3, cmd.qp_time * 1e3])
-        if not cmd.ok:
+                     wall * 1e3, cmd.solve_time * 1e3, cmd.qp_time * 1e3, speed,
+                     FALLBACK_CODES.get(cmd.fallback, 0), cmd.relaxation])
+        if not cmd.applicable:
             outcome, event_time = Outcome.INFEASIBLE, t
             break
         # Sub-steps: relative motion per period bounded by the robot's speed, its corners' speed
-        # from turning, and the fastest obstacle.
+        # from turning, and the fastest obstacle over the period.
         u = np.array([cmd.omega_r, cmd.omega_t])
-        rel = dt * (robot.speed + abs(cmd.omega_r) * half_diag + max_obst_speed)
+        fastest = float(np.max(np.linalg.norm(motion.velocities(np.array([t, t + dt])), axis=-1),
+                               initial=0.0))
+        rel = dt * (speed + abs(cmd.omega_r) * half_diag + fastest)
         n_sub = max(1, math.ceil(rel / cfg.check_spacing))
         taus = dt * np.arange(1, n_sub + 1) / n_sub
-        sub = robot_step(x[None, :], u[None, :], robot.speed, taus)
-        clear = _clearance(robot, sub, obst.at(t + taus), obst.radii)
+        sub = robot_step(x[None, :], u[None, :], speed, taus)
+        clear = _clearance(robot, sub, motion.positions(t + taus), radii, walls)
         min_clear = min(min_clear, float(np.min(clear)))
         goal_dist = np.linalg.norm(sub[:, :2] - scenario.goal, axis=1)
         hit = np.flatnonzero(clear <= 0.0)
         arrive = np.flatnonzero(goal_dist <= scenario.goal_tolerance)
+        last = n_sub
         if hit.size and (not arrive.size or hit[0] <= arrive[0]):
-            path.extend(sub[: hit[0] + 1, :2])
-            outcome, event_time, x = Outcome.COLLISION, t + taus[hit[0]], sub[hit[0]]
+            last = hit[0] + 1
+            outcome = Outcome.COLLISION if speed > 0.0 else Outcome.COLLISION_WHILE_STOPPED
+            event_time = t + taus[hit[0]]
+        elif arrive.size:
+            last, outcome, event_time = arrive[0] + 1, Outcome.REACHED_GOAL, t + taus[arrive[0]]
+        pts = np.vstack([x[None, :2], sub[:last, :2]])
+        length += float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+        if cfg.record_path:
+            path.extend(sub[:last, :2])
+        x = sub[last - 1]
+        if event_time is not None:
             break
-        if arrive.size:
-            path.extend(sub[: arrive[0] + 1, :2])
-            outcome, event_time, x = Outcome.REACHED_GOAL, t + taus[arrive[0]], sub[arrive[0]]
-            break
-        path.extend(sub[:, :2])
-        x, clear_now = sub[-1], float(clear[-1])  # the next period starts from the last check
+        clear_now = float(clear[-1])  # the next period starts from the last check
         t = t + dt
     end_time = event_time if event_time is not None else t
     return Trajectory(scenario, method, cfg, dt, np.array(rows).reshape(-1, len(COLUMNS)), outcome,
-                      float(end_time), event_time, float(min_clear), np.array(path), diags)
+                      float(end_time), event_time, float(min_clear), np.array(path).reshape(-1, 2), diags,
+                      length)
 
 
-def _clearance(robot, states: F, centres: F, radii: F) -> F:
-    """Smallest rectangle clearance per state; ``centres`` (M, J, 2)."""
-    if radii.size == 0:
-        return np.full(states.shape[0], math.inf)
-    return np.min(robot.rectangle_clearance(states, centres, radii), axis=1)
+def _clearance(robot, states: F, centres: F, radii: F, walls) -> F:
+    """Smallest rectangle clearance per state to the obstacles ``centres`` (M, J, 2) and the walls."""
+    out = np.full(states.shape[0], math.inf)
+    if radii.size:
+        out = np.min(robot.rectangle_clearance(states, centres, radii), axis=1)
+    if walls.count:
+        out = np.minimum(out, clearances(robot, states, Obstacles.from_arrays([], None, []), walls))
+    return out

@@ -16,3 +16,5 @@ obstacles:
     velocity: [0.0, -0.3]
     radius: 0.3
 duration: 60.0
+controller:
+  fallback: none  # the paper: a failed optimisation ends the run
