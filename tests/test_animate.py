@@ -99,3 +99,25 @@ def test_missing_imageio_ffmpeg_says_what_to_install(
         animate(short_run, tmp_path)
     assert isinstance(info.value, FpmpcError)
     assert not (tmp_path / "animation.mp4").exists()
+
+
+def test_walls_and_true_motion_in_the_frames() -> None:
+    from fpmpc.animate import _Scene
+    from fpmpc.generator import generate
+
+    mapping = generate("corridor", 1, 0)[0]
+    mapping["obstacles"].append({"radius": 0.3, "motion": {
+        "type": "waypoints", "points": [[0.0, 4.0, 1.0], [1.0, 4.0, -1.0]]}})  # then stands still
+    scenario = scenario_from_dict({**mapping, "duration": 2.0})
+    scene = _Scene(simulate(scenario, "proposed"))
+    walls = [p for p in scene.ax.patches if not p.get_animated()
+             and np.allclose(p.get_facecolor()[:3], [0.3, 0.3, 0.3])]
+    assert len(walls) == scenario.walls.count == 4  # in the static background
+    waypoint_arrow = scene.arrows[list(scene.arrow_of).index(scenario.obstacles.count - 1)]
+    for t in (0.5, 1.5):
+        frame = scene.render(t)
+        assert frame.shape == (scene.size[1], scene.size[0], 3)
+        centres = scenario.obstacles_at(t)
+        for circle, centre in zip(scene.circles, centres, strict=True):
+            np.testing.assert_allclose(circle.get_center(), centre)
+        assert waypoint_arrow.get_visible() == (t < 1.0)

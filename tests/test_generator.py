@@ -14,6 +14,7 @@ import yaml
 from fpmpc import generator as gen
 from fpmpc.errors import ScenarioError
 from fpmpc.generator import FAMILIES, generate, write_scenarios
+from fpmpc.geometry import point_segment_distance
 from fpmpc.scenario import load_scenario, scenario_from_dict, scenario_to_dict
 
 COUNT = 30  # scenarios per family in the property tests
@@ -35,12 +36,32 @@ def arrays(mapping: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return p, v, r
 
 
+def wall_arrays(mapping: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(from, to, thickness)`` of the mapping's walls, shapes (W, 2), (W, 2), (W,)."""
+    walls = mapping.get("walls", [])
+    a = np.array([w["from"] for w in walls], dtype=float).reshape(-1, 2)
+    b = np.array([w["to"] for w in walls], dtype=float).reshape(-1, 2)
+    t = np.array([w["thickness"] for w in walls], dtype=float)
+    return a, b, t
+
+
 # --------------------------------------------------------------------------- validity and files
 
 
 def test_families_are_described() -> None:
-    assert set(FAMILIES) == {"crossing", "head_on", "overtaking", "gap", "static", "crowd"}
+    assert set(FAMILIES) == {"crossing", "head_on", "overtaking", "gap", "static", "crowd", "corridor"}
     assert all(isinstance(d, str) and d and "\n" not in d for d in FAMILIES.values())
+
+
+def test_stream_ids_are_positions_and_never_change() -> None:
+    # Appending a family must leave every existing family's scenarios as they were.
+    assert gen.FAMILY_STREAMS == {"crossing": 0, "head_on": 1, "overtaking": 2, "gap": 3, "static": 4,
+                                  "crowd": 5, "corridor": 6}
+
+
+def test_only_the_corridor_has_walls(scenarios: dict[str, list[dict[str, Any]]]) -> None:
+    for family, mappings in scenarios.items():
+        assert all(("walls" in m) == (family == "corridor") for m in mappings), family
 
 
 @pytest.mark.parametrize("family", list(FAMILIES))
@@ -130,6 +151,15 @@ def test_start_and_goal_clear(family: str, scenarios: dict[str, list[dict[str, A
         # The robot at the start does not touch anything (scenario_from_dict checks it too).
         s = scenario_from_dict(m)
         assert np.all(s.robot.rectangle_clearance(s.start, s.obstacles.positions, s.obstacles.radii) > 0.3)
+        # Walls: the start's covering circle and the goal circle are clear of them by the same
+        # margins, and no obstacle starts inside or touching a wall.
+        a, b, thickness = wall_arrays(m)
+        if thickness.size:
+            half = 0.5 * thickness
+            assert np.all(point_segment_distance(np.zeros(2), a, b) - half > half_diag + 0.3)
+            assert np.all(point_segment_distance(goal, a, b) - half > tol + 0.3)
+            gaps = point_segment_distance(p[:, None], a[None], b[None]) - r[:, None] - half[None]
+            assert np.all(gaps >= gen.SEPARATION - ROUNDING)
 
 
 def test_impossible_placement_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -229,7 +259,73 @@ def test_crowd(scenarios: dict[str, list[dict[str, Any]]]) -> None:
         assert np.all(np.linalg.norm(v, axis=1) <= 0.5 + ROUNDING)
 
 
-@pytest.mark.parametrize("family", ["crossing", "head_on", "overtaking", "static", "crowd"])
+def test_corridor(scenarios: dict[str, list[dict[str, Any]]]) -> None:
+    thickness = gen.CORRIDOR_WALL_THICKNESS
+    x_ends = (-gen.CORRIDOR_OVERHANG, 12.0 + gen.CORRIDOR_OVERHANG)
+    directions, crossings = set(), 0
+    for m in scenarios["corridor"]:
+        a, b, t = wall_arrays(m)
+        p, v, r = arrays(m)
+        # Two straight walls parallel to the path (+x), one on each side, symmetric about it.
+        assert len(t) in (2, 4) and np.all(t == thickness)
+        assert np.all(a[:, 1] == b[:, 1]) and np.all(a[:, 0] < b[:, 0])
+        y_wall = float(a[0, 1])
+        assert y_wall > 0.0 and set(a[:, 1]) == {y_wall, -y_wall}
+        free = 2.0 * y_wall - thickness  # between the walls' surfaces
+        assert gen.CORRIDOR_WIDTH[0] - ROUNDING <= free <= gen.CORRIDOR_WIDTH[1] + ROUNDING
+        for side in (y_wall, -y_wall):
+            xs = np.sort(np.concatenate([a[a[:, 1] == side, 0], b[b[:, 1] == side, 0]]))
+            assert (xs[0], xs[-1]) == x_ends  # from before the start to after the goal
+        # Movers walking along the aisle: along +-x at walking speed, between the walls for good.
+        along = v[:, 1] == 0.0
+        assert gen.CORRIDOR_MOVERS[0] <= along.sum() <= gen.CORRIDOR_MOVERS[1]
+        speed = np.abs(v[along, 0])
+        assert np.all((speed >= 0.2 - ROUNDING) & (speed <= 0.8 + ROUNDING))
+        assert np.all(np.abs(p[along, 1]) + r[along] + gen.CORRIDOR_WALL_GAP <= 0.5 * free + ROUNDING)
+        directions.update(np.sign(v[along, 0]))
+        # ... each of them met by a robot driving straight along the path, inside the aisle.
+        t_meet = p[along, 0] / (V_C - v[along, 0])
+        x_meet = V_C * t_meet
+        assert np.all((x_meet > 0.0) & (x_meet < 12.0))
+        if len(t) == 2:
+            assert along.all()
+            continue
+        # A cross aisle: one opening in each wall, opposite each other, and the last obstacle
+        # crossing through them at walking speed, square to the path.
+        crossings += 1
+        assert along.sum() == len(p) - 1 and not along[-1]
+        gaps = [(b[a[:, 1] == side, 0].min(), a[a[:, 1] == side, 0].max()) for side in (y_wall, -y_wall)]
+        assert gaps[0] == gaps[1]
+        lo, hi = gaps[0]
+        opening = hi - lo - thickness
+        assert gen.CORRIDOR_OPENING[0] - ROUNDING <= opening <= gen.CORRIDOR_OPENING[1] + ROUNDING
+        (x, y), (vx, vy), radius = p[-1], v[-1], r[-1]
+        assert vx == 0.0 and y * vy < 0.0  # heads towards the path
+        assert 0.2 - ROUNDING <= abs(vy) <= 0.8 + ROUNDING
+        assert lo + 0.5 * thickness + radius < x < hi - 0.5 * thickness - radius  # clears the wall ends
+        t_cross = -y / vy
+        assert abs(t_cross - x / V_C) <= gen.CORRIDOR_TIME_OFFSET + 0.01
+    assert directions == {-1.0, 1.0}  # head-on and same-way movers
+    assert 0 < crossings < len(scenarios["corridor"])
+
+
+def test_corridor_walls_load_as_walls() -> None:
+    for m in generate("corridor", 5, 3, length=gen.MIN_LENGTH):
+        s = scenario_from_dict(m)
+        a, b, t = wall_arrays(m)
+        assert s.walls.count == len(t) >= 2
+        np.testing.assert_array_equal(s.walls.starts, a)
+        np.testing.assert_array_equal(s.walls.ends, b)
+        np.testing.assert_allclose(s.walls.radii, 0.5 * t)
+
+
+def test_impossible_wall_placement_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(gen, "CORRIDOR_WIDTH", (0.5, 0.6))  # walls too close to the start
+    with pytest.raises(ScenarioError, match=r"length: cannot place the corridor walls clear of the start"):
+        generate("corridor", 1, 0)
+
+
+@pytest.mark.parametrize("family", ["crossing", "head_on", "overtaking", "static", "crowd", "corridor"])
 def test_obstacles_apart_at_start(family: str, scenarios: dict[str, list[dict[str, Any]]]) -> None:
     for m in scenarios[family]:
         p, _, r = arrays(m)

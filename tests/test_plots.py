@@ -2,29 +2,32 @@
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import math
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from fpmpc import plots
+from fpmpc.generator import generate
 from fpmpc.obstacles import Obstacles
 from fpmpc.params import ControllerParams
 from fpmpc.robot import RobotSpec
+from fpmpc.scenario import Scenario, scenario_from_dict
 from fpmpc.simulate import SimulationSettings, Trajectory, simulate
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 def _scenario(duration: float, obstacles: Obstacles | None = None, start=(0.0, 0.0, 0.0, 0.0)):
-    """A stand-in for a loaded scenario (the fields the simulator and the figures read)."""
+    """A scenario built directly (unchecked, so it may start overlapping an obstacle)."""
     if obstacles is None:
         obstacles = Obstacles.from_arrays([[6, -0.3], [9, 4]], [[-0.25, 0], [0, -0.35]], [0.3, 0.3])
-    return SimpleNamespace(name="demo", robot=RobotSpec(), start=np.array(start, dtype=float),
-                           goal=np.array([12.0, 0.0]), goal_tolerance=0.3, obstacles=obstacles,
-                           duration=duration, controller=ControllerParams())
+    return Scenario(name="demo", description="", robot=RobotSpec(), start=np.array(start, dtype=float),
+                    goal=np.array([12.0, 0.0]), goal_tolerance=0.3, obstacles=obstacles,
+                    duration=duration, controller=ControllerParams())
 
 
 @pytest.fixture(scope="module")
@@ -148,3 +151,65 @@ def test_state_between_periods_follows_the_recorded_inputs(runs):
     a, b = tr.rows[40, 1:3], tr.rows[41, 1:3]
     assert np.linalg.norm(x[:2] - 0.5 * (a + b)) < 1e-3
     assert np.allclose(plots._state_at(tr, 0.0), tr.rows[0, 1:5])
+
+
+# ------------------------------------------------------------------------------ walls, true motion
+
+
+@pytest.fixture(scope="module")
+def corridor_run() -> Trajectory:
+    """A generated corridor (walls with a cross aisle), one mover weaving and one on waypoints."""
+    mapping = copy.deepcopy(generate("corridor", 1, 0)[0])
+    assert len(mapping["walls"]) == 4
+    mapping["obstacles"][0]["motion"] = {"type": "weave", "amplitude": 0.3, "period": 3.0}
+    mapping["obstacles"].append({"radius": 0.3, "motion": {
+        "type": "waypoints", "points": [[0.0, 4.0, 1.0], [1.5, 4.0, -1.0], [3.0, 5.0, -1.0]]}})
+    scenario = dataclasses.replace(scenario_from_dict(mapping), duration=3.0)
+    return simulate(scenario, "proposed")
+
+
+def test_figures_of_a_run_with_walls(corridor_run, tmp_path):
+    tr = corridor_run
+    assert tr.scenario.walls.count == 4 and tr.rows.shape[0] > 0
+    _check_png(plots.plot_snapshots(tr, tmp_path / "snap.png", every=1.0), _px(10.0),
+               (_px(3.5), _px(11.0)))
+    _check_png(plots.plot_snapshot_panels(tr, tmp_path / "panels.png", [0.5, 1.5, 2.5]),
+               _px(12.0), (_px(5.0), _px(5.0)))
+    _check_png(plots.plot_snapshot_panels(tr, tmp_path / "scene.png", [1.0], window=None),
+               _px(4.0), (_px(5.0), _px(5.0)))
+    _check_png(plots.plot_prohibited_ranges({"proposed": tr}, 1.0, tmp_path / "ranges.png"),
+               _px(5.5 + 1.2), (_px(7.5), _px(11.5)))
+    _check_png(plots.plot_comparison({"proposed": tr}, tmp_path / "cmp.png"), _px(10.0),
+               (_px(3.5), _px(11.0)))
+    _check_png(plots.plot_inputs(tr, tmp_path / "inputs.png"), _px(9.0), (_px(6.0), _px(6.0)))
+
+
+def test_walls_are_filled_capsules(corridor_run):
+    from matplotlib.figure import Figure
+
+    ax = Figure().add_subplot()
+    plots._draw_walls(ax, corridor_run)
+    walls = corridor_run.scenario.walls
+    assert len(ax.patches) == walls.count
+    for patch, a, b, r in zip(ax.patches, walls.starts, walls.ends, walls.radii, strict=True):
+        assert patch.get_fill()
+        np.testing.assert_allclose(patch.get_facecolor()[:3], [0.3, 0.3, 0.3])
+        xy = patch.get_xy()
+        # the wall is along +x: its capsule spans the segment plus its radius (to the polygon's
+        # resolution), and 2 radii across
+        np.testing.assert_allclose([xy[:, 0].min(), xy[:, 0].max()], [a[0] - r, b[0] + r], atol=1e-3)
+        np.testing.assert_allclose([xy[:, 1].min(), xy[:, 1].max()], [a[1] - r, a[1] + r], atol=1e-9)
+    # ... and within the box of a whole-scene view
+    x0, x1, y0, y1 = plots._scene_limits(corridor_run)
+    assert x0 < walls.starts[:, 0].min() and x1 > walls.ends[:, 0].max()
+    assert y0 < walls.starts[:, 1].min() and y1 > walls.starts[:, 1].max()
+
+
+def test_obstacles_are_drawn_where_they_really_are(corridor_run):
+    sc = corridor_run.scenario
+    times = np.array([0.0, 1.0, 2.0, 2.9])
+    np.testing.assert_array_equal(plots._obstacle_centres(corridor_run, times), sc.obstacles_at(times))
+    np.testing.assert_array_equal(plots._obstacle_velocities(corridor_run, 2.0), sc.velocities_at(2.0))
+    straight = sc.obstacles.positions + sc.obstacles.velocities * 2.0
+    moved = np.linalg.norm(plots._obstacle_centres(corridor_run, 2.0) - straight, axis=1)
+    assert moved[0] > 0.1 and moved[-1] > 0.1  # the weaving and the waypoint obstacles

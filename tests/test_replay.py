@@ -13,8 +13,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+from fpmpc.generator import generate
 from fpmpc.replay import MAX_FRAMES, frame_periods, write_replay
-from fpmpc.scenario import load_scenario
+from fpmpc.scenario import load_scenario, scenario_from_dict
 from fpmpc.simulate import Trajectory, simulate
 
 _DATA_RE = re.compile(r'<script type="application/json" id="replay-data">(.*?)</script>', re.S)
@@ -164,6 +165,69 @@ def test_js_hooks_in_browser(pages: dict[str, Path], runs: dict[str, Trajectory]
             page.wait_for_timeout(400)
             page.keyboard.press("Space")  # pause
             assert int(page.input_value("#time-slider")) > 0
+            assert errors == []
+        finally:
+            browser.close()
+
+
+# ---------------------------------------------------------------------------------- walls, true motion
+
+
+@pytest.fixture(scope="module")
+def corridor(tmp_path_factory: pytest.TempPathFactory) -> tuple[Trajectory, Path]:
+    """A generated corridor (walls with a cross aisle) plus a mover on waypoints, run for 3 s."""
+    mapping = generate("corridor", 1, 0)[0]
+    mapping["obstacles"].append({"radius": 0.3, "motion": {
+        "type": "waypoints", "points": [[0.0, 4.0, 1.0], [1.5, 4.0, -1.0], [3.0, 5.0, -1.0]]}})
+    sc = dataclasses.replace(scenario_from_dict(mapping), duration=3.0)
+    traj = simulate(sc, "proposed")
+    return traj, write_replay([traj], tmp_path_factory.mktemp("walls") / "walls.html")
+
+
+def test_walls_and_true_obstacles_are_embedded(corridor: tuple[Trajectory, Path]) -> None:
+    traj, page = corridor
+    data = _data(page)
+    sc = traj.scenario
+    run = data["runs"][0]
+    walls = run["scenario"]["walls"]
+    assert sc.walls.count == 4
+    np.testing.assert_allclose(walls["starts"], sc.walls.starts, atol=1e-4)
+    np.testing.assert_allclose(walls["ends"], sc.walls.ends, atol=1e-4)
+    np.testing.assert_allclose(walls["thickness"], sc.walls.thickness, atol=1e-4)
+    # the view holds the walls
+    xmin, xmax, ymin, ymax = data["bounds"]
+    assert xmin < sc.walls.starts[:, 0].min() and xmax > sc.walls.ends[:, 0].max()
+    assert ymin < sc.walls.starts[:, 1].min() and ymax > sc.walls.starts[:, 1].max()
+    # every frame shows the obstacles where they really are (the waypoint one is not straight)
+    for t, fr in zip(data["frame_times"], run["frames"], strict=True):
+        when = min(t, traj.end_time)
+        np.testing.assert_allclose(fr["obstacles"], sc.obstacles_at(when), atol=1e-4)
+        np.testing.assert_allclose(fr["obstacle_velocities"], sc.velocities_at(when), atol=1e-4)
+    last = run["frames"][-1]["obstacles"][-1]
+    assert np.linalg.norm(np.subtract(last, sc.obstacles.positions[-1] + sc.obstacles.velocities[-1]
+                                      * data["frame_times"][-1])) > 0.5
+
+
+def test_walls_page_in_browser(corridor: tuple[Trajectory, Path]) -> None:
+    exe = _chromium()
+    if exe is None:
+        pytest.skip("chromium is not installed (/usr/bin/chromium absent): cannot run the page")
+    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
+    traj, page_path = corridor
+    data = _data(page_path)
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=exe, args=["--no-sandbox", "--disable-gpu"])
+        try:
+            page = browser.new_page(viewport={"width": 1400, "height": 900})
+            errors: list[str] = []
+            page.on("pageerror", lambda e: errors.append(str(e)))
+            page.goto(page_path.resolve().as_uri())
+            n = page.evaluate("window.fpmpcReplay.frameCount()")
+            for f in (0, n // 2, n - 1):
+                page.evaluate(f"window.fpmpcReplay.setFrame({f})")
+                assert page.evaluate("window.fpmpcReplay.wallCount(0)") == traj.scenario.walls.count
+                drawn = page.evaluate("window.fpmpcReplay.obstaclesAt(0)")
+                np.testing.assert_allclose(drawn, data["runs"][0]["frames"][f]["obstacles"], atol=1e-9)
             assert errors == []
         finally:
             browser.close()

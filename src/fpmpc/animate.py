@@ -1,15 +1,15 @@
 """Animations of simulated runs: an H.264 MP4 and a small GIF from the same frames.
 
 :func:`animate` renders one frame per ``1/fps`` s of simulated time up to the run's end: the xy
-plane at fixed limits covering the whole run, the robot's true rectangle and (dashed) capsule, the
-obstacles at that time with velocity arrows, the path so far, the horizon poses the controller
-predicted in the nearest control period (when diagnostics were recorded), the goal with its
-tolerance circle, a clock and the method; the final frame, held for ``hold`` seconds, states the
-outcome (and marks a collision or infeasibility with a red cross).
+plane at fixed limits covering the whole run, the walls, the robot's true rectangle and (dashed)
+capsule, the obstacles where they really are at that time with their velocity arrows, the path so
+far, the horizon poses the controller predicted in the nearest control period (when diagnostics
+were recorded), the goal with its tolerance circle, a clock and the method; the final frame, held
+for ``hold`` seconds, states the outcome (and marks a collision or infeasibility with a red cross).
 
 The figure is built once on a matplotlib Agg canvas (no pyplot) with the drawing helpers of
-:mod:`fpmpc.plots`; the static part (axes, grid, goal, legend) is rendered once and every frame
-only restores it and redraws the moving artists (blitting). The MP4 is written through
+:mod:`fpmpc.plots`; the static part (axes, grid, goal, walls, legend) is rendered once and every
+frame only restores it and redraws the moving artists (blitting). The MP4 is written through
 ``imageio-ffmpeg`` (which ships its own ffmpeg binary), the GIF with Pillow.
 """
 
@@ -30,16 +30,19 @@ from fpmpc.plots import (
     _draw_obstacles,
     _draw_robot,
     _draw_start_goal,
+    _draw_walls,
     _failed,
     _figure,
     _mark_end,
     _obstacle_centres,
+    _obstacle_velocities,
     _path_xy,
     _robot_capsule,
     _robot_corners,
     _scene_limits,
     _set_box,
     _state_at,
+    _track_times,
     _xy_legend,
 )
 
@@ -189,15 +192,20 @@ class _Scene:
         ax.set_ylabel("Y [m]")
         ax.set_title(f"{traj.scenario.name}: {traj.method}")
         _draw_start_goal(ax, traj)
+        _draw_walls(ax, traj)
 
         moving: list[Artist] = []
-        # Obstacles (circles, and arrows for the moving ones), in the order _draw_obstacles adds.
+        # Obstacles (circles), then an arrow for each one that moves at some time of the run
+        # (hidden in the frames where it stands still).
         n_patches, n_texts = len(ax.patches), len(ax.texts)
-        _draw_obstacles(ax, traj, 0.0, plots.OBSTACLE_COLOR, arrows=True, alpha=0.5)
+        _draw_obstacles(ax, traj, 0.0, plots.OBSTACLE_COLOR, alpha=0.5)
         self.circles: list[Circle] = list(ax.patches[n_patches:])
+        speeds = np.linalg.norm(_obstacle_velocities(traj, _track_times(traj.end_time)), axis=-1)
+        self.arrow_of = np.flatnonzero(np.any(speeds > plots._EPS, axis=0))
+        centres = _obstacle_centres(traj, 0.0)
+        for j in self.arrow_of:
+            plots._draw_arrow(ax, centres[j], (plots.ARROW_TIME, 0.0), "0.25")
         self.arrows: list[Annotation] = list(ax.texts[n_texts:])
-        vel = traj.scenario.obstacles.velocities
-        self.arrow_of = np.flatnonzero(np.hypot(vel[:, 0], vel[:, 1]) > plots._EPS)
         moving += [*self.circles, *self.arrows]
 
         # Path so far.
@@ -263,11 +271,12 @@ class _Scene:
         centres = _obstacle_centres(traj, t)
         for c, centre in zip(self.circles, centres, strict=True):
             c.set_center((float(centre[0]), float(centre[1])))
-        vel = traj.scenario.obstacles.velocities
+        vel = _obstacle_velocities(traj, t)
         for arrow, j in zip(self.arrows, self.arrow_of, strict=True):
             arrow.set_position((float(centres[j, 0]), float(centres[j, 1])))  # the tail (xytext)
             tip = centres[j] + vel[j] * plots.ARROW_TIME
             arrow.xy = (float(tip[0]), float(tip[1]))
+            arrow.set_visible(bool(np.hypot(vel[j, 0], vel[j, 1]) > plots._EPS))
         i = _diag_index(traj, t)
         pred = None if i is None else traj.diagnostics[i].predicted
         if pred is None:

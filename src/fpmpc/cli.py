@@ -50,7 +50,8 @@ def _parser() -> argparse.ArgumentParser:
     sc = sub.add_parser("scenarios", help="list the built-in scenarios, or generate families")
     sc_sub = sc.add_subparsers(dest="action", parser_class=_OneLineParser)
     g = sc_sub.add_parser("generate", help="write generated scenario files of one family")
-    g.add_argument("--family", required=True, help="crossing, head_on, overtaking, gap, static, crowd")
+    g.add_argument("--family", required=True,
+                   help="crossing, head_on, overtaking, gap, static, crowd, corridor")
     g.add_argument("--count", type=int, required=True)
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--out", type=Path, required=True)

@@ -12,9 +12,12 @@ Two rules hold for every scenario:
   START_CLEARANCE`` of the start (so it cannot touch the robot's rectangle, whatever its attitude),
   and none comes that close during the first ``START_GRACE`` seconds either (a mover must not be
   about to hit a robot that has had no time to react); none is within ``radius + goal tolerance +
-  GOAL_CLEARANCE`` of the goal. An obstacle (or a gap family's whole wall) that breaks the rule,
-  or that overlaps an obstacle already placed, is drawn again from the same random stream, up to
-  ``MAX_ATTEMPTS`` times, after which a :class:`~fpmpc.errors.ScenarioError` is raised.
+  GOAL_CLEARANCE`` of the goal. Walls (``walls`` key, capsules of half their thickness) keep the
+  same distances from the start and the goal, and no obstacle starts within ``SEPARATION`` of a
+  wall. An obstacle (or a gap family's whole wall of circles, or a corridor's walls) that breaks
+  the rule, or that overlaps an obstacle already placed, is drawn again from the same random
+  stream, up to ``MAX_ATTEMPTS`` times, after which a :class:`~fpmpc.errors.ScenarioError` is
+  raised.
 - **Determinism.** Scenario ``i`` of ``(family, seed)`` is drawn from its own generator,
   ``numpy.random.default_rng([seed, family_stream, i])``, so it is the same for any ``count`` and
   on any machine with the same numpy random API.
@@ -35,10 +38,12 @@ import numpy as np
 import yaml
 
 from fpmpc.errors import ScenarioError
+from fpmpc.geometry import point_segment_distance
 from fpmpc.robot import RobotSpec
 from fpmpc.scenario import SCHEMA_VERSION, scenario_from_dict
 
 Obstacle = dict[str, Any]
+Wall = dict[str, Any]
 Range = tuple[float, float]
 
 #: Family name -> one-line description. New families go at the end: a family's position is its
@@ -50,6 +55,7 @@ FAMILIES: dict[str, str] = {
     "gap": "a wall of static circles across the path with one gap narrower than the robot's width",
     "static": "random clutter of static circles between start and goal",
     "crowd": "many movers at random positions with random velocities",
+    "corridor": "an aisle between two walls with people walking along it, one maybe crossing it",
 }
 FAMILY_STREAMS: dict[str, int] = {name: k for k, name in enumerate(FAMILIES)}
 
@@ -68,8 +74,8 @@ STATIC_RADIUS: Range = (0.2, 0.5)  # [m] radius of static obstacles (static and 
 START_CLEARANCE = 0.3  # [m] free distance beyond (half-diagonal + radius) around the start ...
 START_GRACE = 2.0  # [s] ... from t = 0 until this time, obstacles moving as the scenario says
 GOAL_CLEARANCE = 0.3  # [m] free distance beyond (radius + goal tolerance) around the goal at t = 0
-SEPARATION = 0.1  # [m] least surface gap between two obstacles at t = 0 (not within a gap wall)
-MAX_ATTEMPTS = 1000  # [-] draws per obstacle (or per wall) before giving up
+SEPARATION = 0.1  # [m] least surface gap between two obstacles, or an obstacle and a wall, at t = 0
+MAX_ATTEMPTS = 1000  # [-] draws per obstacle (or per set of walls) before giving up
 MAX_COUNT = 100_000  # [-] most scenarios per call
 DECIMALS = 4  # [-] decimal places of every generated number
 
@@ -119,6 +125,21 @@ CROWD_SPEED: Range = (0.0, 0.5)  # [m/s], in a uniformly random direction
 CROWD_X: Range = (0.0, 1.0)  # [-] x of the centres, fraction of the length
 CROWD_Y = 3.0  # [m] largest |y| of the centres
 
+# --------------------------------------------------------------------------- corridor
+
+CORRIDOR_WIDTH: Range = (2.5, 3.5)  # [m] free width of the aisle, between the walls' surfaces
+CORRIDOR_WALL_THICKNESS = 0.2  # [m] thickness of both walls (capsules of radius 0.1 m)
+CORRIDOR_OVERHANG = 1.0  # [m] the walls run from this far before the start to this far after the goal
+CORRIDOR_MOVERS = (2, 5)  # [-] people walking along the aisle
+CORRIDOR_SPEED: Range = (0.2, 0.8)  # [m/s] walking speed (along the aisle, and of the crosser)
+CORRIDOR_HEAD_ON = 0.5  # [-] probability that a mover walks against the robot (-x), else with it (+x)
+CORRIDOR_MEET_X: Range = (0.25, 0.85)  # [-] where a straight-driving robot meets a mover, fraction
+CORRIDOR_WALL_GAP = 0.15  # [m] least surface gap between a mover walking along the aisle and a wall
+CORRIDOR_CROSSING = 0.5  # [-] probability of a cross aisle with one person crossing through it
+CORRIDOR_OPENING_X: Range = (0.3, 0.7)  # [-] centre of the cross aisle, fraction of the length
+CORRIDOR_OPENING: Range = (1.2, 2.0)  # [m] free width of the openings, between the wall ends' surfaces
+CORRIDOR_TIME_OFFSET = 1.0  # [s] largest |crosser's - robot's straight-line arrival| at the path
+
 
 # --------------------------------------------------------------------------- small helpers
 
@@ -130,6 +151,10 @@ def _num(x: float) -> float:
 
 def _obstacle(x: float, y: float, vx: float, vy: float, radius: float) -> Obstacle:
     return {"position": [_num(x), _num(y)], "velocity": [_num(vx), _num(vy)], "radius": _num(radius)}
+
+
+def _wall(x0: float, y0: float, x1: float, y1: float, thickness: float) -> Wall:
+    return {"from": [_num(x0), _num(y0)], "to": [_num(x1), _num(y1)], "thickness": _num(thickness)}
 
 
 def _uniform(rng: np.random.Generator, bounds: Range) -> float:
@@ -171,6 +196,33 @@ def goal_clearance(obstacle: Obstacle, length: float) -> float:
     return math.hypot(x - length, y) - obstacle["radius"] - GOAL_TOLERANCE
 
 
+def _segment_distance(point: tuple[float, float], wall: Wall) -> float:
+    """Distance [m] from ``point`` to the wall's centre segment (its capsule's axis)."""
+    return float(point_segment_distance(point, wall["from"], wall["to"]))
+
+
+def wall_start_clearance(wall: Wall) -> float:
+    """Distance [m] from the wall's surface to the circle covering the robot at the start.
+
+    A generated wall has more than ``START_CLEARANCE``, so the rectangle clears it at any attitude.
+    """
+    return _segment_distance(START, wall) - 0.5 * wall["thickness"] - half_diagonal()
+
+
+def wall_goal_clearance(wall: Wall, length: float) -> float:
+    """Distance [m] from the wall's surface to the goal circle (goal tolerance around the goal).
+
+    ``GOAL_CLEARANCE`` is the least value a generated wall has (strictly more).
+    """
+    return _segment_distance((length, 0.0), wall) - 0.5 * wall["thickness"] - GOAL_TOLERANCE
+
+
+def wall_gap(obstacle: Obstacle, wall: Wall) -> float:
+    """Surface gap [m] between the obstacle at t = 0 and the wall (negative: they overlap)."""
+    x, y = obstacle["position"]
+    return _segment_distance((x, y), wall) - obstacle["radius"] - 0.5 * wall["thickness"]
+
+
 def _clear(obstacle: Obstacle, length: float) -> bool:
     return (
         start_clearance(obstacle, START_GRACE) > START_CLEARANCE
@@ -183,21 +235,51 @@ def _apart(a: Obstacle, b: Obstacle) -> bool:
     return math.hypot(ax - bx, ay - by) - a["radius"] - b["radius"] >= SEPARATION
 
 
+def _off_walls(obstacle: Obstacle, walls: list[Wall]) -> bool:
+    return all(wall_gap(obstacle, w) >= SEPARATION for w in walls)
+
+
 Draw = Callable[[np.random.Generator], list[Obstacle]]
 
 
-def _place(rng: np.random.Generator, draw: Draw, placed: list[Obstacle], length: float, what: str) -> None:
-    """Append ``draw(rng)`` to ``placed`` once it is clear of the start, the goal and ``placed``."""
+def _place(
+    rng: np.random.Generator,
+    draw: Draw,
+    placed: list[Obstacle],
+    length: float,
+    what: str,
+    walls: list[Wall] | None = None,
+) -> None:
+    """Append ``draw(rng)`` to ``placed`` once it is clear of the start, the goal, ``placed`` and
+    ``walls``."""
     for _ in range(MAX_ATTEMPTS):
         candidate = draw(rng)
-        if all(_clear(o, length) for o in candidate) and all(
-            _apart(o, p) for o in candidate for p in placed
+        if (
+            all(_clear(o, length) for o in candidate)
+            and all(_apart(o, p) for o in candidate for p in placed)
+            and all(_off_walls(o, walls or []) for o in candidate)
         ):
             placed.extend(candidate)
             return
     raise ScenarioError(
         f"length: cannot place {what} clear of the start and the goal (and of the other obstacles) "
         f"in {MAX_ATTEMPTS} attempts with length {length:g} m"
+    )
+
+
+DrawWalls = Callable[[np.random.Generator], list[Wall]]
+
+
+def _place_walls(rng: np.random.Generator, draw: DrawWalls, length: float, what: str) -> list[Wall]:
+    """``draw(rng)`` once all its walls are clear of the start and the goal."""
+    for _ in range(MAX_ATTEMPTS):
+        candidate = draw(rng)
+        if all(wall_start_clearance(w) > START_CLEARANCE
+               and wall_goal_clearance(w, length) > GOAL_CLEARANCE for w in candidate):
+            return candidate
+    raise ScenarioError(
+        f"length: cannot place {what} clear of the start and the goal in {MAX_ATTEMPTS} attempts "
+        f"with length {length:g} m"
     )
 
 
@@ -335,13 +417,76 @@ def _crowd(rng: np.random.Generator, length: float) -> tuple[list[Obstacle], str
     return placed, f"{n} movers at random positions with random velocities"
 
 
-_BUILDERS: dict[str, Callable[[np.random.Generator, float], tuple[list[Obstacle], str]]] = {
+def _corridor(rng: np.random.Generator, length: float) -> tuple[list[Obstacle], list[Wall], str]:
+    v_c = ROBOT.speed
+    thickness = CORRIDOR_WALL_THICKNESS
+    chosen: dict[str, Any] = {}
+
+    def aisle(rng: np.random.Generator) -> list[Wall]:
+        width = _uniform(rng, CORRIDOR_WIDTH)
+        crossing = bool(rng.random() < CORRIDOR_CROSSING)
+        x_open = _uniform(rng, CORRIDOR_OPENING_X) * length if crossing else 0.0
+        opening = _uniform(rng, CORRIDOR_OPENING) if crossing else 0.0
+        y_wall = 0.5 * (width + thickness)  # the walls' centre lines, both sides of the path
+        x0, x1 = START[0] - CORRIDOR_OVERHANG, length + CORRIDOR_OVERHANG
+        # Without a cross aisle one segment per side, else two, ending half the thickness away
+        # from the opening (the capsules' round ends).
+        spans = [(x0, x1)] if not crossing else [
+            (x0, x_open - 0.5 * (opening + thickness)), (x_open + 0.5 * (opening + thickness), x1)]
+        chosen.update(width=width, crossing=crossing, x_open=x_open, opening=opening)
+        return [_wall(a, side * y_wall, b, side * y_wall, thickness) for side in (1.0, -1.0)
+                for a, b in spans]
+
+    walls = _place_walls(rng, aisle, length, "the corridor walls")
+    half = 0.5 * chosen["width"]
+
+    def walker(rng: np.random.Generator) -> list[Obstacle]:
+        sp = _uniform(rng, CORRIDOR_SPEED)
+        vx = -sp if rng.random() < CORRIDOR_HEAD_ON else sp
+        radius = _uniform(rng, OBSTACLE_RADIUS)
+        x_meet = _uniform(rng, CORRIDOR_MEET_X) * length
+        y = _symmetric(rng, half - radius - CORRIDOR_WALL_GAP)  # stays in the aisle (vy = 0)
+        t_meet = (x_meet - START[0]) / v_c
+        return [_obstacle(x_meet - vx * t_meet, y, vx, 0.0, radius)]
+
+    placed: list[Obstacle] = []
+    n = _integer(rng, CORRIDOR_MOVERS)
+    for _ in range(n):
+        _place(rng, walker, placed, length, "a mover in the aisle", walls)
+    head_on = sum(o["velocity"][0] < 0.0 for o in placed)
+    what = (f"an aisle of free width {chosen['width']:.3f} m between walls at y = +-"
+            f"{half + 0.5 * thickness:.3f} m, {n} mover(s) walking along it ({head_on} head-on, "
+            f"{n - head_on} the same way)")
+    if chosen["crossing"]:
+        x_open = chosen["x_open"]
+
+        def crosser(rng: np.random.Generator) -> list[Obstacle]:
+            side = 1.0 if rng.random() < 0.5 else -1.0  # +1: comes from y > 0 (the robot's left)
+            vy = -side * _uniform(rng, CORRIDOR_SPEED)
+            t_cross = (x_open - START[0]) / v_c + _symmetric(rng, CORRIDOR_TIME_OFFSET)
+            radius = _uniform(rng, OBSTACLE_RADIUS)
+            return [_obstacle(x_open, -vy * t_cross, 0.0, vy, radius)]
+
+        _place(rng, crosser, placed, length, "the mover crossing the aisle", walls)
+        what += (f", and obstacles[{n}] crossing it through a cross aisle at x = {x_open:.2f} m "
+                 f"(openings {chosen['opening']:.3f} m wide)")
+    return placed, walls, what
+
+
+Builder = Callable[[np.random.Generator, float], tuple[list[Obstacle], str]]
+WallsBuilder = Callable[[np.random.Generator, float], tuple[list[Obstacle], list[Wall], str]]
+
+#: Families without walls; the families with walls are in ``_WALL_BUILDERS``.
+_BUILDERS: dict[str, Builder] = {
     "crossing": _crossing,
     "head_on": _head_on,
     "overtaking": _overtaking,
     "gap": _gap,
     "static": _static,
     "crowd": _crowd,
+}
+_WALL_BUILDERS: dict[str, WallsBuilder] = {
+    "corridor": _corridor,
 }
 
 
@@ -381,7 +526,11 @@ def scenario_name(family: str, seed: int, index: int) -> str:
 
 def _one(family: str, seed: int, index: int, length: float) -> dict[str, Any]:
     rng = np.random.default_rng([seed, FAMILY_STREAMS[family], index])
-    obstacles, what = _BUILDERS[family](rng, length)
+    walls: list[Wall] = []
+    if family in _WALL_BUILDERS:
+        obstacles, walls, what = _WALL_BUILDERS[family](rng, length)
+    else:
+        obstacles, what = _BUILDERS[family](rng, length)
     duration = max(DURATION, DURATION_PER_DRIVE * length / ROBOT.speed)
     return {
         "version": SCHEMA_VERSION,
@@ -391,6 +540,7 @@ def _one(family: str, seed: int, index: int, length: float) -> dict[str, Any]:
         "start": {"position": [START[0], START[1]], "theta_r": 0.0, "theta_t": 0.0},
         "goal": {"position": [_num(length), 0.0], "tolerance": GOAL_TOLERANCE},
         "obstacles": obstacles,
+        **({"walls": walls} if walls else {}),
         "duration": _num(duration),
         "controller": {},
     }

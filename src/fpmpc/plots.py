@@ -15,6 +15,9 @@ diagnostics, and runs that ended at ``t = 0``.
 
 Poses between control periods are reconstructed exactly from the recorded state and inputs of the
 period (the inputs are constant over a period), so a snapshot at any time shows where the robot was.
+Obstacles are drawn where they really are (``Scenario.obstacles_at`` and ``velocities_at``: waypoint
+and weaving motions included), not where a constant velocity would take them. Walls are filled
+dark grey capsules in every xy view.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from fpmpc.controller import Diagnostics
+    from fpmpc.obstacles import Walls
     from fpmpc.robot import RobotSpec
     from fpmpc.simulate import Trajectory
 
@@ -48,10 +52,12 @@ COMPARE_OBSTACLE = "0.45"  #: obstacles in comparisons (the runs take the colour
 PREDICTION_COLOR = "tab:green"
 ALLOWED_COLOR = "darkgreen"
 FAILURE_COLOR = "red"
+WALL_COLOR = "0.3"  #: walls (filled capsules)
 TIME_CMAP = "viridis"  #: colormap over time (snapshots)
 STEP_CMAP = "plasma"  #: colormap over the predictive step k (prohibited ranges)
 ARROW_TIME = 2.0  #: [s] velocity arrows show the displacement over this time
 WEDGE_RADIUS = 1.5  #: [m] radius of the prohibited-range wedges
+TRACK_STEP = 0.1  #: [s] time between the points of an obstacle's drawn track
 
 _STATE = [COLUMNS.index(c) for c in ("X", "Y", "theta_r", "theta_t")]
 _INPUTS = [COLUMNS.index(c) for c in ("omega_r", "omega_t")]
@@ -85,6 +91,7 @@ def plot_snapshots(
     fig = _figure(10.0, 6.0)
     ax = fig.add_subplot()
 
+    _draw_walls(ax, traj)
     snaps, skipped = _snapshot_times(end, every, times)
     for t in snaps:
         colour = cmap(norm(t))
@@ -235,8 +242,9 @@ def plot_comparison(trajs: Mapping[str, Trajectory], path: str | Path) -> Path:
     """The paths of several runs of one scenario on one xy plot.
 
     Each run in its own colour, labelled with its method and outcome, with its final pose; the
-    obstacles at ``t = 0`` with velocity arrows and their straight tracks (faint, dashed) up to the
-    latest end time. The scenario (start, goal, obstacles) is taken from the first run.
+    obstacles at ``t = 0`` with velocity arrows and their tracks (faint, dashed) up to the latest
+    end time, and the walls. The scenario (start, goal, obstacles, walls) is taken from the first
+    run.
     """
     if not trajs:
         raise ValueError("trajs: need at least one trajectory")
@@ -245,9 +253,10 @@ def plot_comparison(trajs: Mapping[str, Trajectory], path: str | Path) -> Path:
     t_max = max(tr.end_time for tr in trajs.values())
     fig = _figure(10.0, 6.0)
     ax = fig.add_subplot()
+    _draw_walls(ax, first)
+    tracks = _obstacle_centres(first, _track_times(t_max))  # (M, J, 2)
     for j in range(obst.count):
-        track = obst.positions[j] + np.outer([0.0, t_max], obst.velocities[j])
-        ax.plot(track[:, 0], track[:, 1], ls="--", lw=0.9, color=COMPARE_OBSTACLE, alpha=0.6)
+        ax.plot(tracks[:, j, 0], tracks[:, j, 1], ls="--", lw=0.9, color=COMPARE_OBSTACLE, alpha=0.6)
     _draw_obstacles(ax, first, 0.0, COMPARE_OBSTACLE, arrows=True)
     for idx, (name, tr) in enumerate(trajs.items()):
         colour = f"C{idx % 10}"
@@ -305,10 +314,25 @@ def _path_xy(traj: Trajectory, until: float | None = None) -> F:
     return np.vstack([_start_state(traj)[None, :2], keep, _state_at(traj, until)[None, :2]])
 
 
-def _obstacle_centres(traj: Trajectory, t: float) -> F:
-    """Obstacle centres at time ``t``, shape (J, 2)."""
-    ob = traj.scenario.obstacles
-    return ob.positions + ob.velocities * t
+def _obstacle_centres(traj: Trajectory, t: float | F) -> F:
+    """True obstacle centres at time(s) ``t`` [s] (negative times as 0): (J, 2), or (M, J, 2)."""
+    return traj.scenario.obstacles_at(np.maximum(np.asarray(t, dtype=float), 0.0))
+
+
+def _obstacle_velocities(traj: Trajectory, t: float | F) -> F:
+    """True obstacle velocities at time(s) ``t`` [s] (negative times as 0): (J, 2), or (M, J, 2)."""
+    return traj.scenario.velocities_at(np.maximum(np.asarray(t, dtype=float), 0.0))
+
+
+def _walls(traj: Trajectory) -> Walls:
+    """The scenario's static walls."""
+    return traj.scenario.walls
+
+
+def _track_times(end: float) -> F:
+    """Times from 0 to ``end`` [s] at most ``TRACK_STEP`` apart (both ends included)."""
+    end = max(float(end), 0.0)
+    return np.linspace(0.0, end, max(2, math.ceil(end / TRACK_STEP) + 1))
 
 
 def _snapshot_times(
@@ -345,7 +369,7 @@ def _run_title(traj: Trajectory) -> str:
 
 
 def _failed(traj: Trajectory) -> bool:
-    return traj.outcome.value in ("collision", "infeasible")
+    return traj.outcome.value in ("collision", "collision_while_stopped", "infeasible")
 
 
 # ------------------------------------------------------------------------------ figure plumbing
@@ -442,6 +466,8 @@ def _xy_legend(
         handles.append(Line2D([], [], color="0.3", lw=1.3, label="robot (front tick)"))
         handles.append(Line2D([], [], color="0.3", lw=0.9, ls="--", label="capsule"))
     handles.extend(Line2D([], [], label=label, **kw) for label, kw in extra)
+    if _walls(traj).count:
+        handles.append(Patch(facecolor=WALL_COLOR, edgecolor=WALL_COLOR, label="wall"))
     if traj.scenario.obstacles.count:
         handles.append(Patch(facecolor=obstacle_color, edgecolor=obstacle_color, alpha=0.6,
                              label="obstacle"))
@@ -546,12 +572,20 @@ def _draw_arrow(ax: Axes, start: ArrayLike, vector: ArrayLike, color: Any) -> No
 
 def _draw_obstacles(ax: Axes, traj: Trajectory, t: float, color: Any, *, arrows: bool = False,
                     alpha: float = 0.4, hatch: str | None = None) -> None:
-    """Every obstacle of the run at time ``t``, optionally with its velocity arrow."""
+    """Every obstacle of the run at time ``t``, optionally with its velocity arrow (then)."""
     ob = traj.scenario.obstacles
-    for centre, vel, rad in zip(_obstacle_centres(traj, t), ob.velocities, ob.radii, strict=True):
+    for centre, vel, rad in zip(_obstacle_centres(traj, t), _obstacle_velocities(traj, t), ob.radii,
+                                strict=True):
         _draw_obstacle(ax, centre, float(rad), color, alpha=alpha, hatch=hatch)
         if arrows and np.hypot(vel[0], vel[1]) > _EPS:
             _draw_arrow(ax, centre, vel * ARROW_TIME, "0.25")
+
+
+def _draw_walls(ax: Axes, traj: Trajectory, *, zorder: float = 1.5) -> None:
+    """Every wall of the scenario: a filled dark grey capsule (segment grown by half its thickness)."""
+    walls = _walls(traj)
+    for a, b, r in zip(walls.starts, walls.ends, walls.radii, strict=True):
+        _draw_capsule(ax, a, b, float(r), WALL_COLOR, fill=True, lw=0.8, zorder=zorder)
 
 
 def _draw_start_goal(ax: Axes, traj: Trajectory) -> None:
@@ -607,13 +641,16 @@ def _plot_steps(ax: Axes, t: F, values: F, end: float, **style: Any) -> None:
 
 
 def _scene_limits(traj: Trajectory) -> tuple[float, float, float, float]:
-    """A box holding the path, start, goal and the obstacles over the run."""
+    """A box holding the path, start, goal, the obstacles over the run and the walls."""
     pts = [_path_xy(traj), np.asarray(traj.scenario.goal, dtype=float)[None]]
     ob = traj.scenario.obstacles
     if ob.count:
-        pts += [_obstacle_centres(traj, 0.0), _obstacle_centres(traj, traj.end_time)]
+        pts.append(_obstacle_centres(traj, _track_times(traj.end_time)).reshape(-1, 2))
+    walls = _walls(traj)
+    if walls.count:
+        pts += [walls.starts, walls.ends]
     allp = np.vstack(pts)
-    pad = 1.0 + float(np.max(ob.radii, initial=0.0))
+    pad = 1.0 + float(np.max(np.concatenate([ob.radii, walls.radii]), initial=0.0))
     lo, hi = allp.min(axis=0) - pad, allp.max(axis=0) + pad
     return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
 
@@ -631,6 +668,7 @@ def _draw_panel(ax: Axes, traj: Trajectory, t: float, window: float | None,
     pose = _state_at(traj, t)
     xy = _path_xy(traj, until=t)
     ax.plot(xy[:, 0], xy[:, 1], color=TRAJECTORY_COLOR, lw=1.4, zorder=3)
+    _draw_walls(ax, traj)
     _draw_obstacles(ax, traj, t, OBSTACLE_COLOR, arrows=True, alpha=0.5)
     i = _diag_index(traj, t)
     centre = pose[:2]
@@ -690,6 +728,7 @@ def _draw_horizon(ax: Axes, traj: Trajectory, d: Diagnostics, cmap: Colormap,
     n = pred.shape[0] - 1
     starts, ends = d.obstacle_segments
     radii = traj.scenario.obstacles.radii
+    _draw_walls(ax, traj)
     for k in range(n + 1):
         colour = cmap(norm(k))
         for j in range(radii.shape[0]):

@@ -5,10 +5,11 @@ fonts): the page template ``replay_template.html`` (package data next to this mo
 run data embedded as JSON in a ``<script type="application/json" id="replay-data">`` tag, drawn by
 plain JavaScript on canvases.
 
-Per run the page shows, at the selected instant: the xy plane (robot rectangle and capsule, the true
-obstacles, the path so far, the predicted horizon poses, each obstacle's model per predictive step,
-the allowed-direction bounds and prohibited arcs per step, the references), the translational and
-rotational PMFs of pose 0, and the inputs over time with a cursor.
+Per run the page shows, at the selected instant: the xy plane (robot rectangle and capsule, the
+walls, the true obstacles where they really are, the path so far, the predicted horizon poses,
+each obstacle's model per predictive step, the allowed-direction bounds and prohibited arcs per
+step, the references), the translational and rotational PMFs of pose 0, and the inputs over time
+with a cursor.
 
 Embedded data (all floats rounded to :data:`DECIMALS` decimals, non-finite numbers as ``null``)::
 
@@ -16,18 +17,25 @@ Embedded data (all floats rounded to :data:`DECIMALS` decimals, non-finite numbe
      "frame_times": [t_0, ...],                      # strictly increasing [s]
      "pmf_grid": {"psi_deg": [...], "theta_deg": [...]},
      "runs": [{"method", "outcome", "end_time", "event_time", "min_clearance", "control_period",
-               "scenario": {...}, "rows": {"t": [...], "X": [...], ...},
-               "frames": [{"row": i, "pose": [X, Y, theta_r, theta_t], "diag": null | d}],
+               "scenario": {..., "obstacles": {"positions", "velocities", "radii"},
+                            "walls": {"starts", "ends", "thickness"}},
+               "rows": {"t": [...], "X": [...], ...},
+               "frames": [{"row": i, "pose": [X, Y, theta_r, theta_t], "diag": null | d,
+                           "obstacles": [[x, y], ...], "obstacle_velocities": [[vx, vy], ...]}],
                "diags": [{"pred", "psi_ref", "psi_bounds", "theta_ref", "prohibited",
                           "seg_start", "seg_end", "pmf_t", "pmf_r"}, ...]}]}
 
 Every run has one entry in ``frames`` per entry of ``frame_times``: the last control period that
 started at or before that time (a run that ended earlier keeps showing its last period); its
 ``diag`` indexes the run's ``diags`` (the diagnostics of period ``row``; ``null`` when that period
-recorded none). ``prohibited`` lists, per pose 0..N, the prohibited arcs ``[lo, hi]`` [rad]
-counter-clockwise; ``psi_bounds`` has ``null`` for an unbounded side; ``pmf_t`` (over
-``pmf_grid.psi_deg``) and ``pmf_r`` (over ``pmf_grid.theta_deg``) are the PMFs of pose 0 as
-integers, grade * ``pmf_grid.scale``.
+recorded none). A frame's ``obstacles`` and ``obstacle_velocities`` are the true centres [m] and
+velocities [m/s] of the obstacles (``Scenario.obstacles_at`` and ``velocities_at``) at the frame's
+time, or at the run's end for a run that ended earlier; ``scenario.obstacles`` holds them at
+t = 0. Walls are segments ``starts[w]`` to ``ends[w]`` [m] grown by half their ``thickness``.
+``prohibited`` lists, per pose 0..N, the prohibited arcs ``[lo, hi]`` [rad] counter-clockwise;
+``psi_bounds`` has ``null`` for an unbounded side; ``pmf_t`` (over ``pmf_grid.psi_deg``) and
+``pmf_r`` (over ``pmf_grid.theta_deg``) are the PMFs of pose 0 as integers, grade *
+``pmf_grid.scale``.
 """
 
 from __future__ import annotations
@@ -42,6 +50,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from fpmpc.plots import _obstacle_centres, _obstacle_velocities, _track_times, _walls
 from fpmpc.pmf import (
     goal_bearings,
     rotation_field,
@@ -160,14 +169,19 @@ def _run_data(traj: Trajectory, frame_times: F) -> dict[str, Any]:
     row_idx = np.clip(np.searchsorted(t, frame_times + 1e-9, side="right") - 1, 0, rows.shape[0] - 1)
     diags: list[dict[str, Any]] = []
     index: dict[int, int] = {}  # row -> position in diags
+    # the true obstacles at each frame's time, held at the run's end once it is over
+    shown = np.minimum(frame_times, max(float(traj.end_time), 0.0))
+    centres, velocities = _obstacle_centres(traj, shown), _obstacle_velocities(traj, shown)
     frames = []
-    for i in row_idx.tolist():
+    for f, i in enumerate(row_idx.tolist()):
         if i < n_diag and i not in index:
             index[i] = len(diags)
             diags.append(_diag_data(traj, traj.diagnostics[i], rows[i, 1:5]))
-        frames.append({"row": i, "pose": _clean(rows[i, 1:5]), "diag": index.get(i)})
+        frames.append({"row": i, "pose": _clean(rows[i, 1:5]), "diag": index.get(i),
+                       "obstacles": _clean(centres[f]), "obstacle_velocities": _clean(velocities[f])})
     sc = traj.scenario
     o = sc.obstacles
+    w = _walls(traj)
     return {
         "method": traj.method,
         "outcome": traj.outcome.value,
@@ -183,6 +197,8 @@ def _run_data(traj: Trajectory, frame_times: F) -> dict[str, Any]:
             "start": _clean(sc.start),
             "obstacles": {"positions": _clean(o.positions), "velocities": _clean(o.velocities),
                           "radii": _clean(o.radii)},
+            "walls": {"starts": _clean(w.starts), "ends": _clean(w.ends),
+                      "thickness": _clean(w.thickness)},
             "robot": {"width": _clean(sc.robot.width), "depth": _clean(sc.robot.depth),
                       "capsule_half_length": _clean(sc.robot.capsule_half_length),
                       "capsule_radius": _clean(sc.robot.capsule_radius)},
@@ -228,7 +244,7 @@ def _final_pose(traj: Trajectory) -> list[float]:
 
 
 def _bounds(trajs: list[Trajectory]) -> list[float]:
-    """xy limits covering every run's path, start, goal and obstacles over its duration [m]."""
+    """xy limits covering every run's path, start, goal, walls and obstacles over its duration [m]."""
     pts: list[F] = []
     reach = 0.0
     for tr in trajs:
@@ -238,9 +254,12 @@ def _bounds(trajs: list[Trajectory]) -> list[float]:
             pts.append(tr.path)
         o = sc.obstacles
         if o.radii.size:
-            for time in (0.0, float(tr.end_time)):
-                pts.append(o.positions + o.velocities * time)
+            pts.append(_obstacle_centres(tr, _track_times(tr.end_time)).reshape(-1, 2))
             reach = max(reach, float(np.max(o.radii)))
+        w = _walls(tr)
+        if w.count:
+            pts += [w.starts, w.ends]
+            reach = max(reach, float(np.max(w.radii)))
         reach = max(reach, 0.5 * math.hypot(sc.robot.width, sc.robot.depth), sc.goal_tolerance)
     allp = np.concatenate(pts, axis=0)
     allp = allp[np.all(np.isfinite(allp), axis=1)]

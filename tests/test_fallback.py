@@ -1,0 +1,171 @@
+"""Fallbacks when a horizon QP has no solution: none (the paper), brake and relax."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from fpmpc.controller import FPMPC, Command, Observation
+from fpmpc.errors import ParameterError, ScenarioError
+from fpmpc.generator import generate
+from fpmpc.metrics import metrics
+from fpmpc.obstacles import Obstacles
+from fpmpc.params import ControllerParams
+from fpmpc.qp import SolveStatus
+from fpmpc.scenario import load_scenario, scenario_from_dict
+from fpmpc.simulate import COLUMNS, FALLBACK_CODES, Outcome, simulate
+
+
+def _with(scenario, **params):
+    return dataclasses.replace(scenario, controller=scenario.controller.replace(**params))
+
+
+@pytest.fixture(scope="module")
+def crossing():
+    """A generated crossing whose proposed run fails at 10.2 s without a fallback."""
+    (mapping,) = [m for m in generate("crossing", 5, 1) if m["name"] == "crossing-s1-004"]
+    return dataclasses.replace(scenario_from_dict(mapping), duration=30.0)
+
+
+@pytest.fixture(scope="module")
+def runs(crossing):
+    return {fb: simulate(_with(crossing, fallback=fb), "proposed") for fb in ("none", "brake", "relax")}
+
+
+def test_none_stops_the_run_as_infeasible(runs):
+    traj = runs["none"]
+    assert traj.outcome is Outcome.INFEASIBLE
+    assert not np.any(traj.column("fallback"))
+    assert metrics(traj)["fallback_steps"] == 0
+
+
+def test_brake_keeps_computing_and_decelerates_within_its_limit(runs):
+    traj = runs["brake"]
+    p = traj.scenario.controller
+    assert traj.outcome not in (Outcome.INFEASIBLE, Outcome.COLLISION)
+    assert traj.end_time > runs["none"].end_time
+    speed, code = traj.column("speed"), traj.column("fallback")
+    assert np.all((speed >= 0.0) & (speed <= traj.scenario.robot.speed))
+    assert np.any(code == FALLBACK_CODES["brake"])
+    dv = np.diff(speed)
+    assert np.min(dv) >= -p.brake_decel * p.control_period - 1e-12
+    assert np.max(dv) <= p.resume_accel * p.control_period + 1e-12
+    braking = code[1:] == FALLBACK_CODES["brake"]
+    assert np.all(dv[braking] <= 0.0)  # every fallback period slows down (or stays stopped)
+    assert np.min(speed) == 0.0  # this scene needs a full stop
+
+
+def test_brake_resumes_when_the_problem_is_feasible_again(runs):
+    speed, code = runs["brake"].column("speed"), runs["brake"].column("fallback")
+    resumed = np.flatnonzero((code[1:] == 0) & (code[:-1] > 0)) + 1
+    assert resumed.size  # a solved period after a fallback one
+    i = int(resumed[0])
+    assert speed[i] > speed[i - 1] or speed[i - 1] == runs["brake"].scenario.robot.speed
+
+
+def test_fallback_metrics_count_the_activations(runs):
+    for fb in ("brake", "relax"):
+        traj = runs[fb]
+        m = metrics(traj)
+        n = int(np.count_nonzero(traj.column("fallback")))
+        assert m["fallback_steps"] == n > 0
+        assert m["fallback_time"] == pytest.approx(n * traj.control_period)
+
+
+def test_relax_reports_the_violation_and_keeps_the_speed(runs):
+    traj = runs["relax"]
+    code, relax = traj.column("fallback"), traj.column("relaxation")
+    assert np.any(code == FALLBACK_CODES["relax"])
+    assert np.all(relax[code == 0] == 0.0)
+    assert np.all(relax >= 0.0)
+    assert metrics(traj)["max_relaxation"] == pytest.approx(float(np.max(relax)))
+    # relax drives on; only its last resort (a failed soft QP) brakes
+    relaxed = code == FALLBACK_CODES["relax"]
+    assert np.all(traj.column("speed")[relaxed] == traj.scenario.robot.speed)
+
+
+def test_relax_equals_the_hard_solution_when_feasible():
+    """The exact penalty changes nothing where the hard problem has a solution."""
+    sc = load_scenario("case1")
+    hard = simulate(sc, "proposed")
+    soft = simulate(_with(sc, fallback="relax"), "proposed")
+    assert not np.any(soft.column("fallback"))
+    np.testing.assert_array_equal(hard.rows[:, 1:10], soft.rows[:, 1:10])
+
+
+def _blocked_ahead(fallback: str) -> Command:
+    """A circle just ahead: at the first predicted pose every attitude touches it."""
+    ctrl = FPMPC(params=ControllerParams(fallback=fallback))
+    obstacles = Obstacles.from_arrays([[0.45, 0.0]], None, [0.1])
+    return ctrl.step(Observation.build([0.0, 0.0, 0.0, 0.0], [10.0, 0.0], obstacles))
+
+
+def test_brake_when_rotation_fails_slows_and_turns_away():
+    cmd = _blocked_ahead("brake")
+    p = ControllerParams()
+    assert cmd.failed_stage == "rotation" and cmd.status is not SolveStatus.SOLVED
+    assert cmd.fallback == "brake" and cmd.applicable
+    assert cmd.speed == pytest.approx(0.5 - p.brake_decel * p.control_period)
+    # the narrow side already faces the circle (the safest attitude): no turn of attitude, and the
+    # direction of motion turns away from the circle as fast as it may
+    assert cmd.omega_r == pytest.approx(0.0)
+    assert abs(cmd.omega_t) == pytest.approx(p.omega_t_max)
+
+
+def test_none_command_is_not_applicable():
+    cmd = _blocked_ahead("none")
+    assert not cmd.ok and not cmd.applicable and cmd.fallback is None
+
+
+def test_relax_when_rotation_fails_solves_a_soft_problem():
+    cmd = _blocked_ahead("relax")
+    assert cmd.fallback in ("relax", "brake") and cmd.applicable
+
+
+def test_safest_attitude_turns_the_narrow_side_to_a_close_obstacle():
+    from fpmpc.fallback import safest_attitude
+    from fpmpc.obstacles import Walls
+    from fpmpc.robot import RobotSpec
+
+    robot = RobotSpec()
+    side = Obstacles.from_arrays([[0.0, 0.62]], None, [0.1])  # 0.02 m from the wide side
+    theta = safest_attitude(robot, np.zeros(4), side, Walls.empty(), 72)
+    assert abs(theta) == pytest.approx(np.pi / 2)
+    assert safest_attitude(robot, np.zeros(4), Obstacles.from_arrays([], None, []), Walls.empty(), 72) == 0.0
+
+
+class _Parked:
+    """Stands still (speed 0, no turning): anything that hits it does so on its own."""
+
+    def __init__(self, speed: float) -> None:
+        self.speed = speed
+
+    def step(self, obs: Observation) -> Command:
+        return Command(0.0, 0.0, self.speed, 0.0, SolveStatus.SOLVED, None, 0.0, speed=self.speed)
+
+
+@pytest.mark.parametrize(("speed", "outcome"), [(0.0, Outcome.COLLISION_WHILE_STOPPED),
+                                                 (0.5, Outcome.COLLISION)])
+def test_collision_while_stopped_is_reported_apart(speed, outcome):
+    sc = scenario_from_dict({
+        "name": "rammed", "start": {"position": [0.0, 0.0]}, "goal": {"position": [10.0, 0.0]},
+        "obstacles": [{"position": [4.0, 0.0], "velocity": [-0.5, 0.0], "radius": 0.3}],
+        "duration": 10.0,
+    })
+    traj = simulate(sc, controller=_Parked(speed))
+    assert traj.outcome is outcome
+    assert metrics(traj)["collision_while_stopped"] is (outcome is Outcome.COLLISION_WHILE_STOPPED)
+    assert "speed" in COLUMNS
+
+
+def test_fallback_is_chosen_by_name_and_checked():
+    assert ControllerParams().fallback == "brake"  # the API default
+    assert load_scenario("case1").controller.fallback == "none"  # the paper's, for reproduction
+    with pytest.raises(ParameterError, match=r"^controller\.fallback: must be one of none, brake, relax"):
+        ControllerParams(fallback="stop")
+    base = {"name": "x", "start": {"position": [0, 0]}, "goal": {"position": [5, 0]}}
+    with pytest.raises(ScenarioError, match=r"^controller\.fallback"):
+        scenario_from_dict({**base, "controller": {"fallback": 3}})
+    assert scenario_from_dict({**base, "controller": {"fallback": "relax"}}).controller.fallback == "relax"
