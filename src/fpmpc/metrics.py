@@ -60,6 +60,7 @@ def metrics(traj: Trajectory) -> dict[str, Any]:
         "max_abs_omega_t": _max_abs(applied[:, COLUMNS.index("omega_t")]) if applied.size else 0.0,
         "mean_abs_domega_r_dt": mean_abs_rate(applied[:, COLUMNS.index("omega_r")], traj.control_period),
         "mean_abs_domega_t_dt": mean_abs_rate(applied[:, COLUMNS.index("omega_t")], traj.control_period),
+        "goals_reached": traj.goals_reached,
         "steps": int(traj.rows.shape[0]),
         "control_period": traj.control_period,
         "step_time_ms": step_time_summary(traj),

@@ -61,6 +61,9 @@ class SimulationSettings:
     check_spacing: float = 0.01  # [m] largest relative motion between two collision checks
     record_diagnostics: bool = True  # keep every period's diagnostics (figures, debugging)
     record_path: bool = True  # keep the robot centre at every collision check (figures)
+    #: on reaching the goal, turn round (the start position becomes the goal, and back): the run
+    #: then ends only at the scenario's duration or on a failure (long runs)
+    patrol: bool = False
     #: called with (period index, diagnostics) for every period, e.g. to stream them to disk
     diagnostics_sink: Callable[[int, Diagnostics], None] | None = None
 
@@ -86,6 +89,7 @@ class Trajectory:
     path: F  # (M, 2) robot centre at every collision check (empty unless record_path) [m]
     diagnostics: list[Diagnostics] = field(default_factory=list)
     path_length: float = 0.0  # [m] length of the centre's path over the collision checks
+    goals_reached: int = 0  # arrivals at a goal (more than one only when patrolling)
 
     def column(self, name: str) -> F:
         return self.rows[:, COLUMNS.index(name)]
@@ -115,11 +119,13 @@ def simulate(
     clear_now = float(_clearance(robot, x[None], motion.positions(0.0)[None], radii, walls)[0])
     min_clear = clear_now
     outcome, event_time, t = Outcome.TIMEOUT, None, 0.0
+    goals = (scenario.goal, scenario.start[:2].copy())
+    goal, arrivals = goals[0], 0
 
     for i in range(n_periods):
         t = i * dt
         seen = sensor.observe(t)
-        obs = Observation(x.copy(), scenario.goal,
+        obs = Observation(x.copy(), goal,
                           Obstacles(seen.positions, seen.velocities, radii, seen.covariance), walls)
         t0 = time.perf_counter()
         cmd = ctrl.step(obs)
@@ -147,7 +153,7 @@ def simulate(
         sub = robot_step(x[None, :], u[None, :], speed, taus)
         clear = _clearance(robot, sub, motion.positions(t + taus), radii, walls)
         min_clear = min(min_clear, float(np.min(clear)))
-        goal_dist = np.linalg.norm(sub[:, :2] - scenario.goal, axis=1)
+        goal_dist = np.linalg.norm(sub[:, :2] - goal, axis=1)
         hit = np.flatnonzero(clear <= 0.0)
         arrive = np.flatnonzero(goal_dist <= scenario.goal_tolerance)
         last = n_sub
@@ -156,7 +162,11 @@ def simulate(
             outcome = Outcome.COLLISION if speed > 0.0 else Outcome.COLLISION_WHILE_STOPPED
             event_time = t + taus[hit[0]]
         elif arrive.size:
-            last, outcome, event_time = arrive[0] + 1, Outcome.REACHED_GOAL, t + taus[arrive[0]]
+            arrivals += 1
+            if cfg.patrol:
+                goal = goals[arrivals % 2]
+            else:
+                last, outcome, event_time = arrive[0] + 1, Outcome.REACHED_GOAL, t + taus[arrive[0]]
         pts = np.vstack([x[None, :2], sub[:last, :2]])
         length += float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
         if cfg.record_path:
@@ -169,7 +179,7 @@ def simulate(
     end_time = event_time if event_time is not None else t
     return Trajectory(scenario, method, cfg, dt, np.array(rows).reshape(-1, len(COLUMNS)), outcome,
                       float(end_time), event_time, float(min_clear), np.array(path).reshape(-1, 2), diags,
-                      length)
+                      length, arrivals)
 
 
 def _clearance(robot, states: F, centres: F, radii: F, walls) -> F:
