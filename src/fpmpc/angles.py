@@ -170,6 +170,7 @@ def channel(
     targets: ArrayLike,
     first: Callable[[Arc], bool] | None = None,
     after_break: Arc | None = None,
+    enough: int | None = None,
 ) -> list[Arc | None]:
     """A chain of arcs, one per step, each overlapping the previous one, kept near ``targets``.
 
@@ -178,7 +179,8 @@ def channel(
     (all of them if none does), the one with the longest chain, ties going to the arc nearest
     ``targets[0]``; each later step takes, among the arcs overlapping the previous choice, the one
     with the longest chain, ties nearest its target. Where the chain cannot continue, the remaining
-    steps get ``after_break``. Step 0 is ``None`` only when ``arcs[0]`` is empty.
+    steps get ``after_break``. Step 0 is ``None`` only when ``arcs[0]`` is empty. With ``enough``,
+    chains that reach at least that many further steps count as equally long.
     """
     t = np.broadcast_to(np.asarray(targets, dtype=float), (len(arcs),))
     n = len(arcs)
@@ -191,7 +193,8 @@ def channel(
     def best(k: int, pool: list[int]) -> int | None:
         if not pool:
             return None
-        return min(pool, key=lambda i: (-reach[k][i], arcs[k][i].distance_to(float(t[k]))))
+        cap = n if enough is None else enough
+        return min(pool, key=lambda i: (-min(reach[k][i], cap), arcs[k][i].distance_to(float(t[k]))))
 
     chosen: list[Arc | None] = [None] * n
     if n == 0:

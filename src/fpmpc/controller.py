@@ -36,6 +36,7 @@ from fpmpc.fallback import escape_direction, safest_attitude
 from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
 from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
+    Notches,
     allowed_arcs,
     attitude_free_arcs_all,
     goal_bearings,
@@ -242,6 +243,10 @@ class FPMPC:
         rf = rotation_field(pred[1:], positions, radii, goal_bearing[1:], rb.capsule_radius, p.rot_influence)
         theta_pred = pred[1:, 2]
         theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
+        if p.passage_gain < math.inf and rf.depth.size:
+            slim = self._slim_attitude(scene, float(goal_bearing[0]), float(theta_ref[0]))
+            if slim is not None:
+                theta_ref = slim + math.pi * np.round((theta_pred - slim) / math.pi)
         # Walls block attitudes through their own exact check, not through the circle formula.
         circles = slice(0, scene.movers.count)
         circle_rf = rf if not walls.count else type(rf)(rf.bearings[:, circles], rf.distance[:, circles],
@@ -266,16 +271,7 @@ class FPMPC:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18)."""
         p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
-        starts, ends, radii = scene.segments[0], scene.segments[1], scene.movers.radii
-        if obs.walls.count:
-            w_starts, w_ends = clip_to_disc(obs.walls.starts, obs.walls.ends, pred[:, :2],
-                                            p.wall_view_distance)
-            starts = np.concatenate([starts, w_starts], axis=1)
-            ends = np.concatenate([ends, w_ends], axis=1)
-            radii = np.concatenate([radii, obs.walls.radii])
-        notches = translational_notches(pred, starts, ends, radii, rb.capsule_half_length,
-                                        rb.capsule_radius, p.margin, p.trans_influence,
-                                        p.prohibit_distance)
+        notches = self._notches(scene, pred, slice(None))
         goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
         psi_pred = pred[:, 2] + pred[:, 3]
         psi_ref = unwrap_near(translational_reference(goal_bearing[1:], notches.select(slice(1, None)),
@@ -290,6 +286,48 @@ class FPMPC:
         if trans.ok:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
         return pred, psi_ref, psi_bounds, prohibited_ranges(notches), allowed[0], trans
+
+    def _notches(self, scene: _Scene, poses: F, steps: slice) -> Notches:
+        """Translational notches at ``poses`` of the obstacle models of ``steps``, walls included."""
+        p, rb, walls = self.params, self.robot, scene.obs.walls
+        starts, ends, radii = scene.segments[0][steps], scene.segments[1][steps], scene.movers.radii
+        shape = (poses.shape[0], *starts.shape[1:])
+        starts, ends = np.broadcast_to(starts, shape), np.broadcast_to(ends, shape)
+        if walls.count:
+            w_starts, w_ends = clip_to_disc(walls.starts, walls.ends, poses[:, :2], p.wall_view_distance)
+            starts = np.concatenate([starts, w_starts], axis=1)
+            ends = np.concatenate([ends, w_ends], axis=1)
+            radii = np.concatenate([radii, walls.radii])
+        return translational_notches(poses, starts, ends, radii, rb.capsule_half_length,
+                                     rb.capsule_radius, p.margin, p.trans_influence, p.prohibit_distance)
+
+    def _slim_attitude(self, scene: _Scene, goal_bearing: float, pmf_attitude: float) -> float | None:
+        """The attitude that turns the robot's narrow profile into the goal direction, if that opens
+        a way towards the goal that the rotational PMF's attitude closes (a passage narrower than
+        the robot's width); otherwise None.
+
+        At the current pose, the allowed direction nearest the goal bearing is found with the robot
+        at the PMF's attitude and at the slim one (capsule axis along the goal bearing); the slim
+        attitude wins when it brings the allowed directions ``passage_gain`` nearer the goal. Only
+        walls and obstacles slower than ``static_speed`` are considered.
+        """
+        p, x0 = self.params, scene.obs.state
+        fixed = np.linalg.norm(scene.movers.velocities, axis=1) <= p.static_speed
+        if not np.any(fixed) and scene.obs.walls.count == 0:
+            return None
+        # Only what stands still makes a passage worth turning for: movers open and close theirs.
+        movers = scene.movers
+        scene = _Scene(scene.obs, Obstacles(movers.positions[fixed], movers.velocities[fixed],
+                                            movers.radii[fixed]),
+                       (scene.segments[0][:, fixed], scene.segments[1][:, fixed]))
+        slim = float(unwrap_near(goal_bearing - 0.5 * math.pi, x0[2]))
+        slim = slim + math.pi * round((x0[2] - slim) / math.pi)
+        poses = np.array([[x0[0], x0[1], pmf_attitude, x0[3]], [x0[0], x0[1], slim, x0[3]]])
+        allowed = allowed_arcs(self._notches(scene, poses, slice(0, 1)))
+        miss = [min((a.distance_to(goal_bearing) for a in arcs), default=math.inf) for arcs in allowed]
+        if miss[1] + p.passage_gain < miss[0]:
+            return slim
+        return None
 
     def _direction_bounds(self, allowed: list[list[Arc]], goal_bearing: F, psi_pred: F,
                           reach: tuple[float, float]) -> F:
@@ -307,8 +345,8 @@ class FPMPC:
         """
         n = self.params.steps
         centre, half = reach
-        chain = channel(allowed, goal_bearing,
-                        first=lambda arc: arc.distance_to(centre) <= half, after_break=FULL_CIRCLE)
+        chain = channel(allowed, goal_bearing, first=lambda arc: arc.distance_to(centre) <= half,
+                        after_break=FULL_CIRCLE, enough=self.params.channel_enough)
         pieces = [
             nearest_arc(intersection(_as_set(chain[k]), _as_set(chain[k - 1])), float(goal_bearing[k]))
             for k in range(1, n + 1)

@@ -53,9 +53,15 @@ class ControllerParams:
     trans_influence: float = 1.5  # [m] capsule clearance below which an obstacle notches the PMF
     prohibit_distance: float = 1.5  # [m] capsule clearance below which an obstacle prohibits directions
     margin: float = 0.05  # [m] safety margin added to every grown obstacle
+    # --- narrow passages (beyond the paper) ---
+    passage_gain: float = 0.2  # [rad] turn the narrow profile into the goal direction when that
+    #                            brings the allowed directions this much nearer the goal (inf: never)
+    static_speed: float = 0.1  # [m/s] obstacles slower than this count as standing (passages)
+    channel_enough: int = 1  # [steps] allowed-direction chains reaching this many steps ahead count
+    #                            as equally long, so the one nearest the goal is taken (200: longest)
     # --- walls and uncertain obstacles ---
-    wall_view_distance: float = 3.0  # [m] only the part of a wall this close to the robot's centre
-    #                                  notches and prohibits directions
+    wall_view_distance: float = 1.75  # [m] only the part of a wall this close to the robot's centre
+    #                                   notches and prohibits directions (about v_c * horizon)
     uncertainty_sigmas: float = 2.0  # [-] an estimated obstacle's radius grows by this many position
     #                                  standard deviations (largest eigenvalue of its covariance)
     # --- when a QP has no solution ---
@@ -82,21 +88,25 @@ class ControllerParams:
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, int | float) or math.isnan(v):
                 raise ParameterError(f"controller.{f.name}: must be a finite number, got {v!r}")
-            if not math.isfinite(v) and f.name not in ("alpha_r_max", "alpha_t_max"):
+            if not math.isfinite(v) and f.name not in ("alpha_r_max", "alpha_t_max", "passage_gain"):
                 raise ParameterError(f"controller.{f.name}: must be a finite number, got {v!r}")
-        positive = ("horizon", "omega_r_max", "omega_t_max", "alpha_r_max", "alpha_t_max",
+        positive = ("passage_gain", "horizon", "omega_r_max", "omega_t_max", "alpha_r_max", "alpha_t_max",
                     "control_period", "rot_influence", "trans_influence", "prohibit_distance",
                     "qp_tolerance", "rot_dip_halfwidth", "wall_view_distance", "brake_decel",
                     "resume_accel", "relax_penalty")
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ParameterError(f"controller.{name}: must be > 0, got {getattr(self, name)!r}")
-        nonneg = ("S_r", "Q_r", "R_r", "P_r", "S_t", "Q_t", "R_t", "P_t", "margin", "uncertainty_sigmas")
+        nonneg = ("static_speed", "S_r", "Q_r", "R_r", "P_r", "S_t", "Q_t", "R_t", "P_t", "margin",
+                  "uncertainty_sigmas")
         for name in nonneg:
             if getattr(self, name) < 0.0:
                 raise ParameterError(f"controller.{name}: must be >= 0, got {getattr(self, name)!r}")
         if not isinstance(self.steps, int) or not 2 <= self.steps <= 200:
             raise ParameterError(f"controller.steps: must be an integer in [2, 200], got {self.steps!r}")
+        if not isinstance(self.channel_enough, int) or self.channel_enough < 1:
+            raise ParameterError("controller.channel_enough: must be an integer >= 1, "
+                                 f"got {self.channel_enough!r}")
         if not isinstance(self.safe_attitude_samples, int) or not 4 <= self.safe_attitude_samples <= 3600:
             raise ParameterError("controller.safe_attitude_samples: must be an integer in [4, 3600], "
                                  f"got {self.safe_attitude_samples!r}")
