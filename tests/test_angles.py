@@ -306,3 +306,33 @@ def test_nearest_arc_prefers_containing_arc():
     assert nearest_arc([a, b], 0.0) is a  # 0.5 from a's end, 2.0 from b's start
     assert nearest_arc([a, b], 3.0) is b  # 0.5 from b's end
     assert nearest_arc([a, b], -2.8) is b  # across the seam: 0.98 from b's end, 1.8 from a's start
+
+
+def _arc(lo: float, hi: float) -> Arc:
+    return Arc.from_bounds(lo, hi)
+
+
+def test_channel_prefers_the_longer_chain_then_the_goal():
+    from fpmpc.angles import channel
+
+    near_goal, away = _arc(-0.2, 0.2), _arc(2.0, 3.0)
+    # the arc at the goal leads nowhere after step 1; the one away continues to the end
+    arcs = [[near_goal, away], [near_goal, away], [away], [away]]
+    chosen = channel(arcs, 0.0)
+    assert chosen == [away, away, away, away]
+    # with chains of one step counting as long enough, the arc nearest the goal is kept,
+    # and past the dead end the steps get after_break
+    full = Arc(-math.pi, 2 * math.pi)
+    chosen = channel(arcs, 0.0, after_break=full, enough=1)
+    assert chosen == [near_goal, near_goal, full, full]
+
+
+def test_channel_first_step_must_be_reachable_when_possible():
+    from fpmpc.angles import channel
+
+    a, b = _arc(-0.2, 0.2), _arc(1.0, 1.4)
+    chosen = channel([[a, b], [a, b]], 0.0, first=lambda arc: arc.contains(1.2))
+    assert chosen == [b, b]
+    # nothing reachable: every arc of step 0 is a candidate again
+    chosen = channel([[a, b], [a, b]], 0.0, first=lambda arc: False)
+    assert chosen == [a, a]

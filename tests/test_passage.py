@@ -1,0 +1,42 @@
+"""Narrow passages: the robot turns its narrow profile into the way through a gap."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from fpmpc.scenario import scenario_from_dict
+from fpmpc.simulate import Outcome, simulate
+
+
+def _wall_with_gap(gap: float):
+    """A straight wall of circles across the path at x = 5 m with one free gap of ``gap`` metres."""
+    r, pitch = 0.3, 0.65
+    half = gap / 2 + r
+    ys = [half + k * pitch for k in range(8)]
+    obstacles = [{"position": [5.0, s * y], "radius": r} for y in ys for s in (1.0, -1.0)]
+    return scenario_from_dict({
+        "name": f"gap-{gap}", "start": {"position": [0.0, 0.0]}, "goal": {"position": [10.0, 0.0]},
+        "obstacles": obstacles, "duration": 40.0,
+    })
+
+
+def test_proposed_turns_to_pass_a_gap_narrower_than_its_width():
+    traj = simulate(_wall_with_gap(0.85), "proposed")
+    assert traj.outcome is Outcome.REACHED_GOAL
+    assert traj.min_clearance > 0.0
+    # it went through the gap (not round the wall) with its body y axis along the way
+    x, y, theta = traj.column("X"), traj.column("Y"), traj.column("theta_r")
+    i = int(np.argmin(np.abs(x - 5.0)))
+    assert abs(y[i]) < 0.425
+    assert abs(math.cos(theta[i])) < 0.2
+
+
+def test_without_the_passage_rule_the_robot_does_not_get_through():
+    sc = _wall_with_gap(0.85)
+    plain = dataclasses.replace(sc, controller=sc.controller.replace(passage_gain=math.inf))
+    traj = simulate(plain, "proposed")
+    assert traj.outcome is not Outcome.REACHED_GOAL
+    assert traj.min_clearance > 0.0
