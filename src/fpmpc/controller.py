@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from fpmpc.angles import FULL_CIRCLE, Arc, chain_bounds, channel, intersection, nearest_arc, unwrap_near
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.fallback import escape_direction, safest_attitude
+from fpmpc.geometry import point_segment_distance
 from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
 from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
@@ -312,9 +313,14 @@ class FPMPC:
         walls and obstacles slower than ``static_speed`` are considered.
         """
         p, x0 = self.params, scene.obs.state
+        rb, walls = self.robot, scene.obs.walls
+        reach = p.prohibit_distance + rb.capsule_half_length + rb.capsule_radius  # centre distance
         fixed = np.linalg.norm(scene.movers.velocities, axis=1) <= p.static_speed
-        if not np.any(fixed) and scene.obs.walls.count == 0:
-            return None
+        fixed &= np.linalg.norm(scene.movers.positions - x0[:2], axis=1) - scene.movers.radii < reach
+        near_wall = walls.count and bool(np.any(
+            point_segment_distance(x0[:2], walls.starts, walls.ends) - walls.radii < reach))
+        if not np.any(fixed) and not near_wall:
+            return None  # nothing standing close enough to prohibit a direction
         # Only what stands still makes a passage worth turning for: movers open and close theirs.
         movers = scene.movers
         scene = _Scene(scene.obs, Obstacles(movers.positions[fixed], movers.velocities[fixed],
