@@ -106,3 +106,15 @@ def test_patrol_turns_round_at_each_goal():
     assert metrics(traj)["goals_reached"] >= 2
     x = traj.column("X")
     assert x.max() > 9.5 and x[-1] < x.max()  # it went out and came back
+
+
+def test_the_readme_scenario_example_loads():
+    from pathlib import Path
+
+    import yaml
+
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    block = text.split("### Scenario files (schema version 1)")[1].split("```yaml")[1].split("```")[0]
+    sc = scenario_from_dict(yaml.safe_load(block))
+    assert sc.walls.count == 1 and sc.true_motion.kinds == ("constant", "weave", "waypoints")
+    assert sc.sensing.velocity == "estimated" and sc.controller.fallback == "brake"
