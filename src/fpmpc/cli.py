@@ -14,17 +14,28 @@ from typing import NoReturn
 from fpmpc.errors import FpmpcError, ParameterError
 from fpmpc.methods import method_names
 from fpmpc.metrics import metrics
-from fpmpc.params import FALLBACKS
+from fpmpc.obstacles import MAX_OBSTACLES
+from fpmpc.params import FALLBACKS, brief
 from fpmpc.report import summary_line, write_run
 from fpmpc.scenario import builtin_scenarios, load_scenario
 from fpmpc.simulate import simulate
+
+#: Bounds of the numeric flags (a bad value fails before any work starts).
+MAX_WORKERS = 256  # [-] bench --workers
+MAX_SEED = 2**63 - 1  # [-] bench --seed, scenarios generate --seed
+MAX_SAMPLES = 100_000  # [-] perf --samples
+STEPS_RANGE = (2, 200)  # [-] perf --steps (ControllerParams.steps)
 
 
 class _OneLineParser(argparse.ArgumentParser):
     """An argument parser whose errors are one line on stderr (exit status 2)."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+        self.exit(2, f"fpmpc: error: {_one_line(message)} (see '{self.prog} --help')\n")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -113,21 +124,17 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "reproduce":
             from fpmpc.reproduce import reproduce
 
-            return reproduce(args.out, animate=args.animate)
+            return reproduce(_check_out(args.out), animate=args.animate)
         if args.command == "compare":
             return _compare(args)
         if args.command == "bench":
             return _bench(args)
         if args.command == "perf":
-            from fpmpc.perf import run_perf
-
-            run_perf(args.obstacles, args.steps, args.out, samples=args.samples,
-                     reference=args.reference or None)
-            print(f"wrote {args.out}/perf.json and {args.out}/perf.png")
-            return 0
+            return _perf(args)
         if args.action == "generate":
             from fpmpc.generator import write_scenarios
 
+            _check_range("seed", args.seed, 0, MAX_SEED)
             paths = write_scenarios(args.family, args.count, args.seed, args.out)
             print(f"wrote {len(paths)} {args.family} scenarios to {args.out}/")
             return 0
@@ -135,11 +142,47 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name}\t{desc}")
         return 0
     except FpmpcError as exc:
-        print(f"fpmpc: error: {exc}", file=sys.stderr)
+        print(f"fpmpc: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into a command that stopped reading
         sys.stderr.close()
         return 0
+    except OSError as exc:  # e.g. --out names an existing file, or a folder that cannot be written
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"fpmpc: error: {_one_line(f'{where}{exc.strerror or exc}')}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("fpmpc: interrupted", file=sys.stderr)
+        return 130
+
+
+def _check_range(name: str, value: int, low: int, high: int) -> int:
+    if not low <= value <= high:
+        raise ParameterError(f"{name}: must be in [{low}, {high}], got {brief(value)}")
+    return value
+
+
+def _check_names(name: str, values: list[str], allowed: list[str] | tuple[str, ...]) -> list[str]:
+    """``values`` when non-empty and each one of ``allowed``."""
+    if not values:
+        raise ParameterError(f"{name}: expected at least one of {', '.join(allowed)}")
+    for v in values:
+        if v not in allowed:
+            raise ParameterError(f"{name}: unknown value {brief(v)}; use some of {', '.join(allowed)}")
+    return values
+
+
+def _check_out(out: Path) -> Path:
+    """Refuse an output folder that is an existing file before any work starts."""
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"out: {out} exists and is not a folder")
+    return out
+
+
+def _folder_name(name: str) -> str:
+    """A scenario name as one safe path component (names come from files)."""
+    safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in name).strip(".")
+    return safe[:100] or "scenario"
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -147,7 +190,7 @@ def _simulate(args: argparse.Namespace) -> int:
     if args.fallback is not None:
         params = scenario.controller.replace(fallback=args.fallback)
         scenario = dataclasses.replace(scenario, controller=params)
-    out = args.out or Path("out") / f"{scenario.name}-{args.method}"
+    out = _check_out(args.out or Path("out") / f"{_folder_name(scenario.name)}-{args.method}")
     traj = simulate(scenario, args.method)
     record = write_run(traj, out, figures=not args.no_figures, animation=args.animate)
     if args.html:
@@ -161,22 +204,45 @@ def _simulate(args: argparse.Namespace) -> int:
 def _compare(args: argparse.Namespace) -> int:
     from fpmpc.replay import write_replay
 
-    trajs = []
+    runs = []
     for spec in args.runs:
         name, sep, method = spec.rpartition(":")
         if not sep or not name:
-            raise ParameterError(f"run: expected SCENARIO:METHOD, got {spec!r}")
+            raise ParameterError(f"run: expected SCENARIO:METHOD, got {brief(spec)}")
         if method not in method_names():
-            raise ParameterError(f"run: unknown method {method!r} in {spec!r}; use {method_names()}")
-        trajs.append(simulate(load_scenario(name), method))
-    if trajs[0].scenario.name != trajs[1].scenario.name:
+            raise ParameterError(f"run: unknown method {brief(method)} in {brief(spec)}; "
+                                 f"use {method_names()}")
+        runs.append((load_scenario(name), method))
+    if runs[0][0].name != runs[1][0].name:  # checked before anything is simulated
         raise ParameterError("runs: the two runs must be of one scenario")
-    out = args.out or Path("out") / f"compare-{trajs[0].scenario.name}"
+    out = _check_out(args.out or Path("out") / f"compare-{_folder_name(runs[0][0].name)}")
+    trajs = [simulate(scenario, method) for scenario, method in runs]
     out.mkdir(parents=True, exist_ok=True)
     for traj in trajs:
         print(summary_line(metrics(traj)))
     path = write_replay(trajs, out / "compare.html")
     print(f"wrote {path}")
+    return 0
+
+
+def _perf(args: argparse.Namespace) -> int:
+    from fpmpc.perf import run_perf
+
+    if not args.obstacles:
+        raise ParameterError("obstacles: expected at least one count")
+    for n in args.obstacles:
+        _check_range("obstacles", n, 0, MAX_OBSTACLES)
+    if not args.steps:
+        raise ParameterError("steps: expected at least one count")
+    for n in args.steps:
+        _check_range("steps", n, *STEPS_RANGE)
+    _check_range("samples", args.samples, 1, MAX_SAMPLES)
+    if args.reference and args.reference not in method_names():
+        raise ParameterError(f"reference: unknown method {brief(args.reference)}; use one of "
+                             f"{', '.join(method_names())} or ''")
+    _check_out(args.out)
+    run_perf(args.obstacles, args.steps, args.out, samples=args.samples, reference=args.reference or None)
+    print(f"wrote {args.out}/perf.json and {args.out}/perf.png")
     return 0
 
 
@@ -190,15 +256,28 @@ def _bench(args: argparse.Namespace) -> int:
         scenario_files,
         write_summary,
     )
-    from fpmpc.generator import FAMILIES
+    from fpmpc.generator import FAMILIES, MAX_COUNT
     from fpmpc.methods import METHODS
 
-    families = list(FAMILIES) if args.families is None else args.families
-    for m in args.methods:
-        if m not in METHODS:
-            raise ParameterError(f"methods: unknown method {m!r}; use some of {method_names()}")
-    if args.count < 0:
-        raise ParameterError(f"count: must be >= 0, got {args.count}")
+    # Every flag is checked before the first scenario is generated or anything is written.
+    families = list(FAMILIES) if args.families is None else _check_names("families", args.families,
+                                                                          list(FAMILIES))
+    _check_names("methods", args.methods, list(METHODS))
+    if args.fallbacks is not None:
+        _check_names("fallbacks", args.fallbacks, FALLBACKS)
+    if not args.noise:
+        raise ParameterError("noise: expected at least one level")
+    if not args.motions:
+        raise ParameterError("motions: expected at least one motion")
+    _check_range("count", args.count, 0, MAX_COUNT)
+    _check_range("seed", args.seed, 0, MAX_SEED)
+    _check_range("workers", args.workers, 1, MAX_WORKERS)
+    files = scenario_files(args.scenarios)
+    for path in files:
+        load_scenario(str(path))  # a bad file fails now, not in the middle of the campaign
+    if not files and args.count == 0:
+        raise ParameterError("count: 0 and no --scenarios: nothing to run")
+    _check_out(args.out)
     if args.executor == "dask":
         if not args.scheduler:
             raise ParameterError("scheduler: --executor dask needs --scheduler tcp://HOST:PORT")
@@ -207,12 +286,9 @@ def _bench(args: argparse.Namespace) -> int:
         executor = LocalExecutor(args.workers)
     settings = [Setting(fallback, noise, motion) for fallback in (args.fallbacks or [None])
                 for noise in args.noise for motion in args.motions]
-    if args.workers < 1:
-        raise ParameterError(f"workers: must be >= 1, got {args.workers}")
     tasks = campaign_tasks(families if args.count else [], args.count, args.seed, args.methods,
                            args.scenarios, settings)  # lazy: scenarios are generated as workers take them
-    total = ((len(families) * args.count + len(scenario_files(args.scenarios))) * len(args.methods)
-             * len(settings))
+    total = (len(families) * args.count + len(files)) * len(args.methods) * len(settings)
     records = run_campaign(tasks, executor, args.out, total=total, progress=not args.no_progress)
     from fpmpc.bench import summary_markdown
 

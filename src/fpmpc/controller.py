@@ -178,6 +178,7 @@ class FPMPC:
         self._omega_t = np.zeros(n)
         self._last = np.zeros(2)
         self._speed = self.robot.speed
+        self._slim = False
 
     def step(self, obs: Observation) -> Command:
         """Compute the inputs for the next control period."""
@@ -244,8 +245,10 @@ class FPMPC:
         rf = rotation_field(pred[1:], positions, radii, goal_bearing[1:], rb.capsule_radius, p.rot_influence)
         theta_pred = pred[1:, 2]
         theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
+        self._slim = False
         if p.passage_gain < math.inf and rf.depth.size:
             slim = self._slim_attitude(scene, float(goal_bearing[0]), float(theta_ref[0]))
+            self._slim = slim is not None
             if slim is not None:
                 theta_ref = slim + math.pi * np.round((theta_pred - slim) / math.pi)
         # Walls block attitudes through their own exact check, not through the circle formula.
@@ -309,8 +312,9 @@ class FPMPC:
 
         At the current pose, the allowed direction nearest the goal bearing is found with the robot
         at the PMF's attitude and at the slim one (capsule axis along the goal bearing); the slim
-        attitude wins when it brings the allowed directions ``passage_gain`` nearer the goal. Only
-        walls and obstacles slower than ``static_speed`` are considered.
+        attitude wins when it brings the allowed directions ``passage_gain`` nearer the goal through
+        an opening of at most ``passage_arc_max`` (a passage, not just a slimmer way past one
+        obstacle). Only walls and obstacles slower than ``static_speed`` are considered.
         """
         p, x0 = self.params, scene.obs.state
         rb, walls = self.robot, scene.obs.walls
@@ -331,9 +335,13 @@ class FPMPC:
         poses = np.array([[x0[0], x0[1], pmf_attitude, x0[3]], [x0[0], x0[1], slim, x0[3]]])
         allowed = allowed_arcs(self._notches(scene, poses, slice(0, 1)))
         miss = [min((a.distance_to(goal_bearing) for a in arcs), default=math.inf) for arcs in allowed]
-        if miss[1] + p.passage_gain < miss[0]:
-            return slim
-        return None
+        if miss[1] + p.passage_gain >= miss[0]:
+            return None
+        # a passage, not merely a slimmer way past one obstacle: the opening is narrow
+        arc = nearest_arc(allowed[1], goal_bearing)
+        if arc is None or arc.length > p.passage_arc_max:
+            return None
+        return slim
 
     def _direction_bounds(self, allowed: list[list[Arc]], goal_bearing: F, psi_pred: F,
                           reach: tuple[float, float]) -> F:
@@ -352,7 +360,7 @@ class FPMPC:
         n = self.params.steps
         centre, half = reach
         chain = channel(allowed, goal_bearing, first=lambda arc: arc.distance_to(centre) <= half,
-                        after_break=FULL_CIRCLE, enough=self.params.channel_enough)
+                        after_break=FULL_CIRCLE, enough=self.params.channel_enough if self._slim else None)
         pieces = [
             nearest_arc(intersection(_as_set(chain[k]), _as_set(chain[k - 1])), float(goal_bearing[k]))
             for k in range(1, n + 1)
@@ -410,8 +418,8 @@ def _with_fallback(diag: Diagnostics, fallback: str) -> Diagnostics:
 
 def _vector(name: str, value: ArrayLike, size: int) -> F:
     try:
-        v = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
+        v = np.array(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
         raise ObservationError(f"{name}: expected {size} numbers (got {type(value).__name__})") from None
     if v.shape != (size,):
         raise ObservationError(f"{name}: expected {size} values, got shape {v.shape}")

@@ -39,6 +39,7 @@ import yaml
 
 from fpmpc.errors import ScenarioError
 from fpmpc.geometry import point_segment_distance
+from fpmpc.params import brief
 from fpmpc.robot import RobotSpec
 from fpmpc.scenario import SCHEMA_VERSION, scenario_from_dict
 
@@ -77,6 +78,7 @@ GOAL_CLEARANCE = 0.3  # [m] free distance beyond (radius + goal tolerance) aroun
 SEPARATION = 0.1  # [m] least surface gap between two obstacles, or an obstacle and a wall, at t = 0
 MAX_ATTEMPTS = 1000  # [-] draws per obstacle (or per set of walls) before giving up
 MAX_COUNT = 100_000  # [-] most scenarios per call
+MAX_SEED = 2**63 - 1  # [-] largest seed
 DECIMALS = 4  # [-] decimal places of every generated number
 
 # --------------------------------------------------------------------------- crossing
@@ -497,25 +499,25 @@ def _check_family(family: Any) -> str:
     if isinstance(family, str) and family in FAMILIES:
         return family
     names = list(FAMILIES)
-    close = difflib.get_close_matches(str(family), names, n=1, cutoff=0.5)
+    close = difflib.get_close_matches(family[:100] if isinstance(family, str) else "", names, n=1, cutoff=0.5)
     hint = f"; did you mean {close[0]!r}?" if close else ""
-    raise ScenarioError(f"family: unknown family {family!r}{hint} (families: {', '.join(names)})")
+    raise ScenarioError(f"family: unknown family {brief(family)}{hint} (families: {', '.join(names)})")
 
 
 def _check_int(name: str, value: Any, low: int, high: int | None) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise ScenarioError(f"{name}: expected an integer (got {type(value).__name__} {value!r})")
+        raise ScenarioError(f"{name}: expected an integer (got {type(value).__name__} {brief(value)})")
     if value < low or (high is not None and value > high):
         bound = f">= {low}" if high is None else f"in [{low}, {high}]"
-        raise ScenarioError(f"{name}: must be {bound} (got {value})")
+        raise ScenarioError(f"{name}: must be {bound} (got {brief(int(value))})")
     return int(value)
 
 
 def _check_length(length: Any) -> float:
     if isinstance(length, bool) or not isinstance(length, int | float | np.integer | np.floating):
-        raise ScenarioError(f"length: expected a number (got {type(length).__name__} {length!r})")
-    if not (math.isfinite(length) and MIN_LENGTH <= length <= MAX_LENGTH):
-        raise ScenarioError(f"length: must be in [{MIN_LENGTH:g}, {MAX_LENGTH:g}] m (got {length!r})")
+        raise ScenarioError(f"length: expected a number (got {type(length).__name__} {brief(length)})")
+    if not (MIN_LENGTH <= length <= MAX_LENGTH and math.isfinite(length)):
+        raise ScenarioError(f"length: must be in [{MIN_LENGTH:g}, {MAX_LENGTH:g}] m (got {brief(length)})")
     return float(length)
 
 
@@ -549,14 +551,14 @@ def _one(family: str, seed: int, index: int, length: float) -> dict[str, Any]:
 def generate(family: str, count: int, seed: int, length: float = DEFAULT_LENGTH) -> list[dict[str, Any]]:
     """``count`` schema-v1 scenario mappings of ``family`` for ``seed`` (see :data:`FAMILIES`).
 
-    Scenario ``i`` depends only on ``(family, seed, i, length)``, not on ``count``. ``seed`` is a
-    non-negative integer and ``length`` the start-goal distance [m] in ``[MIN_LENGTH, MAX_LENGTH]``.
+    Scenario ``i`` depends only on ``(family, seed, i, length)``, not on ``count``. ``seed`` is an
+    integer in ``[0, MAX_SEED]`` and ``length`` the start-goal distance [m] in ``[MIN_LENGTH, MAX_LENGTH]``.
     Each mapping is validated with :func:`~fpmpc.scenario.scenario_from_dict`. Raises
     :class:`~fpmpc.errors.ScenarioError` naming the offending argument.
     """
     family = _check_family(family)
     count = _check_int("count", count, 1, MAX_COUNT)
-    seed = _check_int("seed", seed, 0, None)
+    seed = _check_int("seed", seed, 0, MAX_SEED)
     length = _check_length(length)
     out = []
     for index in range(count):

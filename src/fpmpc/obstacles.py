@@ -15,7 +15,7 @@ obstacle's radius. The two strategies of the paper differ only in that segment:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar, Protocol
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,6 +29,30 @@ F = NDArray[np.float64]
 MAX_OBSTACLES = 1000
 
 
+def _numbers(where: str, value: Any) -> F:
+    """``value`` as a float array, or an :class:`ObservationError` naming ``where``."""
+    if value is None:
+        raise ObservationError(f"{where}: expected numbers (got None)")
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise ObservationError(f"{where}: expected numbers (got {type(value).__name__})") from None
+
+
+def _points(where: str, value: Any) -> F:
+    """A copy of ``value`` as rows of points: empty input is (0, 2), one point ``[x, y]`` is (1, 2)."""
+    arr = np.array(_numbers(where, value), dtype=float)
+    if arr.size == 0:
+        return arr.reshape(0, 2)
+    return arr.reshape(1, 2) if arr.shape == (2,) else arr
+
+
+def _check_points(where: str, arr: F, count: int | None = None) -> None:
+    if arr.ndim != 2 or arr.shape[1] != 2 or (count is not None and arr.shape[0] != count):
+        expected = f"({'n' if count is None else count}, 2)"
+        raise ObservationError(f"{where}: expected shape {expected}, got {arr.shape}")
+
+
 @dataclass(frozen=True, slots=True)
 class Obstacles:
     """A set of ``J`` circular obstacles, as arrays (world frame)."""
@@ -40,18 +64,14 @@ class Obstacles:
     covariance: F | None = None
 
     def __post_init__(self) -> None:
-        j = self.positions.shape[0] if isinstance(self.positions, np.ndarray) else None
+        positions = _numbers("obstacles.positions", self.positions)
+        _check_points("obstacles.positions", positions)
+        j = positions.shape[0]
         for name in ("positions", "velocities", "radii", "covariance"):
             value = getattr(self, name)
             if value is None and name == "covariance":
                 continue
-            try:
-                arr = np.asarray(value, dtype=float)
-            except (TypeError, ValueError):
-                raise ObservationError(f"obstacles.{name}: expected numbers (got {type(value).__name__})"
-                                       ) from None
-            if j is None:
-                j = arr.shape[0] if arr.ndim else -1
+            arr = _numbers(f"obstacles.{name}", value)
             shape = {"positions": (j, 2), "velocities": (j, 2), "radii": (j,), "covariance": (j, 4, 4)}[name]
             if arr.shape != shape:
                 raise ObservationError(f"obstacles.{name}: expected shape {shape}, got {arr.shape}")
@@ -64,13 +84,15 @@ class Obstacles:
     @staticmethod
     def from_arrays(positions: ArrayLike, velocities: ArrayLike | None, radii: ArrayLike,
                     covariance: ArrayLike | None = None) -> Obstacles:
-        """Validate and copy; ``velocities=None`` means all static."""
-        p = np.array(positions, dtype=float).reshape(-1, 2) if np.size(positions) else np.zeros((0, 2))
-        v = np.zeros((p.shape[0], 2)) if velocities is None else np.array(velocities, dtype=float)
-        if v.size == 0:
-            v = v.reshape(0, 2)
-        r = np.array(radii, dtype=float).reshape(-1)
-        c = None if covariance is None else np.array(covariance, dtype=float)
+        """Validate and copy; ``velocities=None`` means all static.
+
+        ``positions`` and ``velocities`` are (J, 2), or ``[x, y]`` for one obstacle; anything else
+        raises :class:`ObservationError` naming ``obstacles.<field>``.
+        """
+        p = _points("obstacles.positions", positions)
+        v = np.zeros((p.shape[0], 2)) if velocities is None else _points("obstacles.velocities", velocities)
+        r = np.array(_numbers("obstacles.radii", radii), dtype=float).reshape(-1)
+        c = None if covariance is None else np.array(_numbers("obstacles.covariance", covariance))
         return Obstacles(p, v, r, c)
 
     @property
@@ -123,6 +145,21 @@ class Walls:
     ends: F  # [m] shape (W, 2)
     thickness: F  # [m] shape (W,)
 
+    def __post_init__(self) -> None:
+        a = _numbers("walls.starts", self.starts)
+        _check_points("walls.starts", a)
+        b = _numbers("walls.ends", self.ends)
+        _check_points("walls.ends", b, a.shape[0])
+        t = _numbers("walls.thickness", self.thickness)
+        if t.shape != (a.shape[0],):
+            raise ObservationError(f"walls.thickness: expected shape ({a.shape[0]},), got {t.shape}")
+        for name, arr in (("starts", a), ("ends", b), ("thickness", t)):
+            if not np.all(np.isfinite(arr)):
+                raise ObservationError(f"walls.{name}: must be finite numbers")
+            object.__setattr__(self, name, arr)
+        if np.any(t <= 0.0):
+            raise ObservationError(f"walls.thickness: must be > 0, got min {t.min()}")
+
     @staticmethod
     def empty() -> Walls:
         return Walls(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0))
@@ -130,19 +167,8 @@ class Walls:
     @staticmethod
     def from_arrays(starts: ArrayLike, ends: ArrayLike, thickness: ArrayLike) -> Walls:
         """Validate and copy, raising :class:`ObservationError` naming ``walls.<field>``."""
-        a = np.array(starts, dtype=float).reshape(-1, 2) if np.size(starts) else np.zeros((0, 2))
-        b = np.array(ends, dtype=float).reshape(-1, 2) if np.size(ends) else np.zeros((0, 2))
-        t = np.array(thickness, dtype=float).reshape(-1)
-        if b.shape != a.shape:
-            raise ObservationError(f"walls.ends: expected shape {a.shape}, got {b.shape}")
-        if t.shape != (a.shape[0],):
-            raise ObservationError(f"walls.thickness: expected shape ({a.shape[0]},), got {t.shape}")
-        for name, arr in (("starts", a), ("ends", b), ("thickness", t)):
-            if not np.all(np.isfinite(arr)):
-                raise ObservationError(f"walls.{name}: must be finite numbers")
-        if np.any(t <= 0.0):
-            raise ObservationError(f"walls.thickness: must be > 0, got min {t.min()}")
-        return Walls(a, b, t)
+        a, b = _points("walls.starts", starts), _points("walls.ends", ends)
+        return Walls(a, b, np.array(_numbers("walls.thickness", thickness), dtype=float).reshape(-1))
 
     @property
     def count(self) -> int:

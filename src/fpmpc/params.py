@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import reprlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,6 +19,24 @@ from fpmpc.errors import ParameterError
 FALLBACKS = ("none", "brake", "relax")
 #: Fields that are names rather than numbers.
 _CHOICES: dict[str, tuple[str, ...]] = {"fallback": FALLBACKS}
+#: Upper bounds beyond which the QP solver's setup fails or its integers overflow.
+MAX_WEIGHT = 1.0e6  # [-] every S_*, Q_*, R_*, P_* weight
+MAX_RELAX_PENALTY = 1.0e9  # [1/rad]
+MAX_HORIZON = 600.0  # [s]
+MAX_QP_ITER_LIMIT = 1_000_000  # [-]
+MIN_CONTROL_PERIOD = 1.0e-3  # [s] a shorter period makes a run of millions of periods
+_WEIGHTS = ("S_r", "Q_r", "R_r", "P_r", "S_t", "Q_t", "R_t", "P_t")
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxstring, _SHORT.maxother, _SHORT.maxlong = 2, 40, 40, 40
+_SHORT.maxlist = _SHORT.maxtuple = _SHORT.maxdict = _SHORT.maxset = 4
+
+
+def brief(value: Any, limit: int = 60) -> str:
+    """A bounded ``repr`` for error messages: short even for huge, deep or self-referencing input."""
+    if type(value) is int and value.bit_length() > 63:
+        return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
+    text = _SHORT.repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,9 +75,11 @@ class ControllerParams:
     # --- narrow passages (beyond the paper) ---
     passage_gain: float = 0.2  # [rad] turn the narrow profile into the goal direction when that
     #                            brings the allowed directions this much nearer the goal (inf: never)
+    passage_arc_max: float = 1.0  # [rad] widest opening of directions that counts as a passage
     static_speed: float = 0.1  # [m/s] obstacles slower than this count as standing (passages)
-    channel_enough: int = 1  # [steps] allowed-direction chains reaching this many steps ahead count
-    #                            as equally long, so the one nearest the goal is taken (200: longest)
+    channel_enough: int = 1  # [steps] while passing a passage, allowed-direction chains reaching this
+    #                          many steps ahead count as equally long, so the one nearest the goal is
+    #                          taken (elsewhere the longest chain is)
     # --- walls and uncertain obstacles ---
     wall_view_distance: float = 1.75  # [m] only the part of a wall this close to the robot's centre
     #                                   notches and prohibits directions (about v_c * horizon)
@@ -81,16 +102,21 @@ class ControllerParams:
         for name, choices in _CHOICES.items():
             v = getattr(self, name)
             if not isinstance(v, str) or v not in choices:
-                raise ParameterError(f"controller.{name}: must be one of {', '.join(choices)}, got {v!r}")
+                raise ParameterError(f"controller.{name}: must be one of {', '.join(choices)}, "
+                                     f"got {brief(v)}")
         for f in dataclasses.fields(self):
             if f.name in _CHOICES:
                 continue
             v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or math.isnan(v):
-                raise ParameterError(f"controller.{f.name}: must be a finite number, got {v!r}")
-            if not math.isfinite(v) and f.name not in ("alpha_r_max", "alpha_t_max", "passage_gain"):
-                raise ParameterError(f"controller.{f.name}: must be a finite number, got {v!r}")
-        positive = ("passage_gain", "horizon", "omega_r_max", "omega_t_max", "alpha_r_max", "alpha_t_max",
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise ParameterError(f"controller.{f.name}: must be a finite number, got {brief(v)}")
+            if isinstance(v, int) and abs(v) > 2**63:
+                raise ParameterError(f"controller.{f.name}: number out of range, got {brief(v)}")
+            if math.isnan(v) or (math.isinf(v) and f.name not in ("alpha_r_max", "alpha_t_max",
+                                                                  "passage_gain")):
+                raise ParameterError(f"controller.{f.name}: must be a finite number, got {brief(v)}")
+        positive = ("passage_gain", "passage_arc_max", "horizon", "omega_r_max", "omega_t_max",
+                    "alpha_r_max", "alpha_t_max",
                     "control_period", "rot_influence", "trans_influence", "prohibit_distance",
                     "qp_tolerance", "rot_dip_halfwidth", "wall_view_distance", "brake_decel",
                     "resume_accel", "relax_penalty")
@@ -102,6 +128,15 @@ class ControllerParams:
         for name in nonneg:
             if getattr(self, name) < 0.0:
                 raise ParameterError(f"controller.{name}: must be >= 0, got {getattr(self, name)!r}")
+        for name in _WEIGHTS:
+            if getattr(self, name) > MAX_WEIGHT:
+                raise ParameterError(f"controller.{name}: must be <= {MAX_WEIGHT:g}, "
+                                     f"got {getattr(self, name)!r}")
+        if self.relax_penalty > MAX_RELAX_PENALTY:
+            raise ParameterError(f"controller.relax_penalty: must be <= {MAX_RELAX_PENALTY:g}, "
+                                 f"got {self.relax_penalty!r}")
+        if self.horizon > MAX_HORIZON:
+            raise ParameterError(f"controller.horizon: must be <= {MAX_HORIZON:g} s, got {self.horizon!r}")
         if not isinstance(self.steps, int) or not 2 <= self.steps <= 200:
             raise ParameterError(f"controller.steps: must be an integer in [2, 200], got {self.steps!r}")
         if not isinstance(self.channel_enough, int) or self.channel_enough < 1:
@@ -110,10 +145,12 @@ class ControllerParams:
         if not isinstance(self.safe_attitude_samples, int) or not 4 <= self.safe_attitude_samples <= 3600:
             raise ParameterError("controller.safe_attitude_samples: must be an integer in [4, 3600], "
                                  f"got {self.safe_attitude_samples!r}")
-        if not isinstance(self.qp_iter_limit, int) or self.qp_iter_limit < 1:
-            raise ParameterError(
-                f"controller.qp_iter_limit: must be an integer >= 1, got {self.qp_iter_limit!r}"
-            )
+        if not isinstance(self.qp_iter_limit, int) or not 1 <= self.qp_iter_limit <= MAX_QP_ITER_LIMIT:
+            raise ParameterError(f"controller.qp_iter_limit: must be an integer in [1, {MAX_QP_ITER_LIMIT}], "
+                                 f"got {self.qp_iter_limit!r}")
+        if self.control_period < MIN_CONTROL_PERIOD:
+            raise ParameterError(f"controller.control_period: must be at least {MIN_CONTROL_PERIOD:g} s, "
+                                 f"got {self.control_period!r}")
         if self.control_period > 0.1:
             raise ParameterError(
                 f"controller.control_period: must be at most 0.1 s, got {self.control_period!r}"

@@ -34,12 +34,13 @@ import numpy as np
 import yaml
 from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic_core import PydanticCustomError
 
-from fpmpc.errors import ParameterError, ScenarioError
+from fpmpc.errors import ObservationError, ParameterError, ScenarioError
 from fpmpc.geometry import point_segment_distance
 from fpmpc.motion import ConstantMotion, ObstacleMotion, WaypointsMotion, WeaveMotion
 from fpmpc.obstacles import Obstacles, Walls
-from fpmpc.params import ControllerParams
+from fpmpc.params import ControllerParams, brief
 from fpmpc.robot import RobotSpec
 from fpmpc.sensing import MAX_LATENCY, SensingSpec
 
@@ -71,7 +72,7 @@ Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE, le=MAX_COORDINATE)]
 Vec2 = Annotated[list[Coordinate], Field(min_length=2, max_length=2)]
 Velocity = Annotated[list[Annotated[float, Field(ge=-MAX_SPEED, le=MAX_SPEED)]],
                      Field(min_length=2, max_length=2)]
-Waypoint = Annotated[list[float], Field(min_length=3, max_length=3)]
+Waypoint = Annotated[list[Coordinate], Field(min_length=3, max_length=3)]  # [t, x, y]
 
 
 class _Robot(_Model):
@@ -115,6 +116,15 @@ class _Obstacle(_Model):
     radius: float = Field(ge=0, le=MAX_ROBOT_SIZE)
     motion: Motion | None = None  # default constant
 
+    @field_validator("motion", mode="before")
+    @classmethod
+    def _known_type(cls, v: Any) -> Any:
+        # Checked here rather than by the union, whose message would hold the whole (any) value.
+        if isinstance(v, dict) and "type" in v and not (isinstance(v["type"], str)
+                                                        and v["type"] in MOTION_TYPES):
+            raise PydanticCustomError("motion_type", "unknown motion type", {"tag": brief(v["type"])})
+        return v
+
 
 class _Wall(_Model):
     start: Vec2 = Field(alias="from")
@@ -149,7 +159,7 @@ class _Scenario(_Model):
     @classmethod
     def _known_version(cls, v: Any) -> Any:
         if v is not None and (type(v) is not int or v != SCHEMA_VERSION):
-            raise ValueError(f"unsupported schema version {v!r}; only {SCHEMA_VERSION} is known")
+            raise ValueError(f"unsupported schema version {brief(v)}; only {SCHEMA_VERSION} is known")
         return v
 
     @field_validator("name")
@@ -157,7 +167,22 @@ class _Scenario(_Model):
     def _non_empty(cls, v: str) -> str:
         if not v.strip():
             raise ValueError("must be a non-empty string")
+        if not _encodable(v).isprintable():
+            raise ValueError(f"must not hold line breaks or control characters (got {brief(v)})")
         return v
+
+    @field_validator("description")
+    @classmethod
+    def _text(cls, v: str) -> str:
+        return _encodable(v)
+
+
+def _encodable(v: str) -> str:
+    try:
+        v.encode("utf-8")
+    except UnicodeEncodeError:
+        raise ValueError(f"not valid text (got {brief(v)})") from None
+    return v
 
 
 # The model that validates each level of the mapping, by the loc's key names (indices dropped).
@@ -197,21 +222,26 @@ def _path(loc: tuple[Any, ...]) -> str:
     """``('obstacles', 1, 'radius')`` -> ``'obstacles[1].radius'``; ``()`` -> ``'scenario'``."""
     out = ""
     for part in loc:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+        part = part if isinstance(part, int) else _name(str(part))
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else part)
     return out or "scenario"
+
+
+def _name(key: str) -> str:
+    """A key as shown in a path: one line, at most 40 characters."""
+    key = " ".join(key.split())
+    return key if len(key) <= 40 else key[:37] + "..."
 
 
 def _suggest(key: str, allowed: list[str]) -> str:
     """``did you mean 'x'?`` for the closest allowed key, else the list of allowed keys."""
-    close = difflib.get_close_matches(key, allowed, n=1)
+    close = difflib.get_close_matches(key[:100], allowed, n=1)
     return f"did you mean {close[0]!r}?" if close else "allowed keys: " + ", ".join(allowed)
 
 
 def _value(value: Any) -> str:
-    """``repr(value)``, except for huge integers (whose repr may even be refused)."""
-    if type(value) is int and value.bit_length() > 63:
-        return f"an integer of about {int(value.bit_length() * 0.30103) + 1} digits"
-    return repr(value)
+    """A bounded ``repr(value)``; huge integers (whose repr may be refused) by their size."""
+    return brief(value)
 
 
 def _show(value: Any) -> str:
@@ -220,7 +250,9 @@ def _show(value: Any) -> str:
         return f"a list of {len(value)}"
     if type(value) is int and value.bit_length() > 63:
         return _value(value)
-    text = repr(value)
+    if isinstance(value, dict):
+        return f"a mapping of {len(value)} keys"
+    text = brief(value)
     text = text if len(text) <= 40 else text[:37] + "..."
     return f"{type(value).__name__} {text}"
 
@@ -234,6 +266,9 @@ def _describe(err: Any) -> str:
         allowed = _keys(_LEVELS[names]) if names in _LEVELS else []
         return f"{_path(_strip_tags(raw_loc))}: unknown key; {_suggest(str(raw_loc[-1]), allowed)}"
     loc = _strip_tags(raw_loc)
+    if kind == "motion_type":
+        return (f"{_path(loc)}.type: unknown motion type {ctx.get('tag')}; use one of "
+                f"{', '.join(MOTION_TYPES)}")
     if kind == "union_tag_invalid":
         return (f"{_path(loc)}.type: unknown motion type {ctx.get('tag')!r}; use one of "
                 f"{', '.join(MOTION_TYPES)}")
@@ -243,7 +278,7 @@ def _describe(err: Any) -> str:
         return f"{_path(loc)}: must be one of {ctx.get('expected', '')} (got {_show(value)})"
     if kind == "invalid_key" or (kind == "string_type" and loc[-2:-1] and loc[-1] == "[key]"):
         key, loc = (loc[-1], loc[:-1]) if kind == "invalid_key" else (loc[-2], loc[:-2])
-        return f"{_path(loc)}: key {key!r} is not a string"
+        return f"{_path(loc)}: key {brief(key)} is not a string"
     where = _path(loc)
     if kind in ("list_type", "too_short", "too_long") and loc and loc[-1] in _VECTOR_FIELDS:
         return f"{where}: expected 2 numbers (got {_show(value)})"
@@ -265,7 +300,11 @@ def _describe(err: Any) -> str:
         "dict_type": f"expected a mapping (got {_show(value)})",
         "value_error": str(err["msg"]).removeprefix("Value error, "),
     }
-    return f"{where}: {messages.get(kind, err['msg'])}"
+    return _one_line(f"{where}: {messages.get(kind, err['msg'])}")
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
 
 
 def _first_error(exc: ValidationError) -> str:
@@ -341,7 +380,7 @@ def _controller(overrides: dict[str, Any]) -> ControllerParams:
     clean: dict[str, Any] = {}
     for key, value in overrides.items():
         if key not in names:
-            raise ScenarioError(f"controller.{key}: unknown key; {_suggest(key, names)}")
+            raise ScenarioError(f"controller.{_name(key)}: unknown key; {_suggest(key, names)}")
         if type(value) is int and value.bit_length() > 63:
             raise ScenarioError(f"controller.{key}: number out of range (got {_show(value)})")
         if type(value) is int and isinstance(getattr(defaults, key), float):
@@ -405,10 +444,13 @@ def _build(data: dict[str, Any], source: str | None) -> Scenario:
     controller = _controller(overrides)
     obs = m.obstacles or []
     motion = ObstacleMotion([_motion(j, o) for j, o in enumerate(obs)])
-    obstacles = Obstacles.from_arrays(motion.positions(0.0), motion.velocities(0.0),
-                                      [o.radius for o in obs])
-    walls = Walls.from_arrays([w.start for w in m.walls or []], [w.to for w in m.walls or []],
-                              [w.thickness for w in m.walls or []])
+    try:
+        obstacles = Obstacles.from_arrays(motion.positions(0.0), motion.velocities(0.0),
+                                          [o.radius for o in obs])
+        walls = Walls.from_arrays([w.start for w in m.walls or []], [w.to for w in m.walls or []],
+                                  [w.thickness for w in m.walls or []])
+    except ObservationError as exc:  # not expected after the checks above; still a scenario error
+        raise ScenarioError(str(exc)) from None
     try:
         sensing = SensingSpec(**(m.sensing.model_dump() if m.sensing else {}))
     except ParameterError as exc:
@@ -448,16 +490,38 @@ def _motion(j: int, o: _Obstacle) -> ConstantMotion | WaypointsMotion | WeaveMot
             if o.position is not None and not np.allclose(o.position, first[1:], rtol=0, atol=1e-9):
                 raise ScenarioError(f"{where}.position: must equal the first waypoint {first[1:]} "
                                     "(or be left out)")
-            return WaypointsMotion(np.array(o.motion.points, dtype=float))
+            points = np.array(o.motion.points, dtype=float)
+            _check_waypoint_speeds(where, points)
+            return WaypointsMotion(points)
         if o.position is None:
             raise ScenarioError(f"{where}.position: required key missing")
         velocity = o.velocity if o.velocity is not None else [0.0, 0.0]
         if isinstance(o.motion, _Weave):
+            swing = 2.0 * np.pi * o.motion.amplitude / o.motion.period  # [m/s] peak lateral speed
+            if swing > MAX_SPEED:
+                raise ScenarioError(f"{where}.motion.period: too short for the amplitude (a lateral speed "
+                                    f"of {swing:.3g} m/s; at most {MAX_SPEED:g} m/s)")
             return WeaveMotion(o.position, velocity, o.motion.amplitude, o.motion.period)
         return ConstantMotion(o.position, velocity)
     except ParameterError as exc:
-        raise ScenarioError(f"{where}.{exc}" if str(exc).startswith("motion.") else
-                            f"{where}.motion ({kind}): {exc}") from None
+        text = str(exc)
+        if text.startswith("motion.velocity:"):  # a weave's velocity is the obstacle's own key
+            raise ScenarioError(f"{where}.{text.removeprefix('motion.')}") from None
+        raise ScenarioError(f"{where}.{text}" if text.startswith("motion.") else
+                            f"{where}.motion ({kind}): {text}") from None
+
+
+def _check_waypoint_speeds(where: str, points: F) -> None:
+    """Raise if a waypoint segment implies a velocity component above ``MAX_SPEED``."""
+    dt = np.diff(points[:, 0])
+    rising = dt > 0.0  # times that do not increase are reported by WaypointsMotion
+    with np.errstate(all="ignore"):
+        speed = np.abs(np.diff(points[:, 1:], axis=0)).max(axis=1, initial=0.0) / np.where(rising, dt, 1.0)
+    fast = np.flatnonzero(rising & (speed > MAX_SPEED))
+    if fast.size:
+        i = int(fast[0]) + 1
+        raise ScenarioError(f"{where}.motion.points: rows {i - 1} to {i} need a speed of {speed[i - 1]:.3g} "
+                            f"m/s; at most {MAX_SPEED:g} m/s per axis")
 
 
 def _check_walls(robot: RobotSpec, start: F, goal: F, walls: Walls) -> None:
@@ -524,9 +588,13 @@ def _parse_yaml(text: str, filename: str) -> dict[str, Any]:
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"{filename}, line {mark.line + 1}, column {mark.column + 1}" if mark else filename
-        raise ScenarioError(f"{where}: invalid YAML: {exc.problem or exc.context}") from None
+        raise ScenarioError(_one_line(f"{where}: invalid YAML: {exc.problem or exc.context}")) from None
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"{filename}: invalid YAML: {exc}") from None
+        raise ScenarioError(_one_line(f"{filename}: invalid YAML: {exc}")) from None
+    except RecursionError:
+        raise ScenarioError(f"{filename}: invalid YAML: nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise ScenarioError(_one_line(f"{filename}: invalid YAML: {exc}")) from None
     if not isinstance(data, dict):
         got = "an empty document" if data is None else type(data).__name__
         raise ScenarioError(f"{filename}: the top level must be a mapping (got {got})")
