@@ -12,12 +12,22 @@ unknown keys, wrong types, non-finite numbers and out-of-range values all raise 
     robot: {width: 1.0, depth: 0.4, speed: 0.5}   # [m], [m], [m/s]; optional, RobotSpec() defaults
     start: {position: [0, 0], theta_r: 0.0, theta_t: 0.0}  # [m], [rad], [rad]; angles optional
     goal: {position: [12, 0], tolerance: 0.3}       # [m]; tolerance optional, > 0
-    obstacles:                 # optional; state at t = 0, constant velocity
+    obstacles:                 # optional; state at t = 0
       - {position: [5, 3], velocity: [0, -0.3], radius: 0.3}  # [m], [m/s] (optional), [m] >= 0
+        motion: {type: constant}            # optional (fpmpc.motion): constant (the default),
+        #  {type: waypoints, points: [[t, x, y], ...]}  [s, m, m]; position optional, no velocity
+        #  {type: weave, amplitude: 0.5, period: 4.0}   [m], [s]; a sinusoid across the velocity
+    walls:                     # optional; static capsules
+      - {from: [0, 2], to: [10, 2], thickness: 0.2}  # [m]
+    sensing: {position_noise: 0.0, velocity: known, latency: 0.0, seed: 0}  # optional, see
+    #                            fpmpc.sensing (also process_noise, initial_velocity_std, ...)
     duration: 60.0             # [s] optional, > 0; the run ends as a timeout after it
     controller: {}             # optional overrides of ControllerParams fields, by name
 
-Robot sizes are further limited to at most ``MAX_ROBOT_SIZE`` metres.
+Sizes are limited (``MAX_ROBOT_SIZE``, ``MAX_COORDINATE``, ``MAX_SPEED``, ``MAX_DURATION``,
+``MAX_OBSTACLES``, ``MAX_WALLS``, ``MAX_WAYPOINTS``, ``MAX_FILE_BYTES``), and the limits are checked
+before item-by-item validation, so an absurd file fails at once. A start whose rectangle touches an
+obstacle or a wall, and a goal inside a wall, are errors too.
 """
 
 from __future__ import annotations
