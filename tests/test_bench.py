@@ -18,6 +18,7 @@ from fpmpc.bench import (
     summarize,
     summary_markdown,
 )
+from fpmpc.errors import ParameterError
 from fpmpc.scenario import load_scenario, scenario_to_dict
 
 
@@ -94,3 +95,24 @@ def test_summary_rates_and_means(tmp_path):
     assert s["step_time_median_ms"] == pytest.approx(2.0)
     table = summary_markdown([s])
     assert "| f | m | - | 3 | 67% | 33% | 0% | 0% | 0% |" in table
+
+
+def test_settings_are_applied_and_recorded():
+    from fpmpc.bench import Setting, run_task
+
+    mapping = {"name": "s", "start": {"position": [0.0, 0.0]}, "goal": {"position": [3.0, 0.0]},
+               "obstacles": [{"position": [1.5, 2.0], "velocity": [0.0, -0.2], "radius": 0.2}],
+               "duration": 2.0}
+    setting = Setting("relax", 0.05, "weave")
+    applied = setting.apply(mapping, 7)
+    assert applied["controller"] == {"fallback": "relax"}
+    assert applied["sensing"] == {"position_noise": 0.05, "velocity": "estimated", "seed": 7}
+    assert applied["obstacles"][0]["motion"]["type"] == "weave"
+    assert "motion" not in mapping["obstacles"][0]  # the mapping itself is unchanged
+    fpmpc_record = run_task(Task("file", None, 7, "proposed", mapping, setting))
+    got = (fpmpc_record["fallback"], fpmpc_record["noise"], fpmpc_record["motion"])
+    assert got == ("relax", 0.05, "weave")
+    baseline = run_task(Task("file", None, 7, "fpm", mapping, setting))
+    assert baseline["fallback"] is None  # the baselines have no fallback setting
+    with pytest.raises(ParameterError, match=r"^noise"):
+        Setting(noise=-0.1)

@@ -98,17 +98,23 @@ class Task:
 
 def run_task(task: Task) -> dict[str, Any]:
     """Simulate one task and return its record (runs in a worker process)."""
+    from fpmpc.controller import FPMPC
+    from fpmpc.methods import make_controller
     from fpmpc.metrics import metrics
     from fpmpc.scenario import scenario_from_dict
     from fpmpc.simulate import SimulationSettings, simulate
 
     mapping = task.setting.apply(task.scenario, task.index)
     scenario = scenario_from_dict(mapping, source=mapping.get("name"))
-    traj = simulate(scenario, task.method, SimulationSettings(record_diagnostics=False, record_path=False))
+    ctrl = make_controller(scenario, task.method)
+    traj = simulate(scenario, task.method, SimulationSettings(record_diagnostics=False, record_path=False),
+                    controller=ctrl)
     m = metrics(traj)
     st = m.pop("step_time_ms")
     record = {"family": task.family, "seed": task.seed, "index": task.index, **m,
-              "fallback": scenario.controller.fallback, "noise": task.setting.noise,
+              # the fallback is FPMPC's; the baselines have their own behaviour on failure
+              "fallback": scenario.controller.fallback if isinstance(ctrl, FPMPC) else None,
+              "noise": task.setting.noise,
               "motion": task.setting.motion,
               "step_time_median_ms": st["median"], "step_time_p95_ms": st["p95"],
               "step_time_max_ms": st["max"]}
