@@ -7,7 +7,9 @@ apart (``SimulationSettings(patrol=True)``); 50 movers walk back and forth on ra
 segments (``waypoints`` motions, so they stop and turn at each end); positions are seen with 0.02 m
 noise and velocities are estimated by the Kalman filter; the fallback is ``brake``. Diagnostics are
 streamed to a sink that keeps only counters, and the fine path is not kept, so what grows with the
-duration is the trajectory table (one row of ``fpmpc.simulate.COLUMNS`` per period).
+duration is the trajectory table (one row of ``fpmpc.simulate.COLUMNS`` per period). Movers do not
+react to the robot, so over an hour some run into it; the run goes on after a contact
+(``stop_at_collision=False``) and counts contacts begun while the robot moved and while it stood.
 
 Each run is made in a fresh process, which reports its peak resident memory (``ru_maxrss``). The
 script prints the long and short runs' peaks and their ratio, the outcome, and with ``--repeat``
@@ -86,8 +88,9 @@ def _run(minutes: float, queue: Any) -> None:
 
     scenario = scenario_from_dict(hall_scenario(minutes))
     t0 = time.perf_counter()
-    traj = simulate(scenario, "proposed", SimulationSettings(record_diagnostics=False, record_path=False,
-                                                             patrol=True, diagnostics_sink=sink))
+    cfg = SimulationSettings(record_diagnostics=False, record_path=False, patrol=True,
+                             stop_at_collision=False, diagnostics_sink=sink)
+    traj = simulate(scenario, "proposed", cfg)
     wall = time.perf_counter() - t0
     keep = [i for i, c in enumerate(COLUMNS) if c not in TIMING_COLUMNS]
     digest = hashlib.sha256(np.ascontiguousarray(traj.rows[:, keep]).tobytes()).hexdigest()
@@ -95,6 +98,7 @@ def _run(minutes: float, queue: Any) -> None:
     queue.put({
         "minutes": minutes, "outcome": m["outcome"], "end_time_s": m["end_time"],
         "goals_reached": m["goals_reached"], "fallback_steps": m["fallback_steps"],
+        "contacts_moving": m["contacts_moving"], "contacts_stopped": m["contacts_stopped"],
         "min_clearance_m": m["min_clearance"], "step_median_ms": m["step_time_ms"]["median"],
         "step_p95_ms": m["step_time_ms"]["p95"], "wall_s": wall, "streamed": counts,
         "rows_mb": traj.rows.nbytes / 1e6,
@@ -130,6 +134,7 @@ def main() -> None:
     for name in ("short", "long"):
         r = results[name]
         print(f"{r['minutes']:g} min: {r['outcome']} at {r['end_time_s']:.0f} s, {r['goals_reached']} goals, "
+              f"contacts {r['contacts_moving']} moving / {r['contacts_stopped']} stopped, "
               f"{r['fallback_steps']} fallback periods, min clearance {r['min_clearance_m']:.3f} m, "
               f"step median {r['step_median_ms']:.2f} ms (p95 {r['step_p95_ms']:.2f}), "
               f"{r['wall_s']:.0f} s wall, peak RSS {r['peak_rss_mb']:.1f} MB (rows {r['rows_mb']:.1f} MB)")

@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from fpmpc.angles import FULL_CIRCLE, Arc, chain_bounds, channel, intersection, nearest_arc, unwrap_near
 from fpmpc.errors import ObservationError, ParameterError
-from fpmpc.fallback import escape_direction, safest_attitude
+from fpmpc.fallback import escape_direction, safest_attitude, separation_speed
 from fpmpc.geometry import point_segment_distance
 from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
 from fpmpc.params import ControllerParams
@@ -224,7 +224,15 @@ class FPMPC:
         # 5. keep the sequences for the next period and apply the first inputs
         self._omega_r, self._omega_t = rot.omega, trans.omega
         self._last = np.array([rot.omega[0], trans.omega[0]])
-        self._speed = min(self.robot.speed, self._speed + p.resume_accel * p.control_period)
+        speed = min(self.robot.speed, self._speed + p.resume_accel * p.control_period)
+        if p.separation == "monitor" and p.fallback != "none":  # speed and separation monitoring
+            limit = separation_speed(self.robot, x0, self._speed, scene.movers, p.brake_decel,
+                                     p.stop_margin)
+            if limit < speed:
+                speed = max(limit, self._speed - p.brake_decel * p.control_period, 0.0)
+                fallback = "brake"
+                diag = _with_fallback(diag, "brake")
+        self._speed = _stop_tiny(speed)
         ux, uy = body_velocity(x0[3], self._speed)
         return Command(float(rot.omega[0]), float(trans.omega[0]), float(ux), float(uy),
                        SolveStatus.SOLVED, None, solve_time, qp_time, diag, self._speed, fallback,
@@ -378,7 +386,7 @@ class FPMPC:
                            self._speed)
         # brake (also the last resort of relax): slow down, turn to safety, keep computing
         dt = p.control_period
-        self._speed = max(0.0, self._speed - p.brake_decel * dt)
+        self._speed = _stop_tiny(self._speed - p.brake_decel * dt)
         if omega_r is None:
             target = safest_attitude(rb, x0, scene.movers, scene.obs.walls, p.safe_attitude_samples)
             omega_r = float(np.clip((target - x0[2]) / dt, -p.omega_r_max, p.omega_r_max))
@@ -410,6 +418,11 @@ def _grown(obstacles: Obstacles, sigmas: float) -> Obstacles:
     std = np.sqrt(np.max(np.linalg.eigvalsh(obstacles.covariance[:, :2, :2]), axis=1).clip(min=0.0))
     return Obstacles(obstacles.positions, obstacles.velocities, obstacles.radii + sigmas * std,
                      obstacles.covariance)
+
+
+def _stop_tiny(speed: float) -> float:
+    """``speed`` [m/s], with what rounding leaves of a full stop (below 1 um/s) made exactly 0."""
+    return 0.0 if speed < 1e-6 else float(speed)
 
 
 def _with_fallback(diag: Diagnostics, fallback: str) -> Diagnostics:

@@ -9,6 +9,11 @@
   :class:`fpmpc.qp.HorizonQP` with ``soft_penalty``); the command carries how far the solution lies
   inside prohibited directions or attitudes. Should even that fail, the robot brakes.
 
+With ``brake`` the controller also monitors speed and separation (:func:`separation_speed`): the
+commanded speed never exceeds the speed from which the robot can still stop before an approaching
+obstacle, at its perceived speed, reaches it. Near a closing obstacle the robot slows down, and it
+stands still before contact unless the obstacle speeds up or turns towards it.
+
 The helpers here are pure functions of the observation; :class:`fpmpc.controller.FPMPC` owns the
 state (the commanded speed).
 """
@@ -91,3 +96,41 @@ def escape_direction(state: F, obstacles: Obstacles, walls: Walls, allowed: list
     if np.hypot(*away) < 1e-12:
         return psi
     return float(unwrap_near(math.atan2(away[1], away[0]), psi))
+
+
+def separation_speed(robot: RobotSpec, state: F, speed: float, obstacles: Obstacles,
+                     decel: float, margin: float) -> float:
+    """Largest speed [m/s] from which the robot can stop, at ``decel``, before an approaching
+    obstacle reaches it.
+
+    Only obstacles that close in count (standing ones and walls are the MPC's: its constraints hold
+    exactly for them). For obstacle ``j`` at rectangle clearance ``c`` in direction ``n`` from the
+    robot's centre, moving towards it (``v_j . n < 0``) at speed ``u = |v_j|`` (the whole speed: it
+    may turn towards the robot), with the robot driving in direction ``d``: stopping from speed
+    ``v`` takes ``v / decel`` seconds and ``v^2 / (2 decel)`` metres, of which ``a = max(d . n, 0)``
+    of each metre closes the gap, while the obstacle covers ``u v / decel``. The robot can stop in
+    time when ``a v^2 / (2 decel) + u v / decel <= c - margin``; the positive root of that quadratic
+    is the limit. Returns ``inf`` when nothing limits the speed, 0 when an approaching obstacle is
+    already within ``margin``. ``speed`` is only used for the direction of motion (none when 0).
+    """
+    if obstacles.count == 0:
+        return math.inf
+    p = state[:2]
+    rel = obstacles.positions - p
+    n = rel / np.maximum(np.linalg.norm(rel, axis=1), 1e-9)[:, None]
+    closing = np.sum(obstacles.velocities * n, axis=1) < 0.0
+    if not np.any(closing):
+        return math.inf
+    n = n[closing]
+    u = np.linalg.norm(obstacles.velocities[closing], axis=1)
+    c = robot.rectangle_clearance(state, obstacles.positions[closing], obstacles.radii[closing]) - margin
+    if np.any(c <= 0.0):
+        return 0.0
+    psi = float(state[2] + state[3])
+    a = np.maximum(n @ np.array([math.cos(psi), math.sin(psi)]), 0.0) if speed > 0.0 else np.zeros(c.shape)
+    qa, qb = a / (2.0 * decel), u / decel
+    # qa v^2 + qb v - c <= 0: v <= (-qb + sqrt(qb^2 + 4 qa c)) / (2 qa), or c / qb when qa = 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        root = np.where(qa > 1e-12, (-qb + np.sqrt(qb * qb + 4.0 * qa * c)) / (2.0 * np.maximum(qa, 1e-12)),
+                        c / np.maximum(qb, 1e-12))
+    return float(np.min(root))

@@ -61,6 +61,8 @@ def metrics(traj: Trajectory) -> dict[str, Any]:
         "mean_abs_domega_r_dt": mean_abs_rate(applied[:, COLUMNS.index("omega_r")], traj.control_period),
         "mean_abs_domega_t_dt": mean_abs_rate(applied[:, COLUMNS.index("omega_t")], traj.control_period),
         "goals_reached": traj.goals_reached,
+        "contacts_moving": traj.contacts_moving,
+        "contacts_stopped": traj.contacts_stopped,
         "steps": int(traj.rows.shape[0]),
         "control_period": traj.control_period,
         "step_time_ms": step_time_summary(traj),

@@ -18,7 +18,8 @@ from fpmpc.errors import ParameterError
 #: What the controller does when a horizon QP has no solution (see ``ControllerParams.fallback``).
 FALLBACKS = ("none", "brake", "relax")
 #: Fields that are names rather than numbers.
-_CHOICES: dict[str, tuple[str, ...]] = {"fallback": FALLBACKS}
+SEPARATION_MODES = ("off", "monitor")
+_CHOICES: dict[str, tuple[str, ...]] = {"fallback": FALLBACKS, "separation": SEPARATION_MODES}
 #: Upper bounds beyond which the QP solver's setup fails or its integers overflow.
 MAX_WEIGHT = 1.0e6  # [-] every S_*, Q_*, R_*, P_* weight
 MAX_RELAX_PENALTY = 1.0e9  # [1/rad]
@@ -91,6 +92,10 @@ class ControllerParams:
     #                          when feasible; "relax": soften the bounds with an exact penalty
     brake_decel: float = 1.0  # [m/s^2] deceleration while braking (and the fastest allowed)
     resume_accel: float = 0.5  # [m/s^2] acceleration back to v_c once the QPs are solved again
+    separation: str = "monitor"  # "monitor" (with brake or relax): never drive faster than the
+    #                              speed from which the robot can stop before an approaching
+    #                              obstacle reaches it; "off": only a failed QP slows the robot
+    stop_margin: float = 0.2  # [m] separation monitor: clearance kept when stopping for an obstacle
     relax_penalty: float = 1.0e4  # [1/rad] weight of the bound slack in the relaxed QPs (exact
     #                               penalty: larger than any multiplier of the hard problem)
     safe_attitude_samples: int = 72  # [-] attitudes tried over a half turn for the safest attitude
@@ -123,8 +128,8 @@ class ControllerParams:
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ParameterError(f"controller.{name}: must be > 0, got {getattr(self, name)!r}")
-        nonneg = ("static_speed", "S_r", "Q_r", "R_r", "P_r", "S_t", "Q_t", "R_t", "P_t", "margin",
-                  "uncertainty_sigmas")
+        nonneg = ("stop_margin", "static_speed", "S_r", "Q_r", "R_r", "P_r", "S_t", "Q_t", "R_t", "P_t",
+                  "margin", "uncertainty_sigmas")
         for name in nonneg:
             if getattr(self, name) < 0.0:
                 raise ParameterError(f"controller.{name}: must be >= 0, got {getattr(self, name)!r}")

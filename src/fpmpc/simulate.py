@@ -8,8 +8,9 @@ obstacles and walls, at sub-steps chosen so that no two checks are more than ``c
 relative motion apart. A collision during a period in which the robot stood still (commanded speed
 0) is reported apart, as ``collision_while_stopped``.
 
-Memory grows by one row of :data:`COLUMNS` per period; diagnostics (tens of kilobytes per period)
-and the fine path are optional, and ``diagnostics_sink`` streams the diagnostics instead.
+Memory grows by one row of :data:`COLUMNS` per period (128 bytes, in blocks); diagnostics (tens of
+kilobytes per period) and the fine path are optional, and ``diagnostics_sink`` streams the
+diagnostics instead.
 """
 
 from __future__ import annotations
@@ -64,6 +65,8 @@ class SimulationSettings:
     #: on reaching the goal, turn round (the start position becomes the goal, and back): the run
     #: then ends only at the scenario's duration or on a failure (long runs)
     patrol: bool = False
+    #: False: a collision does not end the run; contacts are counted instead (long runs)
+    stop_at_collision: bool = True
     #: called with (period index, diagnostics) for every period, e.g. to stream them to disk
     diagnostics_sink: Callable[[int, Diagnostics], None] | None = None
 
@@ -90,6 +93,8 @@ class Trajectory:
     diagnostics: list[Diagnostics] = field(default_factory=list)
     path_length: float = 0.0  # [m] length of the centre's path over the collision checks
     goals_reached: int = 0  # arrivals at a goal (more than one only when patrolling)
+    contacts_moving: int = 0  # stop_at_collision=False: contacts begun while the robot moved ...
+    contacts_stopped: int = 0  # ... and while it stood still
 
     def column(self, name: str) -> F:
         return self.rows[:, COLUMNS.index(name)]
@@ -112,7 +117,7 @@ def simulate(
     half_diag = math.hypot(robot.half_width, robot.half_depth)
 
     x = scenario.start.astype(float).copy()
-    rows: list[list[float]] = []
+    rows = _Rows(len(COLUMNS))
     path: list[F] = [x[:2].copy()]
     length = 0.0
     diags: list[Diagnostics] = []
@@ -121,6 +126,7 @@ def simulate(
     outcome, event_time, t = Outcome.TIMEOUT, None, 0.0
     goals = (scenario.goal, scenario.start[:2].copy())
     goal, arrivals = goals[0], 0
+    contacts = {True: 0, False: 0}  # contacts while moving / while stopped (stop_at_collision=False)
 
     for i in range(n_periods):
         t = i * dt
@@ -136,9 +142,9 @@ def simulate(
             if cfg.diagnostics_sink is not None:
                 cfg.diagnostics_sink(i, cmd.diagnostics)
         speed = robot.speed if math.isnan(cmd.speed) else min(max(cmd.speed, 0.0), robot.speed)
-        rows.append([t, *x, cmd.omega_r, cmd.omega_t, cmd.u_x, cmd.u_y, clear_now,
+        rows.append((t, *x, cmd.omega_r, cmd.omega_t, cmd.u_x, cmd.u_y, clear_now,
                      wall * 1e3, cmd.solve_time * 1e3, cmd.qp_time * 1e3, speed,
-                     FALLBACK_CODES.get(cmd.fallback, 0), cmd.relaxation])
+                     FALLBACK_CODES.get(cmd.fallback, 0), cmd.relaxation))
         if not cmd.applicable:
             outcome, event_time = Outcome.INFEASIBLE, t
             break
@@ -157,6 +163,10 @@ def simulate(
         hit = np.flatnonzero(clear <= 0.0)
         arrive = np.flatnonzero(goal_dist <= scenario.goal_tolerance)
         last = n_sub
+        if hit.size and not cfg.stop_at_collision:  # count each new contact and drive on
+            starts = hit[(hit == 0) & (clear_now > 0.0) | (hit > 0) & (clear[np.maximum(hit - 1, 0)] > 0.0)]
+            contacts[speed > 0.0] += int(starts.size)
+            hit = hit[:0]
         if hit.size and (not arrive.size or hit[0] <= arrive[0]):
             last = hit[0] + 1
             outcome = Outcome.COLLISION if speed > 0.0 else Outcome.COLLISION_WHILE_STOPPED
@@ -177,9 +187,31 @@ def simulate(
         clear_now = float(clear[-1])  # the next period starts from the last check
         t = t + dt
     end_time = event_time if event_time is not None else t
-    return Trajectory(scenario, method, cfg, dt, np.array(rows).reshape(-1, len(COLUMNS)), outcome,
+    return Trajectory(scenario, method, cfg, dt, rows.array(), outcome,
                       float(end_time), event_time, float(min_clear), np.array(path).reshape(-1, 2), diags,
-                      length, arrivals)
+                      length, arrivals, contacts[True], contacts[False])
+
+
+class _Rows:
+    """The trajectory table, grown in blocks of rows (no per-row Python objects kept)."""
+
+    BLOCK = 4096
+
+    def __init__(self, width: int) -> None:
+        self._blocks: list[F] = []
+        self._width, self._used = width, self.BLOCK
+
+    def append(self, row: tuple[float, ...]) -> None:
+        if self._used == self.BLOCK:
+            self._blocks.append(np.empty((self.BLOCK, self._width)))
+            self._used = 0
+        self._blocks[-1][self._used] = row
+        self._used += 1
+
+    def array(self) -> F:
+        if not self._blocks:
+            return np.zeros((0, self._width))
+        return np.concatenate([*self._blocks[:-1], self._blocks[-1][: self._used]])
 
 
 def _clearance(robot, states: F, centres: F, radii: F, walls) -> F:
