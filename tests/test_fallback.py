@@ -169,3 +169,54 @@ def test_fallback_is_chosen_by_name_and_checked():
     with pytest.raises(ScenarioError, match=r"^controller\.fallback"):
         scenario_from_dict({**base, "controller": {"fallback": 3}})
     assert scenario_from_dict({**base, "controller": {"fallback": "relax"}}).controller.fallback == "relax"
+
+
+def test_separation_speed_is_the_root_of_the_stopping_condition():
+    from fpmpc.fallback import separation_speed
+    from fpmpc.robot import RobotSpec
+
+    robot, decel, margin = RobotSpec(), 1.0, 0.2
+    state = np.zeros(4)  # driving along +x
+    walker = Obstacles.from_arrays([[3.0, 0.0]], [[-0.6, 0.0]], [0.3])  # head-on, 2.5 m clearance
+    v = separation_speed(robot, state, 0.5, walker, decel, margin)
+    c = 3.0 - 0.3 - robot.half_depth - margin
+    assert v**2 / (2 * decel) + 0.6 * v / decel == pytest.approx(c)
+    # standing still, only the walker closes the gap
+    assert separation_speed(robot, state, 0.0, walker, decel, margin) == pytest.approx(c * decel / 0.6)
+    # moving away, standing, or already too close
+    away = Obstacles.from_arrays([[3.0, 0.0]], [[0.6, 0.0]], [0.3])
+    assert separation_speed(robot, state, 0.5, away, decel, margin) == np.inf
+    assert separation_speed(robot, state, 0.5, Obstacles.from_arrays([[3.0, 0.0]], None, [0.3]),
+                            decel, margin) == np.inf
+    close = Obstacles.from_arrays([[0.6, 0.0]], [[-0.1, 0.0]], [0.3])
+    assert separation_speed(robot, state, 0.5, close, decel, margin) == 0.0
+
+
+def test_brake_stands_still_before_a_walker_in_a_dead_end():
+    """A walker comes down a dead-end aisle that is too narrow to pass it: the robot must be
+    standing when it arrives (a collision while stopped, not one caused while moving)."""
+    walls = [{"from": [-0.8, 0.9], "to": [11.0, 0.9], "thickness": 0.2},
+             {"from": [-0.8, -0.9], "to": [11.0, -0.9], "thickness": 0.2},
+             {"from": [-0.8, -0.9], "to": [-0.8, 0.9], "thickness": 0.2}]
+    sc = scenario_from_dict({
+        "name": "dead-end", "start": {"position": [0.0, 0.0]}, "goal": {"position": [10.0, 0.0]},
+        "walls": walls, "obstacles": [{"position": [7.0, 0.0], "velocity": [-0.6, 0.0], "radius": 0.25}],
+        "duration": 20.0, "controller": {"fallback": "brake"},
+    })
+    traj = simulate(sc, "proposed")
+    assert traj.outcome is Outcome.COLLISION_WHILE_STOPPED
+    assert traj.column("speed")[-1] == 0.0 and np.any(traj.column("fallback") == FALLBACK_CODES["brake"])
+    assert metrics(traj)["collision_while_stopped"] is True
+
+
+def test_contacts_are_counted_when_the_run_goes_on():
+    from fpmpc.simulate import SimulationSettings
+
+    sc = scenario_from_dict({
+        "name": "through", "start": {"position": [0.0, 0.0]}, "goal": {"position": [10.0, 0.0]},
+        "obstacles": [{"position": [3.0, 0.0], "radius": 0.3}], "duration": 12.0,
+    })
+    traj = simulate(sc, controller=_Parked(0.5), settings=SimulationSettings(stop_at_collision=False))
+    assert traj.outcome is Outcome.TIMEOUT or traj.outcome is Outcome.REACHED_GOAL
+    assert (traj.contacts_moving, traj.contacts_stopped) == (1, 0)  # one contact, however long
+    assert metrics(traj)["contacts_moving"] == 1
