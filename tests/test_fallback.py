@@ -185,7 +185,8 @@ def test_separation_speed_is_the_root_of_the_stopping_condition():
     assert separation_speed(robot, state, 0.0, walker, decel, margin) == pytest.approx(c * decel / 0.6)
     # moving away, standing, or already too close
     away = Obstacles.from_arrays([[3.0, 0.0]], [[0.6, 0.0]], [0.3])
-    assert separation_speed(robot, state, 0.5, away, decel, margin) == np.inf
+    assert separation_speed(robot, state, 0.5, away, decel, margin) == pytest.approx(np.sqrt(2 * decel * c))
+    assert separation_speed(robot, state, 0.0, away, decel, margin) == np.inf  # standing, not closing
     assert separation_speed(robot, state, 0.5, Obstacles.from_arrays([[3.0, 0.0]], None, [0.3]),
                             decel, margin) == np.inf
     close = Obstacles.from_arrays([[0.6, 0.0]], [[-0.1, 0.0]], [0.3])

@@ -227,7 +227,7 @@ class FPMPC:
         speed = min(self.robot.speed, self._speed + p.resume_accel * p.control_period)
         if p.separation == "monitor" and p.fallback != "none":  # speed and separation monitoring
             limit = separation_speed(self.robot, x0, self._speed, scene.movers, p.brake_decel,
-                                     p.stop_margin)
+                                     p.stop_margin, p.static_speed)
             if limit < speed:
                 speed = max(limit, self._speed - p.brake_decel * p.control_period, 0.0)
                 fallback = "brake"

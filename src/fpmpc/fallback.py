@@ -99,38 +99,42 @@ def escape_direction(state: F, obstacles: Obstacles, walls: Walls, allowed: list
 
 
 def separation_speed(robot: RobotSpec, state: F, speed: float, obstacles: Obstacles,
-                     decel: float, margin: float) -> float:
+                     decel: float, margin: float, moving_speed: float = 0.0) -> float:
     """Largest speed [m/s] from which the robot can stop, at ``decel``, before an approaching
     obstacle reaches it.
 
-    Only obstacles that close in count (standing ones and walls are the MPC's: its constraints hold
-    exactly for them). For obstacle ``j`` at rectangle clearance ``c`` in direction ``n`` from the
-    robot's centre, moving towards it (``v_j . n < 0``) at speed ``u = |v_j|`` (the whole speed: it
-    may turn towards the robot), with the robot driving in direction ``d``: stopping from speed
-    ``v`` takes ``v / decel`` seconds and ``v^2 / (2 decel)`` metres, of which ``a = max(d . n, 0)``
-    of each metre closes the gap, while the obstacle covers ``u v / decel``. The robot can stop in
-    time when ``a v^2 / (2 decel) + u v / decel <= c - margin``; the positive root of that quadratic
-    is the limit. Returns ``inf`` when nothing limits the speed, 0 when an approaching obstacle is
-    already within ``margin``. ``speed`` is only used for the direction of motion (none when 0).
+    Only obstacles faster than ``moving_speed`` [m/s] that close in, or that the robot drives
+    towards, count (standing ones and walls are the MPC's: its constraints hold exactly for them).
+    For obstacle ``j`` at rectangle clearance ``c`` in direction ``n`` from the robot's centre, with
+    the robot driving in direction ``d``: stopping from speed ``v`` takes ``v / decel`` seconds and
+    ``v^2 / (2 decel)`` metres, of which ``a = max(d . n, 0)`` of each metre closes the gap, while an
+    obstacle that closes in (``v_j . n < 0``) covers ``u v / decel`` with ``u = |v_j|`` (its whole
+    speed: it may turn towards the robot; ``u = 0`` for one that does not close in). The robot can
+    stop in time when ``a v^2 / (2 decel) + u v / decel <= c - margin``; the positive root of that
+    quadratic is the limit. Returns ``inf`` when nothing limits the speed, 0 when a counted obstacle
+    is already within ``margin``. ``speed`` is only used for the direction of motion (none when 0).
     """
     if obstacles.count == 0:
         return math.inf
     p = state[:2]
+    psi = float(state[2] + state[3])
     rel = obstacles.positions - p
     n = rel / np.maximum(np.linalg.norm(rel, axis=1), 1e-9)[:, None]
+    speed_j = np.linalg.norm(obstacles.velocities, axis=1)
     closing = np.sum(obstacles.velocities * n, axis=1) < 0.0
-    if not np.any(closing):
+    a = np.maximum(n @ np.array([math.cos(psi), math.sin(psi)]), 0.0) if speed > 0.0 else np.zeros(len(n))
+    # moving obstacles that close in, or that the robot drives towards
+    on = (speed_j > moving_speed) & (closing | (a > 0.0))
+    if not np.any(on):
         return math.inf
-    n = n[closing]
-    u = np.linalg.norm(obstacles.velocities[closing], axis=1)
-    c = robot.rectangle_clearance(state, obstacles.positions[closing], obstacles.radii[closing]) - margin
+    u = np.where(closing[on], speed_j[on], 0.0)
+    a = a[on]
+    c = robot.rectangle_clearance(state, obstacles.positions[on], obstacles.radii[on]) - margin
     if np.any(c <= 0.0):
         return 0.0
-    psi = float(state[2] + state[3])
-    a = np.maximum(n @ np.array([math.cos(psi), math.sin(psi)]), 0.0) if speed > 0.0 else np.zeros(c.shape)
     qa, qb = a / (2.0 * decel), u / decel
     # qa v^2 + qb v - c <= 0: v <= (-qb + sqrt(qb^2 + 4 qa c)) / (2 qa), or c / qb when qa = 0
     with np.errstate(divide="ignore", invalid="ignore"):
         root = np.where(qa > 1e-12, (-qb + np.sqrt(qb * qb + 4.0 * qa * c)) / (2.0 * np.maximum(qa, 1e-12)),
-                        c / np.maximum(qb, 1e-12))
+                        np.where(qb > 1e-12, c / np.maximum(qb, 1e-12), np.inf))
     return float(np.min(root))
