@@ -381,10 +381,11 @@ def plot_rates(rows: list[dict[str, Any]], path: Path) -> Path:
                 bottom += h
             ax.text(x, 1.01, method, rotation=90, ha="center", va="bottom", fontsize=7)
     ax.set_xticks(range(len(families)), families)
-    ax.set_ylim(0, 1.35)
+    longest = max((len(m) for m in methods), default=0)
+    ax.set_ylim(0, max(1.35, 1.1 + 0.026 * longest))  # room for the rotated bar labels
     ax.set_ylabel("fraction of runs")
     ax.set_title("Outcomes per family and method")
-    ax.legend(loc="upper right", ncols=5, fontsize=8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncols=5, fontsize=8, frameon=False)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     return path
