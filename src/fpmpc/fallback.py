@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fpmpc.angles import Arc, angular_distance, nearest_arc, unwrap_near
-from fpmpc.geometry import closest_point_on_segment, rectangle_segment_distance
+from fpmpc.geometry import closest_point_on_segment
 from fpmpc.obstacles import Obstacles, Walls
 from fpmpc.robot import RobotSpec
 
@@ -40,9 +40,7 @@ def clearances(robot: RobotSpec, states: F, obstacles: Obstacles, walls: Walls) 
         d = robot.rectangle_clearance(states, obstacles.positions[None], obstacles.radii)
         out = np.minimum(out, np.min(d, axis=-1))
     if walls.count:
-        s = states[:, None, :]
-        d = rectangle_segment_distance(s[..., :2], s[..., 2], robot.half_depth, robot.half_width,
-                                       walls.starts[None], walls.ends[None]) - walls.radii[None]
+        d = robot.wall_clearance(states, walls.starts, walls.ends, walls.radii)
         out = np.minimum(out, np.min(d, axis=-1))
     return out
 

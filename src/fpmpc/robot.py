@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fpmpc.errors import ParameterError
-from fpmpc.geometry import rectangle_circle_distance
+from fpmpc.geometry import rectangle_circle_distance, rectangle_segment_distance
 
 F = NDArray[np.float64]
 
@@ -104,6 +104,14 @@ class RobotSpec:
         return rectangle_circle_distance(
             s[..., None, :2], s[..., None, 2], self.half_depth, self.half_width, centres, radii
         )
+
+    def wall_clearance(self, state: ArrayLike, starts: ArrayLike, ends: ArrayLike, radii: ArrayLike) -> F:
+        """Distance from the true rectangle at ``state`` to wall capsules (segments grown by
+        ``radii``) [m]; at most 0 when they touch or overlap. Shape ``(..., W)``."""
+        s = np.asarray(state, dtype=float)
+        return rectangle_segment_distance(
+            s[..., None, :2], s[..., None, 2], self.half_depth, self.half_width, starts, ends
+        ) - np.asarray(radii, dtype=float)
 
 
 def step(state: ArrayLike, inputs: ArrayLike, speed: float, dt: ArrayLike) -> F:

@@ -538,10 +538,7 @@ def _check_walls(robot: RobotSpec, start: F, goal: F, walls: Walls) -> None:
     """Raise if the robot at the start touches a wall, or the goal lies inside one."""
     if walls.count == 0:
         return
-    from fpmpc.geometry import rectangle_segment_distance
-
-    gap = rectangle_segment_distance(start[:2], start[2], robot.half_depth, robot.half_width,
-                                     walls.starts, walls.ends) - walls.radii
+    gap = robot.wall_clearance(start, walls.starts, walls.ends, walls.radii)
     touching = np.flatnonzero(gap <= 0.0)
     if touching.size:
         w = int(touching[0])

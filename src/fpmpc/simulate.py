@@ -27,7 +27,6 @@ from numpy.typing import NDArray
 
 from fpmpc.controller import Controller, Diagnostics, Observation
 from fpmpc.errors import ParameterError
-from fpmpc.fallback import clearances
 from fpmpc.methods import make_controller
 from fpmpc.obstacles import Obstacles
 from fpmpc.robot import step as robot_step
@@ -220,5 +219,6 @@ def _clearance(robot, states: F, centres: F, radii: F, walls) -> F:
     if radii.size:
         out = np.min(robot.rectangle_clearance(states, centres, radii), axis=1)
     if walls.count:
-        out = np.minimum(out, clearances(robot, states, Obstacles.from_arrays([], None, []), walls))
+        out = np.minimum(out, np.min(robot.wall_clearance(states, walls.starts, walls.ends, walls.radii),
+                                     axis=1))
     return out
