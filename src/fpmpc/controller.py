@@ -178,7 +178,6 @@ class FPMPC:
         self._omega_t = np.zeros(n)
         self._last = np.zeros(2)
         self._speed = self.robot.speed
-        self._slim = False
 
     def step(self, obs: Observation) -> Command:
         """Compute the inputs for the next control period."""
@@ -190,7 +189,7 @@ class FPMPC:
         scene = _Scene(obs, movers, segments)
 
         # 1-2. rotation at the poses predicted with the previous inputs
-        pred, theta_ref, theta_bounds, rot = self._rotation(scene)
+        pred, theta_ref, theta_bounds, rot, passing = self._rotation(scene)
         relaxation, fallback = 0.0, None
         if not rot.ok and self._soft_qp is not None:
             rot = self._soft_qp[0].solve(x0[2], theta_ref, theta_bounds[:, 0], theta_bounds[:, 1],
@@ -204,7 +203,8 @@ class FPMPC:
                                  None, None)
 
         # 3-4. translation at the poses re-predicted with the new attitude inputs
-        pred, psi_ref, psi_bounds, prohibited, allowed0, trans = self._translation(scene, rot.omega)
+        translation = self._translation(scene, rot.omega, passing)
+        pred, psi_ref, psi_bounds, prohibited, allowed0, trans = translation
         solve_time = rot.solve_time + trans.solve_time
         qp_time = rot.call_time + trans.call_time
         if not trans.ok and self._soft_qp is not None:
@@ -238,8 +238,9 @@ class FPMPC:
                        SolveStatus.SOLVED, None, solve_time, qp_time, diag, self._speed, fallback,
                        relaxation)
 
-    def _rotation(self, scene: _Scene) -> tuple[F, F, F, SolveResult]:
-        """Rotational PMFs, attitude bounds (12) and the rotation QP (7)-(12)."""
+    def _rotation(self, scene: _Scene) -> tuple[F, F, F, SolveResult, bool]:
+        """Rotational PMFs, attitude bounds (12) and the rotation QP (7)-(12); last, whether the
+        robot is turning its narrow profile into a passage (:meth:`_slim_attitude`)."""
         p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, self._omega_r, self._omega_t, rb.speed, p.step_time)
         goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
@@ -253,16 +254,13 @@ class FPMPC:
         rf = rotation_field(pred[1:], positions, radii, goal_bearing[1:], rb.capsule_radius, p.rot_influence)
         theta_pred = pred[1:, 2]
         theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
-        self._slim = False
+        slim = None
         if p.passage_gain < math.inf and rf.depth.size:
             slim = self._slim_attitude(scene, float(goal_bearing[0]), float(theta_ref[0]))
-            self._slim = slim is not None
             if slim is not None:
                 theta_ref = slim + math.pi * np.round((theta_pred - slim) / math.pi)
         # Walls block attitudes through their own exact check, not through the circle formula.
-        circles = slice(0, scene.movers.count)
-        circle_rf = rf if not walls.count else type(rf)(rf.bearings[:, circles], rf.distance[:, circles],
-                                                        rf.depth[:, circles], rf.goal_bearing)
+        circle_rf = rf.select(slice(0, scene.movers.count)) if walls.count else rf
         if walls.count:
             blocked = blocked_attitude_intervals(pred[1:], walls.starts, walls.ends, walls.radii,
                                                  rb.capsule_half_length, rb.capsule_radius, p.margin)
@@ -275,10 +273,10 @@ class FPMPC:
                                    rb.capsule_radius, p.margin, blocked))]
         bounds = chain_bounds(channel(free, theta_pred, after_break=FULL_CIRCLE), theta_pred)
         rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
-        return pred, theta_ref, bounds, rot
+        return pred, theta_ref, bounds, rot, slim is not None
 
     def _translation(
-        self, scene: _Scene, omega_r: F
+        self, scene: _Scene, omega_r: F, passing: bool
     ) -> tuple[F, F, F, list[list[tuple[float, float]]], list[Arc], SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18)."""
         p, rb, obs = self.params, self.robot, scene.obs
@@ -291,7 +289,7 @@ class FPMPC:
         allowed = allowed_arcs(notches)
         # psi_1 can reach theta_r_1 + theta_t_0 +- Ts omega_t_max (theta_r_1 is fixed by now)
         reach = (pred[1, 2] + obs.state[3], p.step_time * p.omega_t_max)
-        psi_bounds = self._direction_bounds(allowed, goal_bearing, psi_pred, reach)
+        psi_bounds = self._direction_bounds(allowed, goal_bearing, psi_pred, reach, passing)
         theta_r = pred[1:, 2]
         trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
                                      psi_bounds[:, 1] - theta_r, self._last[1])
@@ -352,7 +350,7 @@ class FPMPC:
         return slim
 
     def _direction_bounds(self, allowed: list[list[Arc]], goal_bearing: F, psi_pred: F,
-                          reach: tuple[float, float]) -> F:
+                          reach: tuple[float, float], passing: bool) -> F:
         """Allowed world directions for ``psi_1..psi_N``.
 
         The allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`): at pose 0
@@ -363,12 +361,13 @@ class FPMPC:
         model of step ``k``. ``psi_k`` is therefore bounded by the arcs of poses ``k`` and ``k - 1``
         (their intersection). Beyond a pose where the channel cannot continue (a dead end later in
         the horizon) the directions are left free: the next periods re-plan before the robot gets
-        there, and only a dead end at the first step makes the QP infeasible.
+        there, and only a dead end at the first step makes the QP infeasible. While ``passing`` a
+        narrow passage, chains of ``channel_enough`` steps count as long enough (docs/method.md 3.6).
         """
         n = self.params.steps
         centre, half = reach
         chain = channel(allowed, goal_bearing, first=lambda arc: arc.distance_to(centre) <= half,
-                        after_break=FULL_CIRCLE, enough=self.params.channel_enough if self._slim else None)
+                        after_break=FULL_CIRCLE, enough=self.params.channel_enough if passing else None)
         pieces = [
             nearest_arc(intersection(_as_set(chain[k]), _as_set(chain[k - 1])), float(goal_bearing[k]))
             for k in range(1, n + 1)

@@ -165,6 +165,11 @@ class RotationField:
     depth: F  # [-] (K, J) depth of each obstacle's dip
     goal_bearing: F  # [rad] (K,)
 
+    def select(self, obstacles: slice | NDArray) -> RotationField:
+        """The field of some obstacles only."""
+        return RotationField(self.bearings[:, obstacles], self.distance[:, obstacles],
+                             self.depth[:, obstacles], self.goal_bearing)
+
 
 def rotation_field(
     poses: F,
