@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import re
 import shutil
 import subprocess
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +27,25 @@ def _chromium() -> str | None:
     if Path("/usr/bin/chromium").exists():
         return "/usr/bin/chromium"
     return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@contextlib.contextmanager
+def _browser_page(path: Path) -> Iterator[tuple[Any, list[str]]]:
+    """The page at ``path`` in headless Chromium, and the list its JavaScript errors go to."""
+    exe = _chromium()
+    if exe is None:
+        pytest.skip("chromium is not installed (/usr/bin/chromium absent): cannot run the page")
+    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=exe, args=["--no-sandbox", "--disable-gpu"])
+        try:
+            page = browser.new_page(viewport={"width": 1400, "height": 900})
+            errors: list[str] = []
+            page.on("pageerror", lambda e: errors.append(str(e)))
+            page.goto(path.resolve().as_uri())
+            yield page, errors
+        finally:
+            browser.close()
 
 
 @pytest.fixture(scope="module")
@@ -130,44 +151,32 @@ def test_headless_chromium_screenshot_not_blank(pages: dict[str, Path], tmp_path
 
 
 def test_js_hooks_in_browser(pages: dict[str, Path], runs: dict[str, Trajectory]) -> None:
-    exe = _chromium()
-    if exe is None:
-        pytest.skip("chromium is not installed (/usr/bin/chromium absent): cannot run the page")
-    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
     data = _data(pages["two"])
-    with sync_api.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=exe, args=["--no-sandbox", "--disable-gpu"])
-        try:
-            page = browser.new_page(viewport={"width": 1400, "height": 900})
-            errors: list[str] = []
-            page.on("pageerror", lambda e: errors.append(str(e)))
-            page.goto(pages["two"].resolve().as_uri())
-            n = page.evaluate("window.fpmpcReplay.frameCount()")
-            assert n == len(data["frame_times"])
-            for f in (0, n // 3, n - 1):
-                page.evaluate(f"window.fpmpcReplay.setFrame({f})")
-                assert page.evaluate("window.fpmpcReplay.currentTime()") == pytest.approx(
-                    data["frame_times"][f], abs=1e-9)
-                for r, name in enumerate(("proposed", "conventional")):
-                    tr, fr = runs[name], data["runs"][r]["frames"][f]
-                    pose = page.evaluate(f"window.fpmpcReplay.robotPose({r})")
-                    np.testing.assert_allclose(pose, tr.rows[fr["row"], 1:4], atol=1e-4)
-                    arcs = page.evaluate(f"window.fpmpcReplay.arcsAt({r})")
-                    want = tr.diagnostics[fr["row"]].prohibited[0]
-                    np.testing.assert_allclose(np.reshape(arcs, (-1, 2)), np.reshape(want, (-1, 2)),
-                                               atol=1e-4)
-            page.evaluate("window.fpmpcReplay.setFrame(0)")
-            page.keyboard.press("ArrowRight")
-            assert page.input_value("#time-slider") == "1"
-            page.keyboard.press("ArrowLeft")
-            assert page.input_value("#time-slider") == "0"
-            page.click("#play")
-            page.wait_for_timeout(400)
-            page.keyboard.press("Space")  # pause
-            assert int(page.input_value("#time-slider")) > 0
-            assert errors == []
-        finally:
-            browser.close()
+    with _browser_page(pages["two"]) as (page, errors):
+        n = page.evaluate("window.fpmpcReplay.frameCount()")
+        assert n == len(data["frame_times"])
+        for f in (0, n // 3, n - 1):
+            page.evaluate(f"window.fpmpcReplay.setFrame({f})")
+            assert page.evaluate("window.fpmpcReplay.currentTime()") == pytest.approx(
+                data["frame_times"][f], abs=1e-9)
+            for r, name in enumerate(("proposed", "conventional")):
+                tr, fr = runs[name], data["runs"][r]["frames"][f]
+                pose = page.evaluate(f"window.fpmpcReplay.robotPose({r})")
+                np.testing.assert_allclose(pose, tr.rows[fr["row"], 1:4], atol=1e-4)
+                arcs = page.evaluate(f"window.fpmpcReplay.arcsAt({r})")
+                want = tr.diagnostics[fr["row"]].prohibited[0]
+                np.testing.assert_allclose(np.reshape(arcs, (-1, 2)), np.reshape(want, (-1, 2)),
+                                           atol=1e-4)
+        page.evaluate("window.fpmpcReplay.setFrame(0)")
+        page.keyboard.press("ArrowRight")
+        assert page.input_value("#time-slider") == "1"
+        page.keyboard.press("ArrowLeft")
+        assert page.input_value("#time-slider") == "0"
+        page.click("#play")
+        page.wait_for_timeout(400)
+        page.keyboard.press("Space")  # pause
+        assert int(page.input_value("#time-slider")) > 0
+        assert errors == []
 
 
 # ---------------------------------------------------------------------------------- walls, true motion
@@ -209,25 +218,13 @@ def test_walls_and_true_obstacles_are_embedded(corridor: tuple[Trajectory, Path]
 
 
 def test_walls_page_in_browser(corridor: tuple[Trajectory, Path]) -> None:
-    exe = _chromium()
-    if exe is None:
-        pytest.skip("chromium is not installed (/usr/bin/chromium absent): cannot run the page")
-    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
     traj, page_path = corridor
     data = _data(page_path)
-    with sync_api.sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=exe, args=["--no-sandbox", "--disable-gpu"])
-        try:
-            page = browser.new_page(viewport={"width": 1400, "height": 900})
-            errors: list[str] = []
-            page.on("pageerror", lambda e: errors.append(str(e)))
-            page.goto(page_path.resolve().as_uri())
-            n = page.evaluate("window.fpmpcReplay.frameCount()")
-            for f in (0, n // 2, n - 1):
-                page.evaluate(f"window.fpmpcReplay.setFrame({f})")
-                assert page.evaluate("window.fpmpcReplay.wallCount(0)") == traj.scenario.walls.count
-                drawn = page.evaluate("window.fpmpcReplay.obstaclesAt(0)")
-                np.testing.assert_allclose(drawn, data["runs"][0]["frames"][f]["obstacles"], atol=1e-9)
-            assert errors == []
-        finally:
-            browser.close()
+    with _browser_page(page_path) as (page, errors):
+        n = page.evaluate("window.fpmpcReplay.frameCount()")
+        for f in (0, n // 2, n - 1):
+            page.evaluate(f"window.fpmpcReplay.setFrame({f})")
+            assert page.evaluate("window.fpmpcReplay.wallCount(0)") == traj.scenario.walls.count
+            drawn = page.evaluate("window.fpmpcReplay.obstaclesAt(0)")
+            np.testing.assert_allclose(drawn, data["runs"][0]["frames"][f]["obstacles"], atol=1e-9)
+        assert errors == []
