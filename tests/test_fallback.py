@@ -124,6 +124,14 @@ def test_relax_when_rotation_fails_solves_a_soft_problem():
     assert cmd.fallback in ("relax", "brake") and cmd.applicable
 
 
+def test_relax_when_rotation_fails_keeps_driving_and_reports_the_violation():
+    """The soft rotation QP is solved (not the brake's last resort): full speed, bounds violated."""
+    cmd = _blocked_ahead("relax")
+    assert cmd.fallback == "relax" and cmd.status is SolveStatus.SOLVED
+    assert cmd.speed == 0.5  # v_c of the default robot: relax does not slow down
+    assert cmd.relaxation > 0.0
+
+
 def test_safest_attitude_turns_the_narrow_side_to_a_close_obstacle():
     from fpmpc.fallback import safest_attitude
     from fpmpc.obstacles import Walls
