@@ -25,6 +25,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from fpmpc import kernels
 from fpmpc.angles import Arc, angular_distance, nearest_arc, unwrap_near
 from fpmpc.geometry import closest_point_on_segment
 from fpmpc.obstacles import Obstacles, Walls
@@ -114,25 +115,7 @@ def separation_speed(robot: RobotSpec, state: F, speed: float, obstacles: Obstac
     """
     if obstacles.count == 0:
         return math.inf
-    p = state[:2]
-    psi = float(state[2] + state[3])
-    rel = obstacles.positions - p
-    n = rel / np.maximum(np.linalg.norm(rel, axis=1), 1e-9)[:, None]
-    speed_j = np.linalg.norm(obstacles.velocities, axis=1)
-    closing = np.sum(obstacles.velocities * n, axis=1) < 0.0
-    a = np.maximum(n @ np.array([math.cos(psi), math.sin(psi)]), 0.0) if speed > 0.0 else np.zeros(len(n))
-    # moving obstacles that close in, or that the robot drives towards
-    on = (speed_j > moving_speed) & (closing | (a > 0.0))
-    if not np.any(on):
-        return math.inf
-    u = np.where(closing[on], speed_j[on], 0.0)
-    a = a[on]
-    c = robot.rectangle_clearance(state, obstacles.positions[on], obstacles.radii[on]) - margin
-    if np.any(c <= 0.0):
-        return 0.0
-    qa, qb = a / (2.0 * decel), u / decel
-    # qa v^2 + qb v - c <= 0: v <= (-qb + sqrt(qb^2 + 4 qa c)) / (2 qa), or c / qb when qa = 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        root = np.where(qa > 1e-12, (-qb + np.sqrt(qb * qb + 4.0 * qa * c)) / (2.0 * np.maximum(qa, 1e-12)),
-                        np.where(qb > 1e-12, c / np.maximum(qb, 1e-12), np.inf))
-    return float(np.min(root))
+    return float(kernels.separation_limit(
+        np.ascontiguousarray(state, dtype=float), speed > 0.0, obstacles.positions,
+        obstacles.velocities, obstacles.radii, robot.half_depth, robot.half_width, float(decel),
+        float(margin), float(moving_speed)))

@@ -31,21 +31,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from fpmpc import kernels
 from fpmpc.angles import TWO_PI, Arc, complement_of_intervals, unwrap_near
-from fpmpc.geometry import (
-    capsule_blocked_axis_halfwidth,
-    closest_point_on_segment,
-    hull_of_circles_view,
-    minkowski_with_capsule,
-    segment_segment_distance,
-    unit,
-)
+from fpmpc.geometry import capsule_blocked_axis_halfwidth
 
 F = NDArray[np.float64]
-
-# Offset used to evaluate the notched PMF just inside / outside a notch edge [rad].
-_EDGE_EPS = 1e-9
-
 
 @dataclass(frozen=True, slots=True)
 class Notches:
@@ -76,27 +66,25 @@ def translational_notches(
     influence: float,
     prohibit_distance: float,
 ) -> Notches:
-    """Obstacle notches of the translational PMF at each pose (``poses`` (K, >=3), obstacles (K, J))."""
-    P = poses[:, None, :2]
-    axis = poses[:, None, 2] + 0.5 * math.pi
-    e = unit(axis) * half_length
-    dist = segment_segment_distance(P - e, P + e, starts, ends)
-    clearance = dist - capsule_radius - radii[None, :]
-    grown = capsule_radius + radii[None, :] + margin
-    centres = minkowski_with_capsule(starts, ends, axis, half_length)
-    lo, hi = hull_of_circles_view(P, centres, np.broadcast_to(grown, clearance.shape))
-    # Within the margin of the grown obstacle no tangent cone exists: prohibit the half-plane of
-    # directions from the robot's centre towards the nearest point of the obstacle's segment.
-    inside = clearance < margin
-    if np.any(inside):
-        towards = closest_point_on_segment(P, starts, ends) - P
-        on_core = np.linalg.norm(towards, axis=-1) < 1e-9
-        towards = np.where(on_core[..., None], starts - P + 1e-9, towards)
-        b = np.arctan2(towards[..., 1], towards[..., 0])
-        lo = np.where(inside, b - 0.5 * math.pi, lo)
-        hi = np.where(inside, b + 0.5 * math.pi, hi)
-    depth = np.clip((influence - clearance) / max(influence - margin, 1e-9), 0.0, 1.0)
-    return Notches(lo, hi, depth, clearance, clearance < prohibit_distance)
+    """Obstacle notches of the translational PMF at each pose (``poses`` (K, >=3), obstacles (K, J)).
+
+    The clearance is the exact distance between the robot's capsule and the obstacle's capsule.
+    The notch is the arc of directions under which the obstacle, grown by the robot's capsule at
+    the pose's attitude and by ``margin``, is seen from the pose
+    (:func:`fpmpc.geometry.minkowski_with_capsule`, :func:`fpmpc.geometry.hull_of_circles_view`).
+    Within the margin of the grown obstacle no tangent cone exists: the notch is then the
+    half-plane of directions from the robot's centre towards the nearest point of the obstacle's
+    segment. Compiled in :func:`fpmpc.kernels.notches`.
+    """
+    poses = np.ascontiguousarray(poses, dtype=float)
+    shape = (poses.shape[0], *np.broadcast_shapes(np.shape(starts)[1:], np.shape(ends)[1:]))
+    starts = np.ascontiguousarray(np.broadcast_to(starts, shape), dtype=float)
+    ends = np.ascontiguousarray(np.broadcast_to(ends, shape), dtype=float)
+    radii = np.ascontiguousarray(radii, dtype=float)
+    lo, hi, depth, clearance, prohibits = kernels.notches(
+        poses, starts, ends, radii, float(half_length), float(capsule_radius), float(margin),
+        float(influence), float(prohibit_distance))
+    return Notches(lo, hi, depth, clearance, prohibits)
 
 
 def translational_goal_pmf(psi: F, goal_bearing: F, eta: float) -> F:
@@ -123,17 +111,12 @@ def translational_reference(goal_bearing: F, notches: Notches, eta: float) -> F:
     linearly from the goal bearing, so the maximum is at the goal bearing or at a notch edge (taken
     from either side); these candidates are evaluated exactly. Ties go to the goal bearing.
     Obstacles whose notch has no depth at any pose leave the PMF unchanged and are skipped.
+    Compiled in :func:`fpmpc.kernels.translational_maximiser`.
     """
-    active = np.any(notches.depth > 0.0, axis=0)
-    if not np.all(active):
-        notches = notches.select(obstacles=active)
-    edges = np.concatenate([notches.lo, notches.hi], axis=1)
-    cand = np.concatenate(
-        [goal_bearing[:, None], edges - _EDGE_EPS, edges + _EDGE_EPS], axis=1
-    )
-    value = translational_pmf(cand, goal_bearing, notches, eta)
-    best = np.argmax(value, axis=1)
-    psi = cand[np.arange(cand.shape[0]), best]
+    goal_bearing = np.ascontiguousarray(goal_bearing, dtype=float)
+    psi = kernels.translational_maximiser(goal_bearing, np.ascontiguousarray(notches.lo),
+                                          np.ascontiguousarray(notches.hi),
+                                          np.ascontiguousarray(notches.depth), float(eta))
     return unwrap_near(psi, goal_bearing)
 
 

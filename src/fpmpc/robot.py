@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fpmpc import kernels
 from fpmpc.errors import ParameterError
 from fpmpc.geometry import rectangle_circle_distance, rectangle_segment_distance
 
@@ -142,24 +143,17 @@ def step(state: ArrayLike, inputs: ArrayLike, speed: float, dt: ArrayLike) -> F:
 def rollout(state: ArrayLike, omega_r: ArrayLike, omega_t: ArrayLike, speed: float, dt: float) -> F:
     """States at ``k = 0..N`` from ``state`` under piecewise-constant inputs of length ``N``.
 
-    Vectorised: the angles are cumulative sums and the per-interval chords are independent, so the
-    positions are a cumulative sum of exact arc displacements. Returns shape ``(N + 1, 4)``.
+    Each interval is integrated exactly, as in :meth:`RobotSpec.step`: the angles grow linearly and
+    the position moves along the chord of a circular arc. Returns shape ``(N + 1, 4)``. Compiled
+    in :func:`fpmpc.kernels.rollout`.
     """
-    x0 = np.asarray(state, dtype=float)
-    wr = np.asarray(omega_r, dtype=float)
-    wt = np.asarray(omega_t, dtype=float)
-    n = wr.shape[0]
-    out = np.empty((n + 1, 4))
-    out[0] = x0
-    out[1:, 2] = x0[2] + np.cumsum(wr) * dt
-    out[1:, 3] = x0[3] + np.cumsum(wt) * dt
-    psi = out[:, 2] + out[:, 3]
-    w = wr + wt
-    chord = speed * dt * np.sinc(w * dt / (2.0 * math.pi))
-    mid = psi[:-1] + 0.5 * w * dt
-    out[1:, 0] = x0[0] + np.cumsum(chord * np.cos(mid))
-    out[1:, 1] = x0[1] + np.cumsum(chord * np.sin(mid))
-    return out
+    x0 = np.ascontiguousarray(state, dtype=float)
+    wr = np.ascontiguousarray(omega_r, dtype=float)
+    wt = np.ascontiguousarray(omega_t, dtype=float)
+    if x0.shape != (4,) or wr.ndim != 1 or wt.shape != wr.shape:
+        raise ValueError(f"rollout: state must have shape (4,) and the inputs one shape (N,), got "
+                         f"{x0.shape}, {wr.shape} and {wt.shape}")
+    return kernels.rollout(x0, wr, wt, float(speed), float(dt))
 
 
 def body_velocity(theta_t: ArrayLike, speed: float) -> F:

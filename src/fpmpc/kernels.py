@@ -1,0 +1,220 @@
+"""Compiled loops of the per-period path (numba).
+
+The controller evaluates the same few formulas for every predictive step and every obstacle, on
+arrays of a few dozen elements. Written with numpy, each of them is a chain of small array calls
+whose fixed cost dominates; here each is one compiled loop over plain floats. The formulas are the
+ones documented where they are used:
+
+* :func:`notches` - :func:`fpmpc.pmf.translational_notches`, built on the exact segment-segment
+  distance and the tangent view of a hull of circles of :mod:`fpmpc.geometry`;
+* :func:`translational_maximiser` - the candidate search of :func:`fpmpc.pmf.translational_reference`;
+* :func:`rollout` - the exact piecewise-constant-input integration of :func:`fpmpc.robot.rollout`;
+* :func:`separation_limit` - :func:`fpmpc.fallback.separation_speed`, with the rectangle-circle
+  distance of :func:`fpmpc.geometry.rectangle_circle_distance`.
+
+The tests check each against its vectorised counterpart in :mod:`fpmpc.geometry` or against the
+properties the callers rely on. Compiled code is cached on disk (numba's ``cache=True``), so only
+the first import after installation pays for compilation. No fast-math: IEEE arithmetic, so a run
+is as deterministic as the numpy code it replaces.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Segments shorter than this are treated as points when dividing by their squared length [m^2]
+#: (as in :mod:`fpmpc.geometry`).
+DEGENERATE_SQ = 1e-18
+#: Distances below this are treated as zero when taking a bearing or dividing by a distance [m].
+TINY = 1e-12
+#: A robot centre closer than this to an obstacle's core segment has no bearing to it [m].
+ON_CORE = 1e-9
+#: Offset used to evaluate the translational PMF just inside / outside a notch edge [rad].
+EDGE_EPS = 1e-9
+
+_HALF_PI = 0.5 * math.pi
+_TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True, inline="always")
+def _closest_on_segment(px: float, py: float, ax: float, ay: float, bx: float,
+                        by: float) -> tuple[float, float, float]:
+    """Distance from ``p`` to segment ``[a, b]`` and the nearest point of the segment."""
+    abx, aby = bx - ax, by - ay
+    den = abx * abx + aby * aby
+    t = 0.0
+    if den > DEGENERATE_SQ:
+        t = min(max(((px - ax) * abx + (py - ay) * aby) / den, 0.0), 1.0)
+    cx, cy = ax + t * abx, ay + t * aby
+    return math.hypot(px - cx, py - cy), cx, cy
+
+
+@njit(cache=True, inline="always")
+def _segment_distance(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float, q0y: float,
+                      q1x: float, q1y: float) -> float:
+    """Distance between segments ``[p0, p1]`` and ``[q0, q1]``: 0 when they cross, else the least
+    of the four endpoint-to-segment distances."""
+    ux, uy, vx, vy = p1x - p0x, p1y - p0y, q1x - q0x, q1y - q0y
+    d1 = ux * (q0y - p0y) - uy * (q0x - p0x)
+    d2 = ux * (q1y - p0y) - uy * (q1x - p0x)
+    d3 = vx * (p0y - q0y) - vy * (p0x - q0x)
+    d4 = vx * (p1y - q0y) - vy * (p1x - q0x)
+    if d1 * d2 < 0.0 and d3 * d4 < 0.0:
+        return 0.0
+    return min(min(_closest_on_segment(p0x, p0y, q0x, q0y, q1x, q1y)[0],
+                   _closest_on_segment(p1x, p1y, q0x, q0y, q1x, q1y)[0]),
+               min(_closest_on_segment(q0x, q0y, p0x, p0y, p1x, p1y)[0],
+                   _closest_on_segment(q1x, q1y, p0x, p0y, p1x, p1y)[0]))
+
+
+@njit(cache=True)
+def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
+            half_length: float, capsule_radius: float, margin: float, influence: float,
+            prohibit_distance: float) -> tuple[np.ndarray, ...]:
+    """``(lo, hi, depth, clearance, prohibits)``, each ``(K, J)``, of the translational notches.
+
+    ``poses`` (K, >=3); ``starts``, ``ends`` (K, J, 2) the obstacle models' core segments; ``radii``
+    (J,). See :func:`fpmpc.pmf.translational_notches` for the meaning of each output.
+    """
+    n_k, n_j = starts.shape[0], starts.shape[1]
+    lo, hi = np.empty((n_k, n_j)), np.empty((n_k, n_j))
+    depth, clearance = np.empty((n_k, n_j)), np.empty((n_k, n_j))
+    prohibits = np.empty((n_k, n_j), dtype=np.bool_)
+    scale = max(influence - margin, 1e-9)
+    cx, cy = np.empty(4), np.empty(4)
+    for k in range(n_k):
+        px, py = poses[k, 0], poses[k, 1]
+        axis = poses[k, 2] + _HALF_PI
+        ex, ey = math.cos(axis) * half_length, math.sin(axis) * half_length
+        for j in range(n_j):
+            sx, sy, tx, ty = starts[k, j, 0], starts[k, j, 1], ends[k, j, 0], ends[k, j, 1]
+            c = _segment_distance(px - ex, py - ey, px + ex, py + ey, sx, sy, tx, ty)
+            c -= capsule_radius + radii[j]
+            clearance[k, j] = c
+            if c < margin:
+                # no tangent cone within the margin: the half-plane towards the core segment
+                _, nx, ny = _closest_on_segment(px, py, sx, sy, tx, ty)
+                wx, wy = nx - px, ny - py
+                if math.hypot(wx, wy) < ON_CORE:
+                    wx, wy = sx - px + ON_CORE, sy - py + ON_CORE
+                b = math.atan2(wy, wx)
+                lo[k, j], hi[k, j] = b - _HALF_PI, b + _HALF_PI
+            else:
+                # the four circles of the grown hull, seen from the pose through exact tangents
+                grown = capsule_radius + radii[j] + margin
+                cx[0], cx[1], cx[2], cx[3] = sx - ex, sx + ex, tx + ex, tx - ex
+                cy[0], cy[1], cy[2], cy[3] = sy - ey, sy + ey, ty + ey, ty - ey
+                ref = math.atan2(0.25 * (cy[0] + cy[1] + cy[2] + cy[3]) - py,
+                                 0.25 * (cx[0] + cx[1] + cx[2] + cx[3]) - px)
+                low, high = math.inf, -math.inf
+                for i in range(4):
+                    rx, ry = cx[i] - px, cy[i] - py
+                    delta = (math.atan2(ry, rx) - ref + math.pi) % _TWO_PI - math.pi
+                    half = math.asin(min(max(grown / max(math.hypot(rx, ry), TINY), 0.0), 1.0))
+                    low, high = min(low, delta - half), max(high, delta + half)
+                lo[k, j], hi[k, j] = ref + low, ref + high
+            depth[k, j] = min(max((influence - c) / scale, 0.0), 1.0)
+            prohibits[k, j] = c < prohibit_distance
+    return lo, hi, depth, clearance, prohibits
+
+
+@njit(cache=True)
+def translational_maximiser(goal_bearing: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                            depth: np.ndarray, eta: float) -> np.ndarray:
+    """Maximiser of ``min(goal PMF, notch PMFs)`` at each pose, among the goal bearing and the
+    notch edges taken from either side; ties go to the first candidate (the goal bearing). Notches
+    without depth at any pose are skipped."""
+    n_k, n_j = lo.shape
+    active = np.zeros(n_j, dtype=np.bool_)  # notches with no depth at any pose change nothing
+    for j in range(n_j):
+        for k in range(n_k):
+            active[j] |= depth[k, j] > 0.0
+    out = np.empty(n_k)
+    for k in range(n_k):
+        g = goal_bearing[k]
+        best, best_value = g, -math.inf
+        for c in range(1 + 4 * n_j):
+            if c == 0:
+                psi = g
+            else:
+                i = (c - 1) % (2 * n_j)
+                if not active[i % n_j]:
+                    continue
+                edge = lo[k, i] if i < n_j else hi[k, i - n_j]
+                psi = edge - EDGE_EPS if c <= 2 * n_j else edge + EDGE_EPS
+            value = 1.0 - (1.0 - eta) * abs((psi - g + math.pi) % _TWO_PI - math.pi) / math.pi
+            for j in range(n_j):
+                if active[j] and (psi - lo[k, j]) % _TWO_PI <= hi[k, j] - lo[k, j]:
+                    value = min(value, 1.0 - depth[k, j])
+            if value > best_value:
+                best, best_value = psi, value
+        out[k] = best
+    return out
+
+
+@njit(cache=True)
+def rollout(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, speed: float,
+            dt: float) -> np.ndarray:
+    """States ``(N + 1, 4)`` under piecewise-constant inputs, each interval integrated exactly:
+    the chord of an arc of turn ``w dt`` is ``speed dt sin(w dt / 2) / (w dt / 2)`` along the mean
+    direction of motion."""
+    n = omega_r.shape[0]
+    out = np.empty((n + 1, 4))
+    out[0, :] = state[:4]
+    for k in range(n):
+        w = omega_r[k] + omega_t[k]
+        half = 0.5 * w * dt
+        chord = speed * dt * (math.sin(half) / half if half != 0.0 else 1.0)
+        mid = out[k, 2] + out[k, 3] + half
+        out[k + 1, 0] = out[k, 0] + chord * math.cos(mid)
+        out[k + 1, 1] = out[k, 1] + chord * math.sin(mid)
+        out[k + 1, 2] = out[k, 2] + omega_r[k] * dt
+        out[k + 1, 3] = out[k, 3] + omega_t[k] * dt
+    return out
+
+
+@njit(cache=True, inline="always")
+def _rectangle_circle(rx: float, ry: float, cos: float, sin: float, half_depth: float,
+                      half_width: float, radius: float) -> float:
+    """Signed distance [m] from a rectangle to a circle at ``(rx, ry)`` from its centre (negative
+    inside: minus the depth below the nearest side, minus the radius)."""
+    qx = abs(cos * rx + sin * ry) - half_depth
+    qy = abs(-sin * rx + cos * ry) - half_width
+    return math.hypot(max(qx, 0.0), max(qy, 0.0)) + min(max(qx, qy), 0.0) - radius
+
+
+@njit(cache=True)
+def separation_limit(state: np.ndarray, driving: bool, positions: np.ndarray,
+                     velocities: np.ndarray, radii: np.ndarray, half_depth: float,
+                     half_width: float, decel: float, margin: float, moving_speed: float) -> float:
+    """The speed limit of :func:`fpmpc.fallback.separation_speed` (``driving``: the robot moves,
+    so its direction of motion ``state[2] + state[3]`` counts)."""
+    x, y, psi = state[0], state[1], state[2] + state[3]
+    cos, sin = math.cos(state[2]), math.sin(state[2])
+    dx, dy = math.cos(psi), math.sin(psi)
+    limit = math.inf
+    for j in range(radii.shape[0]):
+        rx, ry = positions[j, 0] - x, positions[j, 1] - y
+        norm = max(math.hypot(rx, ry), ON_CORE)
+        nx, ny = rx / norm, ry / norm
+        vx, vy = velocities[j, 0], velocities[j, 1]
+        u = math.hypot(vx, vy)
+        closing = vx * nx + vy * ny < 0.0
+        a = max(dx * nx + dy * ny, 0.0) if driving else 0.0
+        if u <= moving_speed or not (closing or a > 0.0):
+            continue  # standing, or neither closing in nor driven towards
+        c = _rectangle_circle(rx, ry, cos, sin, half_depth, half_width, radii[j]) - margin
+        if c <= 0.0:
+            return 0.0
+        qa, qb = a / (2.0 * decel), (u if closing else 0.0) / decel
+        if qa > 1e-12:
+            root = (-qb + math.sqrt(qb * qb + 4.0 * qa * c)) / (2.0 * qa)
+        elif qb > 1e-12:
+            root = c / qb
+        else:
+            root = math.inf
+        limit = min(limit, root)
+    return limit
