@@ -331,8 +331,8 @@ def test_channel_first_step_must_be_reachable_when_possible():
     from fpmpc.angles import channel
 
     a, b = _arc(-0.2, 0.2), _arc(1.0, 1.4)
-    chosen = channel([[a, b], [a, b]], 0.0, first=lambda arc: arc.contains(1.2))
+    chosen = channel([[a, b], [a, b]], 0.0, first_near=(1.2, 0.0))
     assert chosen == [b, b]
     # nothing reachable: every arc of step 0 is a candidate again
-    chosen = channel([[a, b], [a, b]], 0.0, first=lambda arc: False)
+    chosen = channel([[a, b], [a, b]], 0.0, first_near=(-2.0, 0.0))
     assert chosen == [a, a]

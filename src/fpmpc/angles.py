@@ -1,24 +1,25 @@
 """Angles and arcs of directions.
 
 All angles are in radians. An *arc* is the set of directions swept counter-clockwise from ``start``
-through ``length`` (``0 < length <= 2*pi``); a list of disjoint arcs is an *arc set*. Arc sets are
-kept small (a handful of arcs per predictive step), so the algebra is written for clarity on Python
-floats; the per-obstacle geometry that feeds it is vectorised in :mod:`fpmpc.geometry`.
+through ``length`` (``0 < length <= 2*pi``); a list of disjoint arcs is an *arc set*. The algebra of
+arc sets is compiled in :mod:`fpmpc.arc_kernels`; this module gives it its list-of-:class:`Arc` form
+and an :class:`ArcTable` of one arc set per predictive step.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fpmpc import arc_kernels
+
 TWO_PI = 2.0 * math.pi
 
 #: Gaps between arcs narrower than this are rounding, not directions [rad].
-ARC_EPS = 1e-12
+ARC_EPS = arc_kernels.ARC_EPS
 
 
 def wrap(angle: ArrayLike) -> NDArray[np.float64] | float:
@@ -92,6 +93,51 @@ class Arc:
 FULL_CIRCLE = Arc(-math.pi, TWO_PI)
 
 
+@dataclass(frozen=True, slots=True)
+class ArcTable:
+    """One arc set per predictive step, as arrays (the form :mod:`fpmpc.arc_kernels` works on).
+
+    Row ``k`` holds ``count[k]`` disjoint arcs ``(start[k, i], length[k, i])`` sorted by start; the
+    rest of the row is padding.
+    """
+
+    start: NDArray[np.float64]  # [rad] (K, M)
+    length: NDArray[np.float64]  # [rad] (K, M)
+    count: NDArray[np.int64]  # (K,)
+
+    @staticmethod
+    def from_lists(arcs: list[list[Arc]]) -> ArcTable:
+        width = max((len(a) for a in arcs), default=0) or 1
+        start, length = np.zeros((len(arcs), width)), np.zeros((len(arcs), width))
+        for k, row in enumerate(arcs):
+            start[k, : len(row)] = [a.start for a in row]
+            length[k, : len(row)] = [a.length for a in row]
+        return ArcTable(start, length, np.array([len(a) for a in arcs], dtype=np.int64))
+
+    @staticmethod
+    def complement_of(lo: ArrayLike, hi: ArrayLike, on: ArrayLike) -> ArcTable:
+        """Per row, the directions outside the intervals ``[lo, hi]`` (``hi >= lo``) where ``on``."""
+        lo2, hi2 = np.atleast_2d(np.asarray(lo, dtype=float)), np.atleast_2d(np.asarray(hi, dtype=float))
+        on2 = np.atleast_2d(np.asarray(on, dtype=bool))
+        return ArcTable(*arc_kernels.complement_rows(lo2, hi2, on2))
+
+    def full_where_empty(self, first_row: int = 0) -> ArcTable:
+        """The table with every empty row from ``first_row`` on replaced by the full circle."""
+        empty = np.flatnonzero(self.count[first_row:] == 0) + first_row
+        if empty.size == 0:
+            return self
+        start, length, count = self.start.copy(), self.length.copy(), self.count.copy()
+        start[empty, 0], length[empty, 0], count[empty] = -math.pi, TWO_PI, 1
+        return ArcTable(start, length, count)
+
+    def arcs(self, k: int) -> list[Arc]:
+        return [Arc(s, n) for s, n in zip(self.start[k, : self.count[k]].tolist(),
+                                          self.length[k, : self.count[k]].tolist(), strict=True)]
+
+    def lists(self) -> list[list[Arc]]:
+        return [self.arcs(k) for k in range(self.count.shape[0])]
+
+
 def complement(arcs: list[Arc]) -> list[Arc]:
     """The directions not covered by ``arcs`` (any arcs, overlapping or not), as sorted arcs."""
     return complement_of_intervals([a.start for a in arcs], [a.end for a in arcs])
@@ -105,27 +151,17 @@ def union(arcs: list[Arc]) -> list[Arc]:
 def complement_of_intervals(lo: ArrayLike, hi: ArrayLike) -> list[Arc]:
     """The directions outside every interval ``[lo_i, hi_i]`` (``hi_i >= lo_i``), as sorted arcs.
 
-    One sweep: with the starts wrapped and sorted, a gap opens before interval ``i`` when its start
-    lies beyond the coverage so far; the coverage starts at the largest end minus a turn, which
-    accounts for the intervals that wrap past ``+pi``. :func:`complement` and :func:`union` of arcs
-    are built on it.
+    One sweep (:func:`fpmpc.arc_kernels.complement_into`): with the starts wrapped and sorted, a gap
+    opens before interval ``i`` when its start lies beyond the coverage so far; the coverage starts
+    at the largest end minus a turn, which accounts for the intervals that wrap past ``+pi``. An
+    interval of a full turn leaves nothing. :func:`complement` and :func:`union` of arcs are built
+    on it.
     """
-    lo_list = np.asarray(lo, dtype=float).ravel().tolist()
-    hi_list = np.asarray(hi, dtype=float).ravel().tolist()
-    if not lo_list:
-        return [FULL_CIRCLE]
-    # A handful of intervals per pose is the usual case: plain floats beat array calls there.
-    spans = sorted(((a + math.pi) % TWO_PI - math.pi, b - a) for a, b in zip(lo_list, hi_list,
-                                                                            strict=True))
-    if any(length >= TWO_PI - ARC_EPS for _, length in spans):
-        return []
-    cover = max(s + length for s, length in spans) - TWO_PI
-    out: list[Arc] = []
-    for s, length in spans:
-        if s - cover > ARC_EPS:
-            out.append(Arc(float(wrap(cover)), s - cover))
-        cover = max(cover, s + length)
-    return out
+    lo_a = np.asarray(lo, dtype=float).ravel()
+    hi_a = np.asarray(hi, dtype=float).ravel()
+    if lo_a.shape != hi_a.shape:
+        raise ValueError(f"complement_of_intervals: {lo_a.size} lower but {hi_a.size} upper ends")
+    return ArcTable.complement_of(lo_a, hi_a, np.ones(lo_a.size, dtype=bool)).arcs(0)
 
 
 def nearest_arc(arcs: list[Arc], angle: float) -> Arc | None:
@@ -135,84 +171,63 @@ def nearest_arc(arcs: list[Arc], angle: float) -> Arc | None:
     return min(arcs, key=lambda a: a.distance_to(angle))
 
 
-def _intersect_pair(a: Arc, b: Arc) -> list[Arc]:
-    """Directions in both ``a`` and ``b`` (at most two arcs, when together they wrap the circle)."""
-    if a.is_full:
-        return [b]
-    if b.is_full:
-        return [a]
-    out: list[Arc] = []
-    off_b = (b.start - a.start) % TWO_PI  # where b starts, measured along a
-    if off_b <= a.length:
-        length = min(b.length, a.length - off_b)
-        if length > ARC_EPS:
-            out.append(Arc(b.start, length))
-    off_a = (a.start - b.start) % TWO_PI
-    if 0.0 < off_a <= b.length and off_b != 0.0:
-        length = min(a.length, b.length - off_a)
-        if length > ARC_EPS:
-            out.append(Arc(a.start, length))
-    return out
-
-
 def overlaps(a: Arc, b: Arc) -> bool:
     """Whether two arcs share a direction (one of them holds the other's start)."""
     return a.contains(b.start) or b.contains(a.start)
 
 
 def intersection(a: list[Arc], b: list[Arc]) -> list[Arc]:
-    """Directions covered by both arc sets (each a list of disjoint arcs)."""
-    return union([p for x in a for y in b for p in _intersect_pair(x, y)])
+    """Directions covered by both arc sets (each a list of disjoint arcs).
+
+    Pairwise (:func:`fpmpc.arc_kernels.intersect_pair_into`: two arcs share at most two arcs, when
+    together they wrap the circle), then the union of the pieces.
+    """
+    sa, la = np.array([x.start for x in a]), np.array([x.length for x in a])
+    sb, lb = np.array([x.start for x in b]), np.array([x.length for x in b])
+    room = max(1, 2 * len(a) * len(b))
+    out_s, out_l = np.empty(room), np.empty(room)
+    m = arc_kernels.intersection_into(sa, la, sb, lb, out_s, out_l)
+    return [Arc(s, n) for s, n in zip(out_s[:m].tolist(), out_l[:m].tolist(), strict=True)]
 
 
 def channel(
-    arcs: list[list[Arc]],
+    arcs: list[list[Arc]] | ArcTable,
     targets: ArrayLike,
-    first: Callable[[Arc], bool] | None = None,
+    first_near: tuple[float, float] | None = None,
     after_break: Arc | None = None,
     enough: int | None = None,
 ) -> list[Arc | None]:
     """A chain of arcs, one per step, each overlapping the previous one, kept near ``targets``.
 
     ``arcs[k]`` are the admissible arcs of step ``k``. A backward pass gives every arc the length
-    of the longest chain that starts from it. Step 0 takes, among the arcs that pass ``first``
-    (all of them if none does), the one with the longest chain, ties going to the arc nearest
-    ``targets[0]``; each later step takes, among the arcs overlapping the previous choice, the one
-    with the longest chain, ties nearest its target. Where the chain cannot continue, the remaining
-    steps get ``after_break``. Step 0 is ``None`` only when ``arcs[0]`` is empty. With ``enough``,
-    chains that reach at least that many further steps count as equally long.
+    of the longest chain that starts from it. Step 0 takes, among the arcs within ``half`` of
+    ``centre`` (``first_near = (centre, half)``; all of them if none is), the one with the longest
+    chain, ties going to the arc nearest ``targets[0]``; each later step takes, among the arcs
+    overlapping the previous choice, the one with the longest chain, ties nearest its target.
+    Where the chain cannot continue, the remaining steps get ``after_break``. Step 0 is ``None``
+    only when ``arcs[0]`` is empty. With ``enough``, chains that reach at least that many further
+    steps count as equally long. Compiled in :func:`fpmpc.arc_kernels.channel`.
     """
-    t = np.broadcast_to(np.asarray(targets, dtype=float), (len(arcs),))
-    n = len(arcs)
-    reach: list[list[int]] = [[0] * len(a) for a in arcs]  # further steps a chain can cover
-    for k in range(n - 2, -1, -1):
-        for i, a in enumerate(arcs[k]):
-            reach[k][i] = max((1 + reach[k + 1][j] for j, b in enumerate(arcs[k + 1])
-                               if overlaps(a, b)), default=0)
+    table = arcs if isinstance(arcs, ArcTable) else ArcTable.from_lists(arcs)
+    chosen = channel_indices(table, targets, first_near, enough)
+    out: list[Arc | None] = []
+    for k, i in enumerate(chosen.tolist()):
+        if i >= 0:
+            out.append(arcs[k][i] if isinstance(arcs, list) else table.arcs(k)[i])
+        else:
+            out.append(after_break if i == arc_kernels.AFTER_BREAK else None)
+    return out
 
-    def best(k: int, pool: list[int]) -> int | None:
-        if not pool:
-            return None
-        cap = n if enough is None else enough
-        return min(pool, key=lambda i: (-min(reach[k][i], cap), arcs[k][i].distance_to(float(t[k]))))
 
-    chosen: list[Arc | None] = [None] * n
-    if n == 0:
-        return chosen
-    pool = list(range(len(arcs[0])))
-    if first is not None:
-        pool = [i for i in pool if first(arcs[0][i])] or pool
-    i0 = best(0, pool)
-    if i0 is None:
-        return chosen
-    chosen[0], prev = arcs[0][i0], arcs[0][i0]
-    for k in range(1, n):
-        ik = best(k, [i for i, a in enumerate(arcs[k]) if overlaps(a, prev)])
-        if ik is None:
-            chosen[k:] = [after_break] * (n - k)
-            break
-        chosen[k] = prev = arcs[k][ik]
-    return chosen
+def channel_indices(table: ArcTable, targets: ArrayLike, first_near: tuple[float, float] | None = None,
+                    enough: int | None = None) -> NDArray[np.int64]:
+    """Index of the arc :func:`channel` chooses in each row of ``table``;
+    :data:`fpmpc.arc_kernels.NO_ARC` and :data:`fpmpc.arc_kernels.AFTER_BREAK` mark the others."""
+    n = table.count.shape[0]
+    t = np.ascontiguousarray(np.broadcast_to(np.asarray(targets, dtype=float), (n,)))
+    centre, half = (0.0, -1.0) if first_near is None else (float(first_near[0]), float(first_near[1]))
+    cap = n if enough is None else int(enough)
+    return arc_kernels.channel(table.start, table.length, table.count, t, centre, half, cap)
 
 
 def chain_bounds(arcs: list[Arc | None], near: ArrayLike) -> NDArray[np.float64]:
@@ -221,17 +236,9 @@ def chain_bounds(arcs: list[Arc | None], near: ArrayLike) -> NDArray[np.float64]
     The first bounded step is placed on the branch nearest ``near[k]``, each later one on the
     branch nearest its predecessor's midpoint, so consecutive bounds never differ by a turn. A full
     circle gives ``(-inf, inf)``; ``None`` (nothing admissible) gives the empty ``(inf, -inf)``.
+    Compiled in :func:`fpmpc.arc_kernels.chain_bounds`.
     """
-    ref = np.broadcast_to(np.asarray(near, dtype=float), (len(arcs),))
-    out = np.empty((len(arcs), 2))
-    anchor: float | None = None
-    for k, arc in enumerate(arcs):
-        if arc is None:
-            out[k] = (np.inf, -np.inf)
-        elif arc.is_full:
-            out[k] = (-np.inf, np.inf)
-        else:
-            lo, hi = arc.bounds_near(float(ref[k]) if anchor is None else anchor)
-            out[k] = lo, hi
-            anchor = 0.5 * (lo + hi)
-    return out
+    start = np.array([0.0 if a is None else a.start for a in arcs])
+    length = np.array([arc_kernels.NONE if a is None else a.length for a in arcs])
+    ref = np.ascontiguousarray(np.broadcast_to(np.asarray(near, dtype=float), (len(arcs),)))
+    return arc_kernels.chain_bounds(start, length, ref)

@@ -30,7 +30,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc.angles import FULL_CIRCLE, Arc, chain_bounds, channel, intersection, nearest_arc, unwrap_near
+from fpmpc import arc_kernels
+from fpmpc.angles import Arc, ArcTable, channel_indices, nearest_arc, unwrap_near
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.fallback import escape_direction, safest_attitude, separation_speed
 from fpmpc.geometry import point_segment_distance
@@ -39,7 +40,8 @@ from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
     Notches,
     allowed_arcs,
-    attitude_free_arcs_all,
+    allowed_table,
+    attitude_free_table,
     goal_bearings,
     prohibited_ranges,
     rotation_field,
@@ -268,10 +270,12 @@ class FPMPC:
         # unbounded: it was predicted with last period's inputs, and the translation constraints
         # are what keep the robot away from it. At the first step it is imminent contact, and the
         # empty bounds make the rotation QP report infeasible.
-        free = [arcs or ([] if i == 0 else [FULL_CIRCLE]) for i, arcs in enumerate(
-            attitude_free_arcs_all(circle_rf, scene.movers.radii, rb.capsule_half_length,
-                                   rb.capsule_radius, p.margin, blocked))]
-        bounds = chain_bounds(channel(free, theta_pred, after_break=FULL_CIRCLE), theta_pred)
+        free = attitude_free_table(circle_rf, scene.movers.radii, rb.capsule_half_length,
+                                   rb.capsule_radius, p.margin, blocked).full_where_empty(1)
+        theta_pred = np.ascontiguousarray(theta_pred)
+        start, length = arc_kernels.chosen_arcs(free.start, free.length,
+                                                channel_indices(free, theta_pred), True)
+        bounds = arc_kernels.chain_bounds(start, length, theta_pred)
         rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
         return pred, theta_ref, bounds, rot, slim is not None
 
@@ -286,7 +290,7 @@ class FPMPC:
         psi_pred = pred[:, 2] + pred[:, 3]
         psi_ref = unwrap_near(translational_reference(goal_bearing[1:], notches.select(slice(1, None)),
                                                       p.trans_goal_opposite), psi_pred[1:])
-        allowed = allowed_arcs(notches)
+        allowed = allowed_table(notches)
         # psi_1 can reach theta_r_1 + theta_t_0 +- Ts omega_t_max (theta_r_1 is fixed by now)
         reach = (pred[1, 2] + obs.state[3], p.step_time * p.omega_t_max)
         psi_bounds = self._direction_bounds(allowed, goal_bearing, psi_pred, reach, passing)
@@ -295,7 +299,7 @@ class FPMPC:
                                      psi_bounds[:, 1] - theta_r, self._last[1])
         if trans.ok:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
-        return pred, psi_ref, psi_bounds, prohibited_ranges(notches), allowed[0], trans
+        return pred, psi_ref, psi_bounds, prohibited_ranges(notches), allowed.arcs(0), trans
 
     def _notches(self, scene: _Scene, poses: F, steps: slice) -> Notches:
         """Translational notches at ``poses`` of the obstacle models of ``steps``, walls included."""
@@ -349,7 +353,7 @@ class FPMPC:
             return None
         return slim
 
-    def _direction_bounds(self, allowed: list[list[Arc]], goal_bearing: F, psi_pred: F,
+    def _direction_bounds(self, allowed: ArcTable, goal_bearing: F, psi_pred: F,
                           reach: tuple[float, float], passing: bool) -> F:
         """Allowed world directions for ``psi_1..psi_N``.
 
@@ -364,15 +368,11 @@ class FPMPC:
         there, and only a dead end at the first step makes the QP infeasible. While ``passing`` a
         narrow passage, chains of ``channel_enough`` steps count as long enough (docs/method.md 3.6).
         """
-        n = self.params.steps
-        centre, half = reach
-        chain = channel(allowed, goal_bearing, first=lambda arc: arc.distance_to(centre) <= half,
-                        after_break=FULL_CIRCLE, enough=self.params.channel_enough if passing else None)
-        pieces = [
-            nearest_arc(intersection(_as_set(chain[k]), _as_set(chain[k - 1])), float(goal_bearing[k]))
-            for k in range(1, n + 1)
-        ]
-        return chain_bounds(pieces, psi_pred[1:])
+        enough = self.params.channel_enough if passing else None
+        chain = channel_indices(allowed, goal_bearing, reach, enough)
+        start, length = arc_kernels.chosen_arcs(allowed.start, allowed.length, chain, True)
+        return arc_kernels.consecutive_bounds(start, length, goal_bearing,
+                                              np.ascontiguousarray(psi_pred[1:]))
 
     def _failure(self, scene: _Scene, status: SolveStatus, stage: str, solve_time: float,
                  diag: Diagnostics, qp_time: float, omega_r: float | None,
@@ -438,7 +438,3 @@ def _vector(name: str, value: ArrayLike, size: int) -> F:
     if not np.all(np.isfinite(v)):
         raise ObservationError(f"{name}: must be finite numbers")
     return v
-
-
-def _as_set(arc: Arc | None) -> list[Arc]:
-    return [] if arc is None else [arc]

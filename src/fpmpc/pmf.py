@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fpmpc import kernels
-from fpmpc.angles import TWO_PI, Arc, complement_of_intervals, unwrap_near
+from fpmpc.angles import TWO_PI, Arc, ArcTable, unwrap_near
 from fpmpc.geometry import capsule_blocked_axis_halfwidth
 
 F = NDArray[np.float64]
@@ -126,14 +126,14 @@ def prohibited_ranges(notches: Notches) -> list[list[tuple[float, float]]]:
             for lo, hi, on in zip(notches.lo, notches.hi, notches.prohibits, strict=True)]
 
 
-def allowed_arcs(notches: Notches) -> list[list[Arc]]:
+def allowed_table(notches: Notches) -> ArcTable:
     """Allowed arcs of directions at every pose: the complement of its prohibited ranges."""
-    out = []
-    for lo_k, hi_k, on_k in zip(notches.lo.tolist(), notches.hi.tolist(),
-                                notches.prohibits.tolist(), strict=True):
-        pairs = [(a, b) for a, b, o in zip(lo_k, hi_k, on_k, strict=True) if o]
-        out.append(complement_of_intervals([a for a, _ in pairs], [b for _, b in pairs]))
-    return out
+    return ArcTable.complement_of(notches.lo, notches.hi, notches.prohibits)
+
+
+def allowed_arcs(notches: Notches) -> list[list[Arc]]:
+    """:func:`allowed_table` as lists of arcs."""
+    return allowed_table(notches).lists()
 
 
 # ----------------------------------------------------------------------------------- rotation
@@ -219,6 +219,39 @@ def attitude_free_arcs(
     return attitude_free_arcs_all(rf, radii, half_length, capsule_radius, margin)[k]
 
 
+def attitude_free_table(
+    rf: RotationField,
+    radii: F,
+    half_length: float,
+    capsule_radius: float,
+    margin: float,
+    extra_blocked: list[tuple[list[float], list[float]]] | None = None,
+) -> ArcTable:
+    """Free arcs of attitudes at every pose: the capsule touches no obstacle grown by ``margin``.
+
+    The capsule touches obstacle j when its axis lies within the half-width of
+    :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth` of the obstacle's bearing; the axis is at
+    ``theta_r + pi/2`` and undirected, so each obstacle blocks two opposite arcs of attitudes.
+    ``extra_blocked[k]`` adds blocked intervals ``(lows, highs)`` at pose k (walls, see
+    :func:`fpmpc.walls.blocked_attitude_intervals`), which are repeated a half turn later too. A
+    pose without arcs is one at which every attitude touches.
+    """
+    half = capsule_blocked_axis_halfwidth(rf.distance, half_length, capsule_radius + radii + margin)
+    lo = rf.bearings - 0.5 * math.pi - half
+    hi = rf.bearings - 0.5 * math.pi + half
+    on = half > 0.0
+    if extra_blocked is not None and any(lows for lows, _ in extra_blocked):
+        width = max(len(lows) for lows, _ in extra_blocked)
+        x_lo, x_hi = np.zeros((lo.shape[0], width)), np.zeros((lo.shape[0], width))
+        x_on = np.zeros((lo.shape[0], width), dtype=bool)
+        for k, (lows, highs) in enumerate(extra_blocked):
+            x_lo[k, : len(lows)], x_hi[k, : len(highs)], x_on[k, : len(lows)] = lows, highs, True
+        lo, hi, on = (np.concatenate(v, axis=1) for v in ((lo, x_lo), (hi, x_hi), (on, x_on)))
+    return ArcTable.complement_of(np.concatenate([lo, lo + math.pi], axis=1),
+                                  np.concatenate([hi, hi + math.pi], axis=1),
+                                  np.concatenate([on, on], axis=1))
+
+
 def attitude_free_arcs_all(
     rf: RotationField,
     radii: F,
@@ -227,26 +260,9 @@ def attitude_free_arcs_all(
     margin: float,
     extra_blocked: list[tuple[list[float], list[float]]] | None = None,
 ) -> list[list[Arc]]:
-    """Free arcs of attitudes at every pose: the capsule touches no obstacle grown by ``margin``.
-
-    The capsule touches obstacle j when its axis lies within the half-width of
-    :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth` of the obstacle's bearing; the axis is at
-    ``theta_r + pi/2`` and undirected, so each obstacle blocks two opposite arcs of attitudes.
-    ``extra_blocked[k]`` adds blocked intervals ``(lows, highs)`` at pose k (walls, see
-    :func:`fpmpc.walls.blocked_attitude_intervals`). An empty list for a pose means that every
-    attitude touches there.
-    """
-    half = capsule_blocked_axis_halfwidth(rf.distance, half_length, capsule_radius + radii + margin)
-    centre = rf.bearings - 0.5 * math.pi
-    lo, hi, on = (centre - half).tolist(), (centre + half).tolist(), (half > 0.0).tolist()
-    out: list[list[Arc]] = []
-    for k, (lo_k, hi_k, on_k) in enumerate(zip(lo, hi, on, strict=True)):
-        a = [x for x, o in zip(lo_k, on_k, strict=True) if o]
-        b = [x for x, o in zip(hi_k, on_k, strict=True) if o]
-        if extra_blocked is not None:
-            a, b = a + extra_blocked[k][0], b + extra_blocked[k][1]
-        out.append(complement_of_intervals(a + [x + math.pi for x in a], b + [x + math.pi for x in b]))
-    return out
+    """:func:`attitude_free_table` as lists of arcs; an empty list for a pose means that every
+    attitude touches there."""
+    return attitude_free_table(rf, radii, half_length, capsule_radius, margin, extra_blocked).lists()
 
 
 def goal_bearings(poses: F, goal: F, reach: float) -> F:

@@ -1,0 +1,284 @@
+"""Compiled algebra of arc sets, one row of arcs per predictive step (numba).
+
+An arc is a pair ``(start, length)`` [rad] as in :class:`fpmpc.angles.Arc`: the directions from
+``start`` counter-clockwise through ``length``, ``0 < length <= 2 pi``. A table of arc sets is three
+arrays: ``start`` and ``length`` of shape ``(K, M)`` and ``count`` of shape ``(K,)``; row ``k``
+holds ``count[k]`` disjoint arcs sorted by start, and the rest of the row is padding. A single arc
+per step is ``(start, length)`` of shape ``(K,)`` with two markers in ``length``: :data:`NONE`
+(nothing admissible) and a full turn (everything admissible).
+
+:mod:`fpmpc.angles` gives these functions their list-of-:class:`~fpmpc.angles.Arc` form and
+documents the rules; the controller calls them directly on arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Gaps between arcs narrower than this are rounding, not directions [rad].
+ARC_EPS = 1e-12
+#: ``length`` marker of "no arc" in a one-arc-per-step array.
+NONE = -1.0
+#: ``channel`` index of a step past a dead end (it gets the caller's ``after_break``).
+AFTER_BREAK = -2
+#: ``channel`` index of a step without a chosen arc.
+NO_ARC = -1
+
+TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True, inline="always")
+def wrap(angle: float) -> float:
+    """``angle`` onto ``[-pi, pi)`` [rad]."""
+    w = (angle + math.pi) % TWO_PI - math.pi
+    return w - TWO_PI if w >= math.pi else w
+
+
+@njit(cache=True, inline="always")
+def contains(start: float, length: float, angle: float) -> bool:
+    return length >= TWO_PI or (angle - start) % TWO_PI <= length
+
+
+@njit(cache=True, inline="always")
+def distance_to(start: float, length: float, angle: float) -> float:
+    """Unsigned angle from ``angle`` to the nearest direction of the arc (0 inside) [rad]."""
+    if contains(start, length, angle):
+        return 0.0
+    return min(abs(wrap(angle - start)), abs(wrap(angle - (start + length))))
+
+
+@njit(cache=True, inline="always")
+def overlaps(s1: float, l1: float, s2: float, l2: float) -> bool:
+    return contains(s1, l1, s2) or contains(s2, l2, s1)
+
+
+@njit(cache=True)
+def complement_into(lo: np.ndarray, hi: np.ndarray, on: np.ndarray, out_start: np.ndarray,
+                    out_length: np.ndarray) -> int:
+    """Write the directions outside every interval ``[lo_i, hi_i]`` with ``on[i]`` as sorted arcs
+    into ``out_*`` (room for ``max(1, len(lo))``) and return their number.
+
+    One sweep: with the starts wrapped and sorted, a gap opens before interval ``i`` when its start
+    lies beyond the coverage so far; the coverage starts at the largest end minus a turn, which
+    accounts for the intervals that wrap past ``+pi``. An interval of a full turn leaves nothing.
+    """
+    n = 0
+    s = np.empty(lo.shape[0])
+    ln = np.empty(lo.shape[0])
+    for i in range(lo.shape[0]):
+        if not on[i]:
+            continue
+        a, b = (lo[i] + math.pi) % TWO_PI - math.pi, hi[i] - lo[i]
+        j = n  # insertion sort by (start, length): a handful of intervals
+        while j > 0 and (s[j - 1] > a or (s[j - 1] == a and ln[j - 1] > b)):
+            s[j], ln[j] = s[j - 1], ln[j - 1]
+            j -= 1
+        s[j], ln[j] = a, b
+        n += 1
+    if n == 0:
+        out_start[0], out_length[0] = -math.pi, TWO_PI
+        return 1
+    cover = -math.inf
+    for i in range(n):
+        if ln[i] >= TWO_PI - ARC_EPS:
+            return 0
+        cover = max(cover, s[i] + ln[i])
+    cover -= TWO_PI
+    m = 0
+    for i in range(n):
+        if s[i] - cover > ARC_EPS:
+            out_start[m], out_length[m] = wrap(cover), s[i] - cover
+            m += 1
+        cover = max(cover, s[i] + ln[i])
+    return m
+
+
+@njit(cache=True)
+def complement_rows(lo: np.ndarray, hi: np.ndarray, on: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per row ``k``, the complement of the intervals ``lo[k, i] .. hi[k, i]`` with ``on[k, i]``:
+    the table ``(start, length, count)``."""
+    n_k, width = lo.shape[0], max(lo.shape[1], 1)
+    start, length = np.zeros((n_k, width)), np.zeros((n_k, width))
+    count = np.empty(n_k, dtype=np.int64)
+    for k in range(n_k):
+        count[k] = complement_into(lo[k], hi[k], on[k], start[k], length[k])
+    return start, length, count
+
+
+@njit(cache=True, inline="always")
+def _best(start: np.ndarray, length: np.ndarray, count: int, reach: np.ndarray, cap: int,
+          target: float, use_prev: bool, prev_s: float, prev_l: float, use_near: bool,
+          near_centre: float, near_half: float) -> int:
+    """Among the arcs of a row (those overlapping ``prev`` if ``use_prev``, those within
+    ``near_half`` of ``near_centre`` if ``use_near``), the one with the longest chain (capped at
+    ``cap``), ties nearest ``target``, then the first; ``NO_ARC`` if there is none."""
+    best, key_reach, key_dist = NO_ARC, 0, 0.0
+    for i in range(count):
+        if use_prev and not overlaps(start[i], length[i], prev_s, prev_l):
+            continue
+        if use_near and distance_to(start[i], length[i], near_centre) > near_half:
+            continue
+        r, d = min(reach[i], cap), distance_to(start[i], length[i], target)
+        if best == NO_ARC or r > key_reach or (r == key_reach and d < key_dist):
+            best, key_reach, key_dist = i, r, d
+    return best
+
+
+@njit(cache=True)
+def channel(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: np.ndarray,
+            near_centre: float, near_half: float, cap: int) -> np.ndarray:
+    """Index of the chosen arc of each row (see :func:`fpmpc.angles.channel`): ``NO_ARC`` for
+    every row when row 0 is empty, ``AFTER_BREAK`` past a dead end. Step 0 prefers the arcs within
+    ``near_half`` of ``near_centre`` (a negative ``near_half``: no preference); chains longer than
+    ``cap`` further steps count as equally long."""
+    n = count.shape[0]
+    chosen = np.full(n, NO_ARC, dtype=np.int64)
+    if n == 0:
+        return chosen
+    reach = np.zeros(start.shape, dtype=np.int64)  # further steps a chain from each arc covers
+    for k in range(n - 2, -1, -1):
+        for i in range(count[k]):
+            r = 0
+            for j in range(count[k + 1]):
+                if overlaps(start[k, i], length[k, i], start[k + 1, j], length[k + 1, j]):
+                    r = max(r, 1 + reach[k + 1, j])
+            reach[k, i] = r
+    i0 = NO_ARC
+    if near_half >= 0.0:
+        i0 = _best(start[0], length[0], count[0], reach[0], cap, targets[0], False, 0.0, 0.0,
+                   True, near_centre, near_half)
+    if i0 == NO_ARC:
+        i0 = _best(start[0], length[0], count[0], reach[0], cap, targets[0], False, 0.0, 0.0,
+                   False, 0.0, 0.0)
+    if i0 == NO_ARC:
+        return chosen
+    chosen[0] = i0
+    ps, pl = start[0, i0], length[0, i0]
+    for k in range(1, n):
+        ik = _best(start[k], length[k], count[k], reach[k], cap, targets[k], True, ps, pl, False,
+                   0.0, 0.0)
+        if ik == NO_ARC:
+            chosen[k:] = AFTER_BREAK
+            break
+        chosen[k] = ik
+        ps, pl = start[k, ik], length[k, ik]
+    return chosen
+
+
+@njit(cache=True)
+def intersect_pair_into(s1: float, l1: float, s2: float, l2: float, out_start: np.ndarray,
+                        out_length: np.ndarray, at: int) -> int:
+    """Append the directions in both arcs (at most two arcs, when together they wrap the circle)
+    to ``out_*`` from index ``at``; return the new end index."""
+    if l1 >= TWO_PI:
+        out_start[at], out_length[at] = s2, l2
+        return at + 1
+    if l2 >= TWO_PI:
+        out_start[at], out_length[at] = s1, l1
+        return at + 1
+    off2 = (s2 - s1) % TWO_PI  # where the second starts, measured along the first
+    if off2 <= l1:
+        ln = min(l2, l1 - off2)
+        if ln > ARC_EPS:
+            out_start[at], out_length[at] = s2, ln
+            at += 1
+    off1 = (s1 - s2) % TWO_PI
+    if 0.0 < off1 <= l2 and off2 != 0.0:
+        ln = min(l1, l2 - off1)
+        if ln > ARC_EPS:
+            out_start[at], out_length[at] = s1, ln
+            at += 1
+    return at
+
+
+@njit(cache=True)
+def union_into(start: np.ndarray, length: np.ndarray, n: int, out_start: np.ndarray,
+               out_length: np.ndarray) -> int:
+    """Disjoint sorted arcs covering the first ``n`` arcs (the complement of their complement)."""
+    on = np.ones(max(n, 1), dtype=np.bool_)
+    gap_s, gap_l = np.empty(max(n, 1)), np.empty(max(n, 1))
+    m = complement_into(start[:n], start[:n] + length[:n], on[:n], gap_s, gap_l)
+    return complement_into(gap_s[:m], gap_s[:m] + gap_l[:m], on[:m], out_start, out_length)
+
+
+@njit(cache=True)
+def intersection_into(s1: np.ndarray, l1: np.ndarray, s2: np.ndarray, l2: np.ndarray,
+                      out_start: np.ndarray, out_length: np.ndarray) -> int:
+    """Directions covered by both arc sets, as disjoint sorted arcs in ``out_*`` (room for
+    ``max(1, 2 len(s1) len(s2))``); returns their number."""
+    room = max(1, 2 * s1.shape[0] * s2.shape[0])
+    piece_s, piece_l = np.empty(room), np.empty(room)
+    n = 0
+    for i in range(s1.shape[0]):
+        for j in range(s2.shape[0]):
+            n = intersect_pair_into(s1[i], l1[i], s2[j], l2[j], piece_s, piece_l, n)
+    return union_into(piece_s, piece_l, n, out_start, out_length)
+
+
+@njit(cache=True)
+def nearest_index(start: np.ndarray, length: np.ndarray, n: int, angle: float) -> int:
+    """The first of the ``n`` arcs at the smallest angle from ``angle`` (0 inside); -1 if none."""
+    best, dist = -1, math.inf
+    for i in range(n):
+        d = distance_to(start[i], length[i], angle)
+        if d < dist:
+            best, dist = i, d
+    return best
+
+
+@njit(cache=True)
+def chain_bounds(start: np.ndarray, length: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """``(lo, hi)`` per step of one arc per step, on one branch of the angle (see
+    :func:`fpmpc.angles.chain_bounds`)."""
+    out = np.empty((start.shape[0], 2))
+    anchored, anchor = False, 0.0
+    for k in range(start.shape[0]):
+        if length[k] < 0.0:
+            out[k, 0], out[k, 1] = math.inf, -math.inf
+        elif length[k] >= TWO_PI:
+            out[k, 0], out[k, 1] = -math.inf, math.inf
+        else:
+            ref = anchor if anchored else near[k]
+            mid = start[k] + 0.5 * length[k]
+            mid += TWO_PI * round((ref - mid) / TWO_PI)
+            out[k, 0], out[k, 1] = mid - 0.5 * length[k], mid + 0.5 * length[k]
+            anchored, anchor = True, 0.5 * (out[k, 0] + out[k, 1])
+    return out
+
+
+@njit(cache=True)
+def chosen_arcs(start: np.ndarray, length: np.ndarray, chosen: np.ndarray,
+                after_break_full: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The arc of each row picked by :func:`channel`, as ``(start, length)`` per step; a step
+    past a dead end is a full turn if ``after_break_full``, else :data:`NONE`."""
+    n = chosen.shape[0]
+    s, ln = np.zeros(n), np.full(n, NONE)
+    for k in range(n):
+        if chosen[k] >= 0:
+            s[k], ln[k] = start[k, chosen[k]], length[k, chosen[k]]
+        elif chosen[k] == AFTER_BREAK and after_break_full:
+            s[k], ln[k] = -math.pi, TWO_PI
+    return s, ln
+
+
+@njit(cache=True)
+def consecutive_bounds(s: np.ndarray, ln: np.ndarray, targets: np.ndarray, near: np.ndarray
+                       ) -> np.ndarray:
+    """Bounds for steps ``1..K-1`` from the intersection of each step's arc with the previous
+    one's, the piece nearest ``targets[k]`` (``targets`` and ``s`` have K entries, ``near`` K-1)."""
+    n = s.shape[0] - 1
+    ps, pl = np.zeros(n), np.full(n, NONE)
+    out_s, out_l = np.empty(2), np.empty(2)
+    for k in range(1, n + 1):
+        if ln[k] < 0.0 or ln[k - 1] < 0.0:
+            continue
+        m = intersection_into(s[k : k + 1], ln[k : k + 1], s[k - 1 : k], ln[k - 1 : k], out_s,
+                              out_l)
+        i = nearest_index(out_s, out_l, m, targets[k])
+        if i >= 0:
+            ps[k - 1], pl[k - 1] = out_s[i], out_l[i]
+    return chain_bounds(ps, pl, near)
