@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 F = NDArray[np.float64]
@@ -184,46 +185,24 @@ class HorizonQP:
 
     def solve(self, theta0: float, ref: F, lo: F, hi: F, omega_last: float) -> SolveResult:
         """Solve for the inputs given ``theta_0``, references and bounds for ``theta_1..theta_N``."""
-        n = self.n
         soft = self.soft_penalty is not None
-        if soft:  # a step with nothing admissible is left unbounded; the others are softened
-            empty = lo > hi
-            lo, hi = np.where(empty, -np.inf, lo), np.where(empty, np.inf, hi)
-        elif np.any(lo > hi):
+        lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        ref = np.asarray(ref, dtype=float)
+        if not _fill_vectors(self._f, self._lower, self._upper, self.n, float(theta0), ref, lo, hi,
+                             float(omega_last), 2.0 * self.dt * self.weights.P, soft,
+                             self.accel_max * self.period):
             return self._failed(SolveStatus.INFEASIBLE)
-        self._f[0] = -2.0 * self.dt * self.weights.P * omega_last
-        b = 3 * n if soft else 2 * n  # offset of the general rows in the bound vectors
-        self._lower[b : b + n] = theta0 - ref
-        self._lower[b + n : b + 2 * n] = ref - theta0
-        self._lower[b + 2 * n : b + 3 * n] = np.maximum(lo - theta0, -INFINITE_BOUND)
-        if soft:
-            self._upper[b + 2 * n : b + 3 * n] = INFINITE_BOUND
-            b += n
-            self._lower[b + 2 * n : b + 3 * n] = -INFINITE_BOUND
-        self._upper[b + 2 * n : b + 3 * n] = np.minimum(hi - theta0, INFINITE_BOUND)
-        if np.isfinite(self.accel_max):
-            reach = self.accel_max * self.period
-            self._lower[b + 3 * n], self._upper[b + 3 * n] = omega_last - reach, omega_last + reach
         t0 = time.perf_counter()
         z, status, solve_time, iters = self._backend.solve(self._f, self._lower, self._upper)
         call = time.perf_counter() - t0
         if status is not SolveStatus.SOLVED:
             return self._failed(status, solve_time, iters, call)
-        omega = z[:n].copy()
-        theta = theta0 + self._L @ omega
-        outside = float(max(0.0, np.max(lo - theta), np.max(theta - hi)))
-        relaxation = 0.0
-        if soft:  # judge convergence against the softened bounds; report how far outside
-            sigma = z[2 * n : 3 * n]
-            outside = float(max(0.0, np.max(lo - sigma - theta), np.max(theta - hi - sigma)))
-            relaxation = float(max(0.0, np.max(lo - theta), np.max(theta - hi)))
-        violation = max(outside, float(np.max(np.abs(omega))) - self.omega_max)
+        omega, theta, violation, relaxation, objective = _check_solution(
+            np.ascontiguousarray(z, dtype=float), self.n, float(theta0), self.dt, lo, hi,
+            self.omega_max, soft, self._f, self._H, self.dt * self.weights.P * omega_last**2)
         if violation > self.violation_limit:
             # The solver's tolerances are far tighter; a larger violation means a numerical failure.
             return self._failed(SolveStatus.NOT_CONVERGED, solve_time, iters, call)
-        s = z[n:]
-        objective = float(self._f[n:] @ s + 0.5 * omega @ self._H[:n, :n] @ omega
-                          + self.dt * self.weights.P * omega_last**2 + self._f[0] * omega[0])
         return SolveResult(status, omega, theta, objective, solve_time, call, iters, violation,
                            relaxation)
 
@@ -232,3 +211,76 @@ class HorizonQP:
         n = self.n
         return SolveResult(status, np.zeros(n), np.full(n, np.nan), float("nan"), solve_time, call,
                            iters, float("nan"))
+
+
+@njit(cache=True)
+def _fill_vectors(f: F, lower: F, upper: F, n: int, theta0: float, ref: F, lo: F, hi: F,
+                  omega_last: float, rate_weight: float, soft: bool, reach: float) -> bool:
+    """Write one period's data into the QP's vectors; False if some ``lo_k > hi_k`` (hard QP).
+
+    Rows after the variable bounds: ``s - (theta - theta_0) >= theta_0 - ref``, ``s + (theta -
+    theta_0) >= ref - theta_0``, then the bounds on ``theta - theta_0`` (soft QPs: ``+ sigma >= lo``
+    and ``- sigma <= hi``, a step with nothing admissible left unbounded), then, if the input's
+    rate is limited, ``|omega_0 - omega_last| <= reach``.
+    """
+    for k in range(n):
+        if lo[k] > hi[k] and not soft:
+            return False
+    f[0] = -rate_weight * omega_last
+    b = 3 * n if soft else 2 * n  # offset of the general rows in the bound vectors
+    for k in range(n):
+        lower[b + k] = theta0 - ref[k]
+        lower[b + n + k] = ref[k] - theta0
+        low, high = lo[k], hi[k]
+        if soft and low > high:
+            low, high = -np.inf, np.inf
+        lower[b + 2 * n + k] = max(low - theta0, -INFINITE_BOUND)
+        if soft:
+            upper[b + 2 * n + k] = INFINITE_BOUND
+            lower[b + 3 * n + k] = -INFINITE_BOUND
+            upper[b + 3 * n + k] = min(high - theta0, INFINITE_BOUND)
+        else:
+            upper[b + 2 * n + k] = min(high - theta0, INFINITE_BOUND)
+    if np.isfinite(reach):
+        last = b + (4 * n if soft else 3 * n)
+        lower[last], upper[last] = omega_last - reach, omega_last + reach
+    return True
+
+
+@njit(cache=True)
+def _check_solution(z: F, n: int, theta0: float, dt: float, lo: F, hi: F, omega_max: float,
+                    soft: bool, f: F, H: F, constant: float) -> tuple[F, F, float, float, float]:
+    """``(omega, theta, violation, relaxation, objective)`` of a returned solution ``z``.
+
+    ``violation`` is the largest violation of the (softened, for soft QPs) angle bounds and of the
+    input limits [rad]; ``relaxation`` how far a soft QP's angles lie outside the hard bounds [rad];
+    ``objective`` the cost of the returned inputs (``constant``: the part fixed by ``omega_last``).
+    """
+    omega = z[:n].copy()
+    theta = np.empty(n)
+    acc = theta0
+    outside, relaxation, objective = 0.0, 0.0, constant
+    for k in range(n):
+        acc += dt * omega[k]
+        theta[k] = acc
+        low, high = lo[k], hi[k]
+        if soft:
+            if low > high:
+                low, high = -np.inf, np.inf
+            relaxation = max(relaxation, low - acc, acc - high)
+            sigma = z[2 * n + k]
+            low, high = low - sigma, high + sigma
+        outside = max(outside, low - acc, acc - high)
+        outside = max(outside, abs(omega[k]) - omega_max)
+    for i in range(n, 2 * n):
+        objective += f[i] * z[i]
+    if soft:
+        for i in range(2 * n, 3 * n):
+            objective += f[i] * z[i]
+    for i in range(n):
+        row = 0.0
+        for j in range(n):
+            row += H[i, j] * omega[j]
+        objective += 0.5 * omega[i] * row
+    objective += f[0] * omega[0]
+    return omega, theta, outside, relaxation, objective
