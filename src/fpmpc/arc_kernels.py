@@ -16,7 +16,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from fpmpc.compiled import B1, B2, I1, R1, R2, W1, b1, compiled, f8, helper, i8
 
 #: Gaps between arcs narrower than this are rounding, not directions [rad].
 ARC_EPS = 1e-12
@@ -30,19 +31,19 @@ NO_ARC = -1
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, inline="always")
+@helper
 def wrap(angle: float) -> float:
     """``angle`` onto ``[-pi, pi)`` [rad]."""
     w = (angle + math.pi) % TWO_PI - math.pi
     return w - TWO_PI if w >= math.pi else w
 
 
-@njit(cache=True, inline="always")
+@helper
 def contains(start: float, length: float, angle: float) -> bool:
     return length >= TWO_PI or (angle - start) % TWO_PI <= length
 
 
-@njit(cache=True, inline="always")
+@helper
 def distance_to(start: float, length: float, angle: float) -> float:
     """Unsigned angle from ``angle`` to the nearest direction of the arc (0 inside) [rad]."""
     if contains(start, length, angle):
@@ -50,12 +51,12 @@ def distance_to(start: float, length: float, angle: float) -> float:
     return min(abs(wrap(angle - start)), abs(wrap(angle - (start + length))))
 
 
-@njit(cache=True, inline="always")
+@helper
 def overlaps(s1: float, l1: float, s2: float, l2: float) -> bool:
     return contains(s1, l1, s2) or contains(s2, l2, s1)
 
 
-@njit(cache=True)
+@compiled(R1, R1, B1, W1, W1)
 def complement_into(lo: np.ndarray, hi: np.ndarray, on: np.ndarray, out_start: np.ndarray,
                     out_length: np.ndarray) -> int:
     """Write the directions outside every interval ``[lo_i, hi_i]`` with ``on[i]`` as sorted arcs
@@ -96,7 +97,7 @@ def complement_into(lo: np.ndarray, hi: np.ndarray, on: np.ndarray, out_start: n
     return m
 
 
-@njit(cache=True)
+@compiled(R2, R2, B2)
 def complement_rows(lo: np.ndarray, hi: np.ndarray, on: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per row ``k``, the complement of the intervals ``lo[k, i] .. hi[k, i]`` with ``on[k, i]``:
@@ -109,7 +110,7 @@ def complement_rows(lo: np.ndarray, hi: np.ndarray, on: np.ndarray
     return start, length, count
 
 
-@njit(cache=True, inline="always")
+@helper
 def _best(start: np.ndarray, length: np.ndarray, count: int, reach: np.ndarray, cap: int,
           target: float, use_prev: bool, prev_s: float, prev_l: float, use_near: bool,
           near_centre: float, near_half: float) -> int:
@@ -128,7 +129,7 @@ def _best(start: np.ndarray, length: np.ndarray, count: int, reach: np.ndarray, 
     return best
 
 
-@njit(cache=True)
+@compiled(R2, R2, I1, R1, f8, f8, i8)
 def channel(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: np.ndarray,
             near_centre: float, near_half: float, cap: int) -> np.ndarray:
     """Index of the chosen arc of each row (see :func:`fpmpc.angles.channel`): ``NO_ARC`` for
@@ -169,7 +170,7 @@ def channel(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: n
     return chosen
 
 
-@njit(cache=True)
+@compiled(f8, f8, f8, f8, W1, W1, i8)
 def intersect_pair_into(s1: float, l1: float, s2: float, l2: float, out_start: np.ndarray,
                         out_length: np.ndarray, at: int) -> int:
     """Append the directions in both arcs (at most two arcs, when together they wrap the circle)
@@ -195,7 +196,7 @@ def intersect_pair_into(s1: float, l1: float, s2: float, l2: float, out_start: n
     return at
 
 
-@njit(cache=True)
+@compiled(R1, R1, i8, W1, W1)
 def union_into(start: np.ndarray, length: np.ndarray, n: int, out_start: np.ndarray,
                out_length: np.ndarray) -> int:
     """Disjoint sorted arcs covering the first ``n`` arcs (the complement of their complement)."""
@@ -205,7 +206,7 @@ def union_into(start: np.ndarray, length: np.ndarray, n: int, out_start: np.ndar
     return complement_into(gap_s[:m], gap_s[:m] + gap_l[:m], on[:m], out_start, out_length)
 
 
-@njit(cache=True)
+@compiled(R1, R1, R1, R1, W1, W1)
 def intersection_into(s1: np.ndarray, l1: np.ndarray, s2: np.ndarray, l2: np.ndarray,
                       out_start: np.ndarray, out_length: np.ndarray) -> int:
     """Directions covered by both arc sets, as disjoint sorted arcs in ``out_*`` (room for
@@ -219,7 +220,7 @@ def intersection_into(s1: np.ndarray, l1: np.ndarray, s2: np.ndarray, l2: np.nda
     return union_into(piece_s, piece_l, n, out_start, out_length)
 
 
-@njit(cache=True)
+@compiled(R1, R1, i8, f8)
 def nearest_index(start: np.ndarray, length: np.ndarray, n: int, angle: float) -> int:
     """The first of the ``n`` arcs at the smallest angle from ``angle`` (0 inside); -1 if none."""
     best, dist = -1, math.inf
@@ -230,7 +231,7 @@ def nearest_index(start: np.ndarray, length: np.ndarray, n: int, angle: float) -
     return best
 
 
-@njit(cache=True)
+@compiled(R1, R1, R1)
 def chain_bounds(start: np.ndarray, length: np.ndarray, near: np.ndarray) -> np.ndarray:
     """``(lo, hi)`` per step of one arc per step, on one branch of the angle (see
     :func:`fpmpc.angles.chain_bounds`)."""
@@ -250,7 +251,7 @@ def chain_bounds(start: np.ndarray, length: np.ndarray, near: np.ndarray) -> np.
     return out
 
 
-@njit(cache=True)
+@compiled(R2, R2, I1, b1)
 def chosen_arcs(start: np.ndarray, length: np.ndarray, chosen: np.ndarray,
                 after_break_full: bool) -> tuple[np.ndarray, np.ndarray]:
     """The arc of each row picked by :func:`channel`, as ``(start, length)`` per step; a step
@@ -265,7 +266,7 @@ def chosen_arcs(start: np.ndarray, length: np.ndarray, chosen: np.ndarray,
     return s, ln
 
 
-@njit(cache=True)
+@compiled(R1, R1, R1, R1)
 def consecutive_bounds(s: np.ndarray, ln: np.ndarray, targets: np.ndarray, near: np.ndarray
                        ) -> np.ndarray:
     """Bounds for steps ``1..K-1`` from the intersection of each step's arc with the previous

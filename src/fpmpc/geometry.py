@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fpmpc.kernels import blocked_halfwidth_ufunc
+
 F = NDArray[np.float64]
 
 # Segments shorter than this are treated as points when dividing by their squared length [m^2].
@@ -231,13 +233,8 @@ def capsule_blocked_axis_halfwidth(distance: ArrayLike, half_length: float, reac
     A point at ``distance`` from a capsule's centre is within ``reach`` of its axis segment (half-length
     ``half_length``) exactly when the (undirected) axis is within the returned angle of the bearing
     to the point [rad]: ``0`` when no orientation reaches it, ``pi/2`` when every one does.
+    Compiled (:func:`fpmpc.kernels.blocked_halfwidth`); broadcasts its arguments.
     """
-    d = np.asarray(distance, dtype=float)
-    R = np.asarray(reach, dtype=float)
-    a = float(half_length)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        flat = np.arcsin(np.clip(R / np.maximum(d, 1e-12), 0.0, 1.0))
-        cap_cos = (d * d + a * a - R * R) / np.maximum(2.0 * a * d, 1e-12)
-        cap = np.arccos(np.clip(cap_cos, -1.0, 1.0))
-    out = np.where(d * d <= a * a + R * R, flat, np.where(cap_cos >= 1.0, 0.0, cap))
-    return np.where(d <= R, 0.5 * np.pi, out)
+    out = blocked_halfwidth_ufunc(np.asarray(distance, dtype=float), float(half_length),
+                                  np.asarray(reach, dtype=float))
+    return out if np.ndim(out) else np.float64(out)

@@ -8,14 +8,14 @@ ones documented where they are used:
 * :func:`notches` - :func:`fpmpc.pmf.translational_notches`, built on the exact segment-segment
   distance and the tangent view of a hull of circles of :mod:`fpmpc.geometry`;
 * :func:`translational_maximiser` - the candidate search of :func:`fpmpc.pmf.translational_reference`;
+* :func:`attitude_free` - :func:`fpmpc.pmf.attitude_free_table`, built on
+  :func:`blocked_halfwidth` (also :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth`);
 * :func:`rollout` - the exact piecewise-constant-input integration of :func:`fpmpc.robot.rollout`;
 * :func:`separation_limit` - :func:`fpmpc.fallback.separation_speed`, with the rectangle-circle
   distance of :func:`fpmpc.geometry.rectangle_circle_distance`.
 
 The tests check each against its vectorised counterpart in :mod:`fpmpc.geometry` or against the
-properties the callers rely on. Compiled code is cached on disk (numba's ``cache=True``), so only
-the first import after installation pays for compilation. No fast-math: IEEE arithmetic, so a run
-is as deterministic as the numpy code it replaces.
+properties the callers rely on. How they are compiled: :mod:`fpmpc.compiled`.
 """
 
 from __future__ import annotations
@@ -23,7 +23,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import vectorize
+
+from fpmpc.arc_kernels import complement_into
+from fpmpc.compiled import B2, R1, R2, R3, b1, compiled, f8, helper
 
 #: Segments shorter than this are treated as points when dividing by their squared length [m^2]
 #: (as in :mod:`fpmpc.geometry`).
@@ -39,7 +42,7 @@ _HALF_PI = 0.5 * math.pi
 _TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, inline="always")
+@helper
 def _closest_on_segment(px: float, py: float, ax: float, ay: float, bx: float,
                         by: float) -> tuple[float, float, float]:
     """Distance from ``p`` to segment ``[a, b]`` and the nearest point of the segment."""
@@ -52,7 +55,7 @@ def _closest_on_segment(px: float, py: float, ax: float, ay: float, bx: float,
     return math.hypot(px - cx, py - cy), cx, cy
 
 
-@njit(cache=True, inline="always")
+@helper
 def _segment_distance(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float, q0y: float,
                       q1x: float, q1y: float) -> float:
     """Distance between segments ``[p0, p1]`` and ``[q0, q1]``: 0 when they cross, else the least
@@ -70,7 +73,7 @@ def _segment_distance(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float
                    _closest_on_segment(q1x, q1y, p0x, p0y, p1x, p1y)[0]))
 
 
-@njit(cache=True)
+@compiled(R2, R3, R3, R1, f8, f8, f8, f8, f8)
 def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
             half_length: float, capsule_radius: float, margin: float, influence: float,
             prohibit_distance: float) -> tuple[np.ndarray, ...]:
@@ -121,7 +124,7 @@ def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.n
     return lo, hi, depth, clearance, prohibits
 
 
-@njit(cache=True)
+@compiled(R1, R2, R2, R2, f8)
 def translational_maximiser(goal_bearing: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                             depth: np.ndarray, eta: float) -> np.ndarray:
     """Maximiser of ``min(goal PMF, notch PMFs)`` at each pose, among the goal bearing and the
@@ -155,7 +158,7 @@ def translational_maximiser(goal_bearing: np.ndarray, lo: np.ndarray, hi: np.nda
     return out
 
 
-@njit(cache=True)
+@compiled(R1, R1, R1, f8, f8)
 def rollout(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, speed: float,
             dt: float) -> np.ndarray:
     """States ``(N + 1, 4)`` under piecewise-constant inputs, each interval integrated exactly:
@@ -176,7 +179,7 @@ def rollout(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, speed: 
     return out
 
 
-@njit(cache=True, inline="always")
+@helper
 def _rectangle_circle(rx: float, ry: float, cos: float, sin: float, half_depth: float,
                       half_width: float, radius: float) -> float:
     """Signed distance [m] from a rectangle to a circle at ``(rx, ry)`` from its centre (negative
@@ -186,7 +189,7 @@ def _rectangle_circle(rx: float, ry: float, cos: float, sin: float, half_depth: 
     return math.hypot(max(qx, 0.0), max(qy, 0.0)) + min(max(qx, qy), 0.0) - radius
 
 
-@njit(cache=True)
+@compiled(R1, b1, R2, R2, R1, f8, f8, f8, f8, f8)
 def separation_limit(state: np.ndarray, driving: bool, positions: np.ndarray,
                      velocities: np.ndarray, radii: np.ndarray, half_depth: float,
                      half_width: float, decel: float, margin: float, moving_speed: float) -> float:
@@ -218,3 +221,57 @@ def separation_limit(state: np.ndarray, driving: bool, positions: np.ndarray,
             root = math.inf
         limit = min(limit, root)
     return limit
+
+
+def _blocked_halfwidth(distance: float, half_length: float, reach: float) -> float:
+    """Half-width [rad] of the capsule axis directions that bring a point at ``distance`` from
+    the capsule's centre within ``reach`` of its axis segment (half-length ``half_length``): ``pi/2``
+    within ``reach`` of the centre; beside the segment the tangent ``asin(reach / d)``; beyond its
+    ends the angle at which the end's circle of radius ``reach`` meets the point (law of cosines);
+    0 when no orientation reaches it."""
+    d, a, r = distance, half_length, reach
+    if d <= r:
+        return _HALF_PI
+    if d * d <= a * a + r * r:
+        return math.asin(min(max(r / max(d, TINY), 0.0), 1.0))
+    cap_cos = (d * d + a * a - r * r) / max(2.0 * a * d, TINY)
+    if cap_cos >= 1.0:
+        return 0.0
+    return math.acos(min(max(cap_cos, -1.0), 1.0))
+
+
+blocked_halfwidth = helper(_blocked_halfwidth)
+#: :func:`blocked_halfwidth` as a numpy ufunc (broadcasts its arguments).
+blocked_halfwidth_ufunc = vectorize(["float64(float64, float64, float64)"], cache=True)(
+    _blocked_halfwidth)
+
+
+@compiled(R2, R2, R1, f8, R2, R2, B2)
+def attitude_free(bearings: np.ndarray, distance: np.ndarray, reach: np.ndarray,
+                  half_length: float, extra_lo: np.ndarray, extra_hi: np.ndarray,
+                  extra_on: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Table ``(start, length, count)`` of the attitudes at which the capsule touches nothing.
+
+    Obstacle ``j`` at ``bearings[k, j]`` and ``distance[k, j]`` blocks the attitudes within
+    :func:`blocked_halfwidth` (for ``reach[j]``) of ``bearing - pi/2`` and a half turn from there;
+    ``extra_*`` (K, W) are further blocked intervals, repeated a half turn later too.
+    """
+    n_k, n_j, n_w = bearings.shape[0], bearings.shape[1], extra_lo.shape[1]
+    width = 2 * (n_j + n_w)
+    lo, hi = np.empty(width), np.empty(width)
+    on = np.zeros(width, dtype=np.bool_)
+    start, length = np.zeros((n_k, max(width, 1))), np.zeros((n_k, max(width, 1)))
+    count = np.empty(n_k, dtype=np.int64)
+    for k in range(n_k):
+        for j in range(n_j):
+            half = blocked_halfwidth(distance[k, j], half_length, reach[j])
+            centre = bearings[k, j] - _HALF_PI
+            lo[j], hi[j], on[j] = centre - half, centre + half, half > 0.0
+        for w in range(n_w):
+            lo[n_j + w], hi[n_j + w], on[n_j + w] = extra_lo[k, w], extra_hi[k, w], extra_on[k, w]
+        half_turn = n_j + n_w
+        for i in range(half_turn):
+            lo[half_turn + i], hi[half_turn + i] = lo[i] + math.pi, hi[i] + math.pi
+            on[half_turn + i] = on[i]
+        count[k] = complement_into(lo, hi, on, start[k], length[k])
+    return start, length, count

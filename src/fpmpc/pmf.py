@@ -33,7 +33,6 @@ from numpy.typing import NDArray
 
 from fpmpc import kernels
 from fpmpc.angles import TWO_PI, Arc, ArcTable, unwrap_near
-from fpmpc.geometry import capsule_blocked_axis_halfwidth
 
 F = NDArray[np.float64]
 
@@ -236,20 +235,15 @@ def attitude_free_table(
     :func:`fpmpc.walls.blocked_attitude_intervals`), which are repeated a half turn later too. A
     pose without arcs is one at which every attitude touches.
     """
-    half = capsule_blocked_axis_halfwidth(rf.distance, half_length, capsule_radius + radii + margin)
-    lo = rf.bearings - 0.5 * math.pi - half
-    hi = rf.bearings - 0.5 * math.pi + half
-    on = half > 0.0
-    if extra_blocked is not None and any(lows for lows, _ in extra_blocked):
-        width = max(len(lows) for lows, _ in extra_blocked)
-        x_lo, x_hi = np.zeros((lo.shape[0], width)), np.zeros((lo.shape[0], width))
-        x_on = np.zeros((lo.shape[0], width), dtype=bool)
-        for k, (lows, highs) in enumerate(extra_blocked):
-            x_lo[k, : len(lows)], x_hi[k, : len(highs)], x_on[k, : len(lows)] = lows, highs, True
-        lo, hi, on = (np.concatenate(v, axis=1) for v in ((lo, x_lo), (hi, x_hi), (on, x_on)))
-    return ArcTable.complement_of(np.concatenate([lo, lo + math.pi], axis=1),
-                                  np.concatenate([hi, hi + math.pi], axis=1),
-                                  np.concatenate([on, on], axis=1))
+    n_k = rf.distance.shape[0]
+    width = max((len(lows) for lows, _ in extra_blocked), default=0) if extra_blocked else 0
+    x_lo, x_hi = np.zeros((n_k, width)), np.zeros((n_k, width))
+    x_on = np.zeros((n_k, width), dtype=bool)
+    for k, (lows, highs) in enumerate(extra_blocked if width else []):
+        x_lo[k, : len(lows)], x_hi[k, : len(highs)], x_on[k, : len(lows)] = lows, highs, True
+    reach = np.ascontiguousarray(capsule_radius + radii + margin, dtype=float)
+    return ArcTable(*kernels.attitude_free(rf.bearings, rf.distance, reach, float(half_length),
+                                           x_lo, x_hi, x_on))
 
 
 def attitude_free_arcs_all(

@@ -24,8 +24,9 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
+
+from fpmpc.compiled import R1, R2, W1, b1, compiled, f8, i8
 
 F = NDArray[np.float64]
 
@@ -213,7 +214,7 @@ class HorizonQP:
                            iters, float("nan"))
 
 
-@njit(cache=True)
+@compiled(W1, W1, W1, i8, f8, R1, R1, R1, f8, f8, b1, f8)
 def _fill_vectors(f: F, lower: F, upper: F, n: int, theta0: float, ref: F, lo: F, hi: F,
                   omega_last: float, rate_weight: float, soft: bool, reach: float) -> bool:
     """Write one period's data into the QP's vectors; False if some ``lo_k > hi_k`` (hard QP).
@@ -247,7 +248,7 @@ def _fill_vectors(f: F, lower: F, upper: F, n: int, theta0: float, ref: F, lo: F
     return True
 
 
-@njit(cache=True)
+@compiled(R1, i8, f8, f8, R1, R1, f8, b1, R1, R2, f8)
 def _check_solution(z: F, n: int, theta0: float, dt: float, lo: F, hi: F, omega_max: float,
                     soft: bool, f: F, H: F, constant: float) -> tuple[F, F, float, float, float]:
     """``(omega, theta, violation, relaxation, objective)`` of a returned solution ``z``.

@@ -158,5 +158,7 @@ def rollout(state: ArrayLike, omega_r: ArrayLike, omega_t: ArrayLike, speed: flo
 
 def body_velocity(theta_t: ArrayLike, speed: float) -> F:
     """Body-frame velocity ``(u_x, u_y)`` [m/s] for direction of motion ``theta_t`` (Fig. 8)."""
+    if isinstance(theta_t, float | int | np.floating):  # one command: no array round trip
+        return np.array([speed * math.cos(theta_t), speed * math.sin(theta_t)])
     t = np.asarray(theta_t, dtype=float)
     return np.stack([speed * np.cos(t), speed * np.sin(t)], axis=-1)
