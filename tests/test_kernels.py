@@ -1,0 +1,187 @@
+"""The compiled loops of the control period against their vectorised NumPy counterparts.
+
+``fpmpc.geometry`` keeps NumPy implementations of the exact distances and tangent views; the
+compiled notches must agree with them to rounding. The roll-out must agree with the exact single
+step, the separation limit with its closed form, and the arc tables with the list-of-Arc algebra.
+Every compiled function has a fixed signature: inputs of any layout (broadcast, strided, read-only)
+must be accepted.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fpmpc import kernels
+from fpmpc.angles import FULL_CIRCLE, Arc, ArcTable, channel, complement_of_intervals
+from fpmpc.fallback import separation_speed
+from fpmpc.geometry import (
+    closest_point_on_segment,
+    hull_of_circles_view,
+    minkowski_with_capsule,
+    segment_segment_distance,
+    unit,
+)
+from fpmpc.obstacles import Obstacles
+from fpmpc.pmf import RotationField, attitude_free_arcs_all, attitude_free_table, translational_notches
+from fpmpc.robot import RobotSpec, rollout, step
+
+HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT = 0.3, 0.2, 0.05, 1.5, 0.5
+
+
+def _numpy_notches(poses, starts, ends, radii):
+    """The notches written with fpmpc.geometry's vectorised functions."""
+    P = poses[:, None, :2]
+    axis = poses[:, None, 2] + 0.5 * math.pi
+    e = unit(axis) * HALF_LENGTH
+    clearance = segment_segment_distance(P - e, P + e, starts, ends) - CAPSULE_RADIUS - radii
+    grown = np.broadcast_to(CAPSULE_RADIUS + radii + MARGIN, clearance.shape)
+    lo, hi = hull_of_circles_view(P, minkowski_with_capsule(starts, ends, axis, HALF_LENGTH), grown)
+    towards = closest_point_on_segment(P, starts, ends) - P
+    b = np.arctan2(towards[..., 1], towards[..., 0])
+    inside = clearance < MARGIN
+    lo, hi = np.where(inside, b - 0.5 * math.pi, lo), np.where(inside, b + 0.5 * math.pi, hi)
+    depth = np.clip((INFLUENCE - clearance) / (INFLUENCE - MARGIN), 0.0, 1.0)
+    return lo, hi, depth, clearance, clearance < PROHIBIT
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 6), j=st.integers(1, 8))
+def test_notches_agree_with_the_vectorised_geometry(seed, k, j):
+    rng = np.random.default_rng(seed)
+    poses = np.column_stack([rng.uniform(-2, 2, (k, 2)), rng.uniform(-4, 4, k), np.zeros(k)])
+    starts = rng.uniform(-3, 3, (k, j, 2))
+    ends = starts + rng.uniform(-1.5, 1.5, (k, j, 2)) * rng.integers(0, 2, (k, j, 1))  # some points
+    radii = rng.uniform(0.05, 0.6, j)
+    got = translational_notches(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
+                                INFLUENCE, PROHIBIT)
+    want = _numpy_notches(poses, starts, ends, radii)
+    np.testing.assert_allclose(got.clearance, want[3], atol=1e-12)
+    np.testing.assert_allclose(got.depth, want[2], atol=1e-12)
+    assert np.array_equal(got.prohibits, want[4])
+    # edges agree where the clearance does not sit on the margin (a rounding-level switch)
+    clear = np.abs(want[3] - MARGIN) > 1e-9
+    np.testing.assert_allclose(got.lo[clear], want[0][clear], atol=1e-9)
+    np.testing.assert_allclose(got.hi[clear], want[1][clear], atol=1e-9)
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 12))
+def test_rollout_chains_the_exact_step(seed, n):
+    rng = np.random.default_rng(seed)
+    x0 = np.array([*rng.uniform(-5, 5, 2), *rng.uniform(-4, 4, 2)])
+    wr, wt = rng.uniform(-2, 2, n), rng.uniform(-3, 3, n) * rng.integers(0, 2, n)
+    got = rollout(x0, wr, wt, 0.5, 0.25)
+    x = x0
+    for i in range(n):
+        x = step(x, [wr[i], wt[i]], 0.5, 0.25)
+        np.testing.assert_allclose(got[i + 1], x, atol=1e-12)
+
+
+def test_rollout_rejects_mismatched_inputs():
+    with pytest.raises(ValueError, match="rollout"):
+        rollout(np.zeros(3), np.zeros(4), np.zeros(4), 0.5, 0.1)
+    with pytest.raises(ValueError, match="rollout"):
+        rollout(np.zeros(4), np.zeros(4), np.zeros(3), 0.5, 0.1)
+
+
+def _numpy_separation(robot, state, speed, ob, decel, margin, moving):
+    """The separation limit's closed form, written with arrays."""
+    rel = ob.positions - state[:2]
+    n = rel / np.maximum(np.linalg.norm(rel, axis=1), 1e-9)[:, None]
+    u = np.linalg.norm(ob.velocities, axis=1)
+    closing = np.sum(ob.velocities * n, axis=1) < 0.0
+    psi = state[2] + state[3]
+    a = np.maximum(n @ [math.cos(psi), math.sin(psi)], 0.0) if speed > 0 else np.zeros(len(n))
+    on = (u > moving) & (closing | (a > 0.0))
+    if not np.any(on):
+        return math.inf
+    c = robot.rectangle_clearance(state, ob.positions[on], ob.radii[on]) - margin
+    if np.any(c <= 0.0):
+        return 0.0
+    qa, qb = a[on] / (2 * decel), np.where(closing[on], u[on], 0.0) / decel
+    roots = [(-b + math.sqrt(b * b + 4 * q * cc)) / (2 * q) if q > 1e-12 else
+             (cc / b if b > 1e-12 else math.inf) for q, b, cc in zip(qa, qb, c, strict=True)]
+    return min(roots)
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), j=st.integers(1, 8), speed=st.sampled_from([0.0, 0.5]))
+def test_separation_limit_matches_its_closed_form(seed, j, speed):
+    rng = np.random.default_rng(seed)
+    robot = RobotSpec()
+    state = np.array([0.0, 0.0, *rng.uniform(-3, 3, 2)])
+    ob = Obstacles(rng.uniform(-4, 4, (j, 2)), rng.uniform(-0.8, 0.8, (j, 2)) * rng.integers(0, 2, (j, 1)),
+                   rng.uniform(0.1, 0.4, j))
+    got = separation_speed(robot, state, speed, ob, 1.0, 0.2, 0.1)
+    want = _numpy_separation(robot, state, speed, ob, 1.0, 0.2, 0.1)
+    assert got == pytest.approx(want, rel=1e-12, abs=1e-12)
+
+
+def test_kernels_accept_broadcast_strided_and_read_only_inputs():
+    poses = np.zeros((4, 6))[:, ::2]  # strided
+    centre = np.array([[[2.0, 0.5]]])
+    starts = np.broadcast_to(centre, (4, 1, 2))  # read-only view
+    assert not starts.flags.writeable
+    radii = np.array([0.3])
+    radii.setflags(write=False)
+    a = translational_notches(poses, starts, starts, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
+                              INFLUENCE, PROHIBIT)
+    b = translational_notches(np.zeros((4, 3)), np.repeat(centre, 4, axis=0),
+                              np.repeat(centre, 4, axis=0), np.array([0.3]), HALF_LENGTH,
+                              CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT)
+    for x, y in zip((a.lo, a.hi, a.clearance), (b.lo, b.hi, b.clearance), strict=True):
+        assert np.array_equal(x, y)
+    inputs = np.zeros((2, 5))
+    assert rollout(np.zeros(4), inputs[0], inputs[1], 0.5, 0.1).shape == (6, 4)
+
+
+def test_blocked_halfwidth_ufunc_matches_the_scalar_function():
+    d = np.array([0.1, 0.4, 0.7, 1.0, 3.0])
+    got = kernels.blocked_halfwidth_ufunc(d, 0.3, 0.5)
+    want = [kernels.blocked_halfwidth(float(x), 0.3, 0.5) for x in d]
+    assert got.tolist() == want
+    assert got[0] == 0.5 * math.pi and got[-1] == 0.0
+
+
+def test_arc_table_round_trips_and_complements():
+    arcs = [[Arc(-1.0, 0.5), Arc(1.0, 2.0)], [], [FULL_CIRCLE]]
+    table = ArcTable.from_lists(arcs)
+    assert table.lists() == arcs
+    filled = table.full_where_empty(1)
+    assert filled.lists() == [arcs[0], [FULL_CIRCLE], [FULL_CIRCLE]]
+    assert table.full_where_empty(3) is table
+    lo = np.array([[0.0, 2.0], [1.0, 5.0]])
+    hi = lo + 0.5
+    on = np.array([[True, True], [True, False]])
+    rows = ArcTable.complement_of(lo, hi, on).lists()
+    assert rows[0] == complement_of_intervals([0.0, 2.0], [0.5, 2.5])
+    assert rows[1] == complement_of_intervals([1.0], [1.5])
+    # channel over a table picks the same arcs as over the lists
+    assert channel(ArcTable.from_lists(rows), 0.0) == channel(rows, 0.0)
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 5), j=st.integers(0, 6))
+def test_attitude_free_table_is_the_complement_of_the_blocked_attitudes(seed, k, j):
+    rng = np.random.default_rng(seed)
+    bearings = rng.uniform(-4, 4, (k, j))
+    distance = rng.uniform(0.1, 2.5, (k, j))
+    radii = rng.uniform(0.1, 0.5, j)
+    rf = RotationField(bearings, distance, np.zeros((k, j)), np.zeros(k))
+    extra = [([0.1 * i], [0.1 * i + 0.2]) if i % 2 else ([], []) for i in range(k)]
+    free = attitude_free_arcs_all(rf, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN, extra)
+    assert free == attitude_free_table(rf, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN, extra).lists()
+    reach = CAPSULE_RADIUS + radii + MARGIN
+    for i in range(k):
+        half = kernels.blocked_halfwidth_ufunc(distance[i], HALF_LENGTH, reach) if j else np.zeros(0)
+        c = bearings[i] - 0.5 * math.pi
+        lows = [*(c - half)[half > 0], *extra[i][0]]
+        highs = [*(c + half)[half > 0], *extra[i][1]]
+        want = complement_of_intervals(lows + [x + math.pi for x in lows],
+                                       highs + [x + math.pi for x in highs])
+        assert free[i] == want
