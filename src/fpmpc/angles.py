@@ -224,7 +224,7 @@ def channel_indices(table: ArcTable, targets: ArrayLike, first_near: tuple[float
     """Index of the arc :func:`channel` chooses in each row of ``table``;
     :data:`fpmpc.arc_kernels.NO_ARC` and :data:`fpmpc.arc_kernels.AFTER_BREAK` mark the others."""
     n = table.count.shape[0]
-    t = np.ascontiguousarray(np.broadcast_to(np.asarray(targets, dtype=float), (n,)))
+    t = _vector(targets, n)
     centre, half = (0.0, -1.0) if first_near is None else (float(first_near[0]), float(first_near[1]))
     cap = n if enough is None else int(enough)
     return arc_kernels.channel(table.start, table.length, table.count, t, centre, half, cap)
@@ -240,5 +240,11 @@ def chain_bounds(arcs: list[Arc | None], near: ArrayLike) -> NDArray[np.float64]
     """
     start = np.array([0.0 if a is None else a.start for a in arcs])
     length = np.array([arc_kernels.NONE if a is None else a.length for a in arcs])
-    ref = np.ascontiguousarray(np.broadcast_to(np.asarray(near, dtype=float), (len(arcs),)))
+    ref = _vector(near, len(arcs))
     return arc_kernels.chain_bounds(start, length, ref)
+
+
+def _vector(values: ArrayLike, n: int) -> NDArray[np.float64]:
+    """``values`` as a float vector of length ``n`` (a scalar is repeated)."""
+    v = np.asarray(values, dtype=float)
+    return v if v.shape == (n,) else np.ascontiguousarray(np.broadcast_to(v, (n,)))

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -93,7 +94,7 @@ class Diagnostics:
     theta_r_bounds: F  # [rad] (N, 2) attitude bounds (12)
     psi_ref: F  # [rad] (N,) translational references (world direction) for steps 1..N
     psi_bounds: F  # [rad] (N, 2) allowed world directions (18) for steps 1..N
-    prohibited: list[list[tuple[float, float]]]  # [rad] prohibited ranges at poses 0..N
+    prohibited: Sequence[list[tuple[float, float]]]  # [rad] prohibited ranges at poses 0..N
     obstacle_segments: tuple[F, F]  # [m] (N+1, J, 2) start and end of each obstacle model
     rotation: SolveResult
     translation: SolveResult | None
@@ -305,8 +306,9 @@ class FPMPC:
         """Translational notches at ``poses`` of the obstacle models of ``steps``, walls included."""
         p, rb, walls = self.params, self.robot, scene.obs.walls
         starts, ends, radii = scene.segments[0][steps], scene.segments[1][steps], scene.movers.radii
-        shape = (poses.shape[0], *starts.shape[1:])
-        starts, ends = np.broadcast_to(starts, shape), np.broadcast_to(ends, shape)
+        if starts.shape[0] != poses.shape[0]:
+            shape = (poses.shape[0], *starts.shape[1:])
+            starts, ends = np.broadcast_to(starts, shape), np.broadcast_to(ends, shape)
         if walls.count:
             w_starts, w_ends = clip_to_disc(walls.starts, walls.ends, poses[:, :2], p.wall_view_distance)
             starts = np.concatenate([starts, w_starts], axis=1)

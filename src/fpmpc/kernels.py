@@ -10,6 +10,8 @@ ones documented where they are used:
 * :func:`translational_maximiser` - the candidate search of :func:`fpmpc.pmf.translational_reference`;
 * :func:`attitude_free` - :func:`fpmpc.pmf.attitude_free_table`, built on
   :func:`blocked_halfwidth` (also :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth`);
+* :func:`goal_bearings`, :func:`rotation_field`, :func:`rotational_reference` - the functions of
+  the same names in :mod:`fpmpc.pmf`;
 * :func:`rollout` - the exact piecewise-constant-input integration of :func:`fpmpc.robot.rollout`;
 * :func:`separation_limit` - :func:`fpmpc.fallback.separation_speed`, with the rectangle-circle
   distance of :func:`fpmpc.geometry.rectangle_circle_distance`.
@@ -275,3 +277,58 @@ def attitude_free(bearings: np.ndarray, distance: np.ndarray, reach: np.ndarray,
             on[half_turn + i] = on[i]
         count[k] = complement_into(lo, hi, on, start[k], length[k])
     return start, length, count
+
+
+@compiled(R2, R1, f8)
+def goal_bearings(poses: np.ndarray, goal: np.ndarray, reach: float) -> np.ndarray:
+    """Bearing of ``goal`` from each pose [rad]; from the first pose within ``reach`` of it on,
+    each pose keeps the bearing of the pose before it (see :func:`fpmpc.pmf.goal_bearings`)."""
+    n = poses.shape[0]
+    out = np.empty(n)
+    held = -1
+    for k in range(n):
+        rx, ry = goal[0] - poses[k, 0], goal[1] - poses[k, 1]
+        out[k] = math.atan2(ry, rx)
+        if held < 0 and math.hypot(rx, ry) <= reach:
+            held = k
+    if held >= 0:
+        out[held:] = out[max(held - 1, 0)]
+    return out
+
+
+@compiled(R2, R3, R1, f8, f8)
+def rotation_field(poses: np.ndarray, positions: np.ndarray, radii: np.ndarray,
+                   capsule_radius: float, influence: float) -> tuple[np.ndarray, ...]:
+    """``(bearings, distance, depth)``, each ``(K, J)``: the obstacles' bearings and centre
+    distances from the poses and the depth of their rotational dips
+    (:func:`fpmpc.pmf.rotation_field`)."""
+    n_k, n_j = positions.shape[0], positions.shape[1]
+    bearings, distance, depth = np.empty((n_k, n_j)), np.empty((n_k, n_j)), np.empty((n_k, n_j))
+    scale = max(influence - capsule_radius, 1e-9)
+    for k in range(n_k):
+        for j in range(n_j):
+            rx, ry = positions[k, j, 0] - poses[k, 0], positions[k, j, 1] - poses[k, 1]
+            d = math.sqrt(rx * rx + ry * ry)
+            bearings[k, j], distance[k, j] = math.atan2(ry, rx), d
+            depth[k, j] = min(max((influence - (d - radii[j])) / scale, 0.0), 1.0)
+    return bearings, distance, depth
+
+
+@compiled(R2, R2, R1, f8, R1)
+def rotational_reference(bearings: np.ndarray, depth: np.ndarray, goal_bearing: np.ndarray,
+                         goal_grade: float, theta_pred: np.ndarray) -> np.ndarray:
+    """The centre of the lowest rotational PMF part (the deepest dip, or the goal when no dip is
+    below ``goal_grade``; the first deepest on ties), on the half-turn branch nearest
+    ``theta_pred`` [rad] (:func:`fpmpc.pmf.rotational_reference`)."""
+    out = np.empty(goal_bearing.shape[0])
+    for k in range(goal_bearing.shape[0]):
+        target = goal_bearing[k]
+        if depth.shape[1]:
+            j = 0
+            for i in range(1, depth.shape[1]):
+                if depth[k, i] > depth[k, j]:
+                    j = i
+            if 1.0 - depth[k, j] < goal_grade:
+                target = bearings[k, j]
+        out[k] = target + math.pi * round((theta_pred[k] - target) / math.pi)
+    return out

@@ -132,9 +132,9 @@ class SweptModel:
     name: ClassVar[str] = "swept"
 
     def segments(self, obstacles: Obstacles, step_times: F) -> tuple[F, F]:
-        t0 = np.broadcast_to(step_times[:, None], (step_times.shape[0], obstacles.count))
-        t1 = np.full_like(t0, step_times[-1])
-        return swept_capsule(obstacles.positions[None], obstacles.velocities[None], t0, t1)
+        start, end = swept_capsule(obstacles.positions[None], obstacles.velocities[None],
+                                   step_times[:, None], step_times[-1:, None])
+        return start, np.broadcast_to(end, start.shape)  # every step's capsule ends at the horizon
 
 
 @dataclass(frozen=True, slots=True)

@@ -26,7 +26,9 @@ are symmetric under a half-turn, so the rotational PMFs are functions of the att
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -75,11 +77,12 @@ def translational_notches(
     half-plane of directions from the robot's centre towards the nearest point of the obstacle's
     segment. Compiled in :func:`fpmpc.kernels.notches`.
     """
-    poses = np.ascontiguousarray(poses, dtype=float)
-    shape = (poses.shape[0], *np.broadcast_shapes(np.shape(starts)[1:], np.shape(ends)[1:]))
-    starts = np.ascontiguousarray(np.broadcast_to(starts, shape), dtype=float)
-    ends = np.ascontiguousarray(np.broadcast_to(ends, shape), dtype=float)
-    radii = np.ascontiguousarray(radii, dtype=float)
+    poses = np.asarray(poses, dtype=float)
+    starts, ends = np.asarray(starts, dtype=float), np.asarray(ends, dtype=float)
+    if starts.shape[0] != poses.shape[0] or starts.shape != ends.shape:
+        shape = (poses.shape[0], *np.broadcast_shapes(starts.shape[1:], ends.shape[1:]))
+        starts, ends = np.broadcast_to(starts, shape), np.broadcast_to(ends, shape)
+    radii = np.asarray(radii, dtype=float)
     lo, hi, depth, clearance, prohibits = kernels.notches(
         poses, starts, ends, radii, float(half_length), float(capsule_radius), float(margin),
         float(influence), float(prohibit_distance))
@@ -119,10 +122,45 @@ def translational_reference(goal_bearing: F, notches: Notches, eta: float) -> F:
     return unwrap_near(psi, goal_bearing)
 
 
-def prohibited_ranges(notches: Notches) -> list[list[tuple[float, float]]]:
+class ProhibitedRanges(Sequence[list[tuple[float, float]]]):
+    """Prohibited ranges ``(lo, hi)`` [rad] at every pose, a sequence over the poses.
+
+    Kept as the notch arrays and turned into lists of pairs only when read: the controller makes
+    one per control period for its diagnostics, and most periods' diagnostics are never read.
+    """
+
+    __slots__ = ("_hi", "_lo", "_on")
+
+    def __init__(self, notches: Notches) -> None:
+        self._lo, self._hi, self._on = notches.lo, notches.hi, notches.prohibits
+
+    def __len__(self) -> int:
+        return self._lo.shape[0]
+
+    @overload
+    def __getitem__(self, k: int) -> list[tuple[float, float]]: ...
+
+    @overload
+    def __getitem__(self, k: slice) -> list[list[tuple[float, float]]]: ...
+
+    def __getitem__(self, k: int | slice) -> list[tuple[float, float]] | list[list[tuple[float, float]]]:
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(len(self)))]
+        on = self._on[k]
+        return list(zip(self._lo[k][on].tolist(), self._hi[k][on].tolist(), strict=True))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Sequence) and list(self) == list(other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"ProhibitedRanges({list(self)!r})"
+
+
+def prohibited_ranges(notches: Notches) -> ProhibitedRanges:
     """Prohibited ranges ``(lo, hi)`` [rad] at every pose (for diagnostics and figures)."""
-    return [list(zip(lo[on].tolist(), hi[on].tolist(), strict=True))
-            for lo, hi, on in zip(notches.lo, notches.hi, notches.prohibits, strict=True)]
+    return ProhibitedRanges(notches)
 
 
 def allowed_table(notches: Notches) -> ArcTable:
@@ -163,14 +201,10 @@ def rotation_field(
 ) -> RotationField:
     """Rotational PMF data; ``positions`` (K, J, 2) are the obstacles' positions at each step and
     ``goal_bearing`` (K,) the goal's bearing from each pose [rad]."""
-    P = poses[:, None, :2]
-    rel = positions - P
-    dist = np.linalg.norm(rel, axis=-1)
-    surface = dist - radii[None, :]
-    depth = np.clip((influence - surface) / max(influence - capsule_radius, 1e-9), 0.0, 1.0)
-    return RotationField(
-        np.arctan2(rel[..., 1], rel[..., 0]), dist, depth, np.asarray(goal_bearing, dtype=float)
-    )
+    bearings, distance, depth = kernels.rotation_field(
+        np.asarray(poses, dtype=float), np.asarray(positions, dtype=float),
+        np.asarray(radii, dtype=float), float(capsule_radius), float(influence))
+    return RotationField(bearings, distance, depth, np.asarray(goal_bearing, dtype=float))
 
 
 def _half_turn_distance(a: F, b: F) -> F:
@@ -197,13 +231,8 @@ def rotational_reference(rf: RotationField, goal_grade: float, theta_pred: F) ->
     ``1 - depth_j``), so the minimiser of their pointwise minimum is the centre of the lowest one.
     Ties go to the goal.
     """
-    target = rf.goal_bearing.copy()
-    if rf.bearings.shape[1]:
-        j = np.argmax(rf.depth, axis=1)
-        k = np.arange(rf.depth.shape[0])
-        obstacle_wins = 1.0 - rf.depth[k, j] < goal_grade
-        target = np.where(obstacle_wins, rf.bearings[k, j], target)
-    return target + math.pi * np.round((theta_pred - target) / math.pi)
+    return kernels.rotational_reference(rf.bearings, rf.depth, rf.goal_bearing, float(goal_grade),
+                                        np.asarray(theta_pred, dtype=float))
 
 
 def attitude_free_arcs(
@@ -267,9 +296,5 @@ def goal_bearings(poses: F, goal: F, reach: float) -> F:
     almost on the goal is ill-conditioned. From the first pose within ``reach`` (one predictive
     step's travel) of the goal on, every pose keeps the bearing of the pose before it.
     """
-    rel = goal[None, :] - poses[:, :2]
-    b = np.arctan2(rel[:, 1], rel[:, 0])
-    near = np.flatnonzero(np.hypot(rel[:, 0], rel[:, 1]) <= reach)
-    if near.size:
-        b[near[0] :] = b[max(near[0] - 1, 0)]
-    return b
+    return kernels.goal_bearings(np.asarray(poses, dtype=float), np.asarray(goal, dtype=float),
+                                 float(reach))
