@@ -199,6 +199,12 @@ def test_separation_speed_is_the_root_of_the_stopping_condition():
                             decel, margin) == np.inf
     close = Obstacles.from_arrays([[0.6, 0.0]], [[-0.1, 0.0]], [0.3])
     assert separation_speed(robot, state, 0.5, close, decel, margin) == 0.0
+    # a mover within the margin stops the robot even when it heads away and the robot drives off;
+    # a standing obstacle that close is the MPC's
+    behind = Obstacles.from_arrays([[-0.6, 0.0]], [[-0.5, 0.0]], [0.3])
+    assert separation_speed(robot, state, 0.5, behind, decel, margin, 0.1) == 0.0
+    standing = Obstacles.from_arrays([[-0.6, 0.0]], [[-0.05, 0.0]], [0.3])
+    assert separation_speed(robot, state, 0.5, standing, decel, margin, 0.1) == np.inf
 
 
 def test_brake_stands_still_before_a_walker_in_a_dead_end():

@@ -97,12 +97,13 @@ def _numpy_separation(robot, state, speed, ob, decel, margin, moving):
     closing = np.sum(ob.velocities * n, axis=1) < 0.0
     psi = state[2] + state[3]
     a = np.maximum(n @ [math.cos(psi), math.sin(psi)], 0.0) if speed > 0 else np.zeros(len(n))
-    on = (u > moving) & (closing | (a > 0.0))
+    movers = u > moving
+    if np.any(robot.rectangle_clearance(state, ob.positions[movers], ob.radii[movers]) <= margin):
+        return 0.0  # a mover within the margin
+    on = movers & (closing | (a > 0.0))
     if not np.any(on):
         return math.inf
     c = robot.rectangle_clearance(state, ob.positions[on], ob.radii[on]) - margin
-    if np.any(c <= 0.0):
-        return 0.0
     qa, qb = a[on] / (2 * decel), np.where(closing[on], u[on], 0.0) / decel
     roots = [(-b + math.sqrt(b * b + 4 * q * cc)) / (2 * q) if q > 1e-12 else
              (cc / b if b > 1e-12 else math.inf) for q, b, cc in zip(qa, qb, c, strict=True)]

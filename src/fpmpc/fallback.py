@@ -110,8 +110,10 @@ def separation_speed(robot: RobotSpec, state: F, speed: float, obstacles: Obstac
     obstacle that closes in (``v_j . n < 0``) covers ``u v / decel`` with ``u = |v_j|`` (its whole
     speed: it may turn towards the robot; ``u = 0`` for one that does not close in). The robot can
     stop in time when ``a v^2 / (2 decel) + u v / decel <= c - margin``; the positive root of that
-    quadratic is the limit. Returns ``inf`` when nothing limits the speed, 0 when a counted obstacle
-    is already within ``margin``. ``speed`` is only used for the direction of motion (none when 0).
+    quadratic is the limit. Returns ``inf`` when nothing limits the speed, and 0 when an obstacle
+    faster than ``moving_speed`` is already within ``margin``, whichever way it and the robot head
+    (a mover passing that close can turn into the robot before a stop would help). ``speed`` is
+    only used for the direction of motion (none when 0).
     """
     if obstacles.count == 0:
         return math.inf

@@ -209,11 +209,13 @@ def separation_limit(state: np.ndarray, driving: bool, positions: np.ndarray,
         u = math.hypot(vx, vy)
         closing = vx * nx + vy * ny < 0.0
         a = max(dx * nx + dy * ny, 0.0) if driving else 0.0
-        if u <= moving_speed or not (closing or a > 0.0):
-            continue  # standing, or neither closing in nor driven towards
+        if u <= moving_speed:
+            continue  # standing: the MPC's constraints hold exactly for it
         c = _rectangle_circle(rx, ry, cos, sin, half_depth, half_width, radii[j]) - margin
         if c <= 0.0:
-            return 0.0
+            return 0.0  # a mover within the margin, whichever way it heads
+        if not (closing or a > 0.0):
+            continue  # neither closing in nor driven towards
         qa, qb = a / (2.0 * decel), (u if closing else 0.0) / decel
         if qa > 1e-12:
             root = (-qb + math.sqrt(qb * qb + 4.0 * qa * c)) / (2.0 * qa)
