@@ -186,3 +186,21 @@ def test_attitude_free_table_is_the_complement_of_the_blocked_attitudes(seed, k,
         want = complement_of_intervals(lows + [x + math.pi for x in lows],
                                        highs + [x + math.pi for x in highs])
         assert free[i] == want
+
+
+def test_every_compiled_entry_point_is_compiled_at_import():
+    """Functions called from Python have fixed signatures, so none compiles inside a control
+    period (and a call with unexpected types fails instead); only inlined helpers compile lazily,
+    as part of their callers."""
+    from numba.core.registry import CPUDispatcher
+
+    from fpmpc import arc_kernels, qp
+
+    entry_points = []
+    for module in (kernels, arc_kernels, qp):
+        for name, f in vars(module).items():
+            if isinstance(f, CPUDispatcher) and f.targetoptions.get("inline") != "always":
+                entry_points.append(f"{module.__name__}.{name}")
+                assert not f._can_compile and len(f.signatures) == 1, name
+    assert "fpmpc.kernels.notches" in entry_points and "fpmpc.qp._check_solution" in entry_points
+    assert len(entry_points) >= 20
