@@ -192,9 +192,13 @@ def test_every_compiled_entry_point_is_compiled_at_import():
     """Functions called from Python have fixed signatures, so none compiles inside a control
     period (and a call with unexpected types fails instead); only inlined helpers compile lazily,
     as part of their callers."""
+    from numba import config
     from numba.core.registry import CPUDispatcher
 
     from fpmpc import arc_kernels, qp
+
+    if config.DISABLE_JIT:
+        pytest.skip("NUMBA_DISABLE_JIT is set: the kernels run as plain Python")
 
     entry_points = []
     for module in (kernels, arc_kernels, qp):
