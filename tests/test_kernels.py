@@ -23,6 +23,7 @@ from fpmpc.geometry import (
     closest_point_on_segment,
     hull_of_circles_view,
     minkowski_with_capsule,
+    point_segment_distance,
     segment_segment_distance,
     unit,
 )
@@ -176,7 +177,11 @@ def test_attitude_free_table_is_the_complement_of_the_blocked_attitudes(seed, k,
     rf = RotationField(bearings, distance, np.zeros((k, j)), np.zeros(k))
     extra = [([0.1 * i], [0.1 * i + 0.2]) if i % 2 else ([], []) for i in range(k)]
     free = attitude_free_arcs_all(rf, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN, extra)
-    assert free == attitude_free_table(rf, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN, extra).lists()
+    x_lo, x_hi, x_on = np.zeros((k, 1)), np.zeros((k, 1)), np.zeros((k, 1), dtype=bool)
+    for i, (lows, highs) in enumerate(extra):
+        x_lo[i, : len(lows)], x_hi[i, : len(highs)], x_on[i, : len(lows)] = lows, highs, True
+    table = attitude_free_table(rf, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN, (x_lo, x_hi, x_on))
+    assert free == table.lists()
     reach = CAPSULE_RADIUS + radii + MARGIN
     for i in range(k):
         half = kernels.blocked_halfwidth_ufunc(distance[i], HALF_LENGTH, reach) if j else np.zeros(0)
@@ -208,3 +213,59 @@ def test_every_compiled_entry_point_is_compiled_at_import():
                 assert not f._can_compile and len(f.signatures) == 1, name
     assert "fpmpc.kernels.notches" in entry_points and "fpmpc.qp._check_solution" in entry_points
     assert len(entry_points) >= 20
+
+
+def _numpy_blocked(poses, starts, ends, radii, samples):
+    """Blocked attitude cells with fpmpc.geometry's vectorised segment distance."""
+    cell = math.pi / samples
+    theta = cell * np.arange(samples)
+    e = unit(theta + 0.5 * math.pi) * HALF_LENGTH
+    out = np.zeros((poses.shape[0], samples), dtype=bool)
+    for k, P in enumerate(poses[:, :2]):
+        dist = segment_segment_distance(P - e[:, None, :], P + e[:, None, :], starts[None], ends[None])
+        out[k] = np.any(dist <= (CAPSULE_RADIUS + radii + MARGIN)[None, :], axis=1)
+    return theta, out
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 4), w=st.integers(1, 4))
+def test_blocked_attitudes_agree_with_the_vectorised_geometry(seed, k, w):
+    from fpmpc.walls import WALL_ATTITUDE_SAMPLES, blocked_attitude_table
+
+    rng = np.random.default_rng(seed)
+    poses = np.column_stack([rng.uniform(-1, 1, (k, 2)), np.zeros((k, 2))])
+    starts = rng.uniform(-1.5, 1.5, (w, 2))
+    ends = starts + rng.uniform(-2, 2, (w, 2))
+    radii = rng.uniform(0.0, 0.2, w)
+    lo, hi, on = blocked_attitude_table(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN)
+    theta, want = _numpy_blocked(poses, starts, ends, radii, WALL_ATTITUDE_SAMPLES)
+    cell = math.pi / WALL_ATTITUDE_SAMPLES
+    assert np.array_equal(on, want)
+    np.testing.assert_allclose(lo[on], np.broadcast_to(theta, on.shape)[on] - 1.5 * cell)
+    np.testing.assert_allclose(hi[on], np.broadcast_to(theta, on.shape)[on] + 1.5 * cell)
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 4), w=st.integers(1, 4))
+def test_clip_to_disc_keeps_exactly_the_part_within_the_radius(seed, k, w):
+    from fpmpc.walls import clip_to_disc
+
+    rng = np.random.default_rng(seed)
+    starts = rng.uniform(-3, 3, (w, 2))
+    ends = starts + rng.uniform(-4, 4, (w, 2))
+    centres = rng.uniform(-2, 2, (k, 2))
+    radius = 1.5
+    lo, hi = clip_to_disc(starts, ends, centres, radius)
+    t = np.linspace(0.0, 1.0, 401)
+    for i in range(k):
+        for j in range(w):
+            pts = starts[j] + t[:, None] * (ends[j] - starts[j])
+            inside = np.linalg.norm(pts - centres[i], axis=1) <= radius
+            if inside.sum() >= 2:  # the sampled part within the disc lies on the clipped segment
+                assert np.max(point_segment_distance(pts[inside], lo[i, j], hi[i, j])) < 1e-9
+                assert np.linalg.norm(lo[i, j] - centres[i]) <= radius + 1e-9
+                assert np.linalg.norm(hi[i, j] - centres[i]) <= radius + 1e-9
+            elif not inside.any():  # nothing within: the point of the segment nearest the centre
+                near = closest_point_on_segment(centres[i], starts[j], ends[j])
+                np.testing.assert_allclose(lo[i, j], near, atol=1e-9)
+                np.testing.assert_allclose(hi[i, j], near, atol=1e-9)

@@ -52,7 +52,7 @@ from fpmpc.pmf import (
 )
 from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
 from fpmpc.robot import RobotSpec, body_velocity, rollout
-from fpmpc.walls import blocked_attitude_intervals, clip_to_disc, nearest_points
+from fpmpc.walls import blocked_attitude_table, clip_to_disc, nearest_points
 
 F = NDArray[np.float64]
 
@@ -265,7 +265,7 @@ class FPMPC:
         # Walls block attitudes through their own exact check, not through the circle formula.
         circle_rf = rf.select(slice(0, scene.movers.count)) if walls.count else rf
         if walls.count:
-            blocked = blocked_attitude_intervals(pred[1:], walls.starts, walls.ends, walls.radii,
+            blocked = blocked_attitude_table(pred[1:], walls.starts, walls.ends, walls.radii,
                                                  rb.capsule_half_length, rb.capsule_radius, p.margin)
         # A later pose at which every attitude touches an obstacle leaves that step's attitude
         # unbounded: it was predicted with last period's inputs, and the translation constraints

@@ -12,6 +12,8 @@ ones documented where they are used:
   :func:`blocked_halfwidth` (also :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth`);
 * :func:`goal_bearings`, :func:`rotation_field`, :func:`rotational_reference` - the functions of
   the same names in :mod:`fpmpc.pmf`;
+* :func:`blocked_attitudes`, :func:`clip_to_disc` - :func:`fpmpc.walls.blocked_attitude_table`
+  and :func:`fpmpc.walls.clip_to_disc`;
 * :func:`rollout` - the exact piecewise-constant-input integration of :func:`fpmpc.robot.rollout`;
 * :func:`separation_limit` - :func:`fpmpc.fallback.separation_speed`, with the rectangle-circle
   distance of :func:`fpmpc.geometry.rectangle_circle_distance`.
@@ -28,7 +30,7 @@ import numpy as np
 from numba import vectorize
 
 from fpmpc.arc_kernels import complement_into
-from fpmpc.compiled import B2, R1, R2, R3, b1, compiled, f8, helper
+from fpmpc.compiled import B2, R1, R2, R3, b1, compiled, f8, helper, i8
 
 #: Segments shorter than this are treated as points when dividing by their squared length [m^2]
 #: (as in :mod:`fpmpc.geometry`).
@@ -334,3 +336,67 @@ def rotational_reference(bearings: np.ndarray, depth: np.ndarray, goal_bearing: 
                 target = bearings[k, j]
         out[k] = target + math.pi * round((theta_pred[k] - target) / math.pi)
     return out
+
+
+@compiled(R2, R2, R2, R1, f8, f8, f8, i8)
+def blocked_attitudes(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
+                      half_length: float, capsule_radius: float, margin: float,
+                      samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(lo, hi, on)``, each ``(K, samples)``: attitude cell ``c`` of pose ``k`` (attitude
+    ``c pi / samples``) is blocked when the capsule there is within ``capsule_radius + radii[w] +
+    margin`` of wall segment ``w``; a blocked cell blocks ``[theta - 1.5 cell, theta + 1.5 cell]``
+    (its neighbours too). Walls beyond any attitude's reach are skipped."""
+    n_k, n_w = poses.shape[0], radii.shape[0]
+    cell = math.pi / samples
+    lo, hi = np.zeros((n_k, samples)), np.zeros((n_k, samples))
+    on = np.zeros((n_k, samples), dtype=np.bool_)
+    near = np.empty(n_w, dtype=np.bool_)
+    for k in range(n_k):
+        px, py = poses[k, 0], poses[k, 1]
+        any_near = False
+        for w in range(n_w):
+            d = _closest_on_segment(px, py, starts[w, 0], starts[w, 1], ends[w, 0], ends[w, 1])[0]
+            near[w] = d <= half_length + capsule_radius + radii[w] + margin
+            any_near |= near[w]
+        if not any_near:
+            continue
+        for c in range(samples):
+            theta = cell * c
+            ex, ey = math.cos(theta + _HALF_PI) * half_length, math.sin(theta + _HALF_PI) * half_length
+            for w in range(n_w):
+                if near[w] and _segment_distance(px - ex, py - ey, px + ex, py + ey, starts[w, 0],
+                                                 starts[w, 1], ends[w, 0], ends[w, 1]) <= (
+                        capsule_radius + radii[w] + margin):
+                    lo[k, c], hi[k, c], on[k, c] = theta - 1.5 * cell, theta + 1.5 * cell, True
+                    break
+    return lo, hi, on
+
+
+@compiled(R2, R2, R2, f8)
+def clip_to_disc(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
+                 radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The part of each segment within ``radius`` of each centre, ``(K, W, 2)`` twice; a segment
+    that does not reach into the disc becomes its point nearest the centre
+    (:func:`fpmpc.walls.clip_to_disc`)."""
+    n_k, n_w = centres.shape[0], starts.shape[0]
+    lo, hi = np.empty((n_k, n_w, 2)), np.empty((n_k, n_w, 2))
+    for k in range(n_k):
+        for w in range(n_w):
+            ax, ay = starts[w, 0], starts[w, 1]
+            dx, dy = ends[w, 0] - ax, ends[w, 1] - ay
+            rx, ry = ax - centres[k, 0], ay - centres[k, 1]
+            dd = dx * dx + dy * dy
+            b = rx * dx + ry * dy
+            disc = b * b - dd * (rx * rx + ry * ry - radius * radius)
+            if dd > DEGENERATE_SQ and disc > 0.0:
+                root = math.sqrt(disc)
+                t0 = min(max((-b - root) / dd, 0.0), 1.0)
+                t1 = min(max((-b + root) / dd, 0.0), 1.0)
+                if t1 > t0:
+                    lo[k, w, 0], lo[k, w, 1] = ax + t0 * dx, ay + t0 * dy
+                    hi[k, w, 0], hi[k, w, 1] = ax + t1 * dx, ay + t1 * dy
+                    continue
+            _, nx, ny = _closest_on_segment(centres[k, 0], centres[k, 1], ax, ay, ax + dx, ay + dy)
+            lo[k, w, 0], lo[k, w, 1] = nx, ny
+            hi[k, w, 0], hi[k, w, 1] = nx, ny
+    return lo, hi

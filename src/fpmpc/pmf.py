@@ -253,26 +253,34 @@ def attitude_free_table(
     half_length: float,
     capsule_radius: float,
     margin: float,
-    extra_blocked: list[tuple[list[float], list[float]]] | None = None,
+    extra: tuple[F, F, NDArray[np.bool_]] | None = None,
 ) -> ArcTable:
     """Free arcs of attitudes at every pose: the capsule touches no obstacle grown by ``margin``.
 
     The capsule touches obstacle j when its axis lies within the half-width of
     :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth` of the obstacle's bearing; the axis is at
     ``theta_r + pi/2`` and undirected, so each obstacle blocks two opposite arcs of attitudes.
-    ``extra_blocked[k]`` adds blocked intervals ``(lows, highs)`` at pose k (walls, see
-    :func:`fpmpc.walls.blocked_attitude_intervals`), which are repeated a half turn later too. A
-    pose without arcs is one at which every attitude touches.
+    ``extra = (lo, hi, on)``, each ``(K, M)``, adds blocked intervals ``lo[k, i] .. hi[k, i]`` where
+    ``on[k, i]`` (walls, see :func:`fpmpc.walls.blocked_attitude_table`), which are repeated a half
+    turn later too. A pose without arcs is one at which every attitude touches.
     """
     n_k = rf.distance.shape[0]
-    width = max((len(lows) for lows, _ in extra_blocked), default=0) if extra_blocked else 0
-    x_lo, x_hi = np.zeros((n_k, width)), np.zeros((n_k, width))
-    x_on = np.zeros((n_k, width), dtype=bool)
-    for k, (lows, highs) in enumerate(extra_blocked if width else []):
-        x_lo[k, : len(lows)], x_hi[k, : len(highs)], x_on[k, : len(lows)] = lows, highs, True
+    if extra is None:
+        extra = (np.zeros((n_k, 0)), np.zeros((n_k, 0)), np.zeros((n_k, 0), dtype=bool))
     reach = np.ascontiguousarray(capsule_radius + radii + margin, dtype=float)
-    return ArcTable(*kernels.attitude_free(rf.bearings, rf.distance, reach, float(half_length),
-                                           x_lo, x_hi, x_on))
+    return ArcTable(*kernels.attitude_free(rf.bearings, rf.distance, reach, float(half_length), *extra))
+
+
+def _extra_arrays(n_k: int, extra_blocked: list[tuple[list[float], list[float]]] | None
+                  ) -> tuple[F, F, NDArray[np.bool_]] | None:
+    """Blocked intervals given as lists ``(lows, highs)`` per pose, as padded arrays."""
+    if not extra_blocked:
+        return None
+    width = max((len(lows) for lows, _ in extra_blocked), default=0)
+    lo, hi, on = np.zeros((n_k, width)), np.zeros((n_k, width)), np.zeros((n_k, width), dtype=bool)
+    for k, (lows, highs) in enumerate(extra_blocked):
+        lo[k, : len(lows)], hi[k, : len(highs)], on[k, : len(lows)] = lows, highs, True
+    return lo, hi, on
 
 
 def attitude_free_arcs_all(
@@ -283,9 +291,11 @@ def attitude_free_arcs_all(
     margin: float,
     extra_blocked: list[tuple[list[float], list[float]]] | None = None,
 ) -> list[list[Arc]]:
-    """:func:`attitude_free_table` as lists of arcs; an empty list for a pose means that every
-    attitude touches there."""
-    return attitude_free_table(rf, radii, half_length, capsule_radius, margin, extra_blocked).lists()
+    """:func:`attitude_free_table` as lists of arcs, with ``extra_blocked[k]`` the further blocked
+    intervals ``(lows, highs)`` of pose k; an empty list for a pose means that every attitude
+    touches there."""
+    extra = _extra_arrays(rf.distance.shape[0], extra_blocked)
+    return attitude_free_table(rf, radii, half_length, capsule_radius, margin, extra).lists()
 
 
 def goal_bearings(poses: F, goal: F, reach: float) -> F:
