@@ -269,3 +269,50 @@ def test_clip_to_disc_keeps_exactly_the_part_within_the_radius(seed, k, w):
                 near = closest_point_on_segment(centres[i], starts[j], ends[j])
                 np.testing.assert_allclose(lo[i, j], near, atol=1e-9)
                 np.testing.assert_allclose(hi[i, j], near, atol=1e-9)
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 8), j=st.integers(0, 6))
+def test_rotation_field_and_goal_bearings_agree_with_numpy(seed, k, j):
+    from fpmpc.pmf import goal_bearings, rotation_field
+
+    rng = np.random.default_rng(seed)
+    poses = np.column_stack([np.cumsum(rng.uniform(0, 0.3, k)), rng.uniform(-1, 1, k), np.zeros((k, 2))])
+    positions = rng.uniform(-3, 3, (k, j, 2))
+    radii = rng.uniform(0.1, 0.5, j)
+    rf = rotation_field(poses, positions, radii, np.zeros(k), CAPSULE_RADIUS, 2.0)
+    rel = positions - poses[:, None, :2]
+    dist = np.linalg.norm(rel, axis=-1)
+    np.testing.assert_allclose(rf.distance, dist, atol=1e-12)
+    np.testing.assert_allclose(rf.bearings, np.arctan2(rel[..., 1], rel[..., 0]), atol=1e-12)
+    np.testing.assert_allclose(rf.depth, np.clip((2.0 - (dist - radii)) / (2.0 - CAPSULE_RADIUS), 0, 1),
+                               atol=1e-12)
+    # the goal's bearing, held from the first pose within reach of the goal on
+    goal, reach = np.array([poses[k // 2, 0] + 0.05, poses[k // 2, 1]]), 0.2
+    rel_g = goal - poses[:, :2]
+    want = np.arctan2(rel_g[:, 1], rel_g[:, 0])
+    near = np.flatnonzero(np.linalg.norm(rel_g, axis=1) <= reach)
+    if near.size:
+        want[near[0]:] = want[max(near[0] - 1, 0)]
+    np.testing.assert_allclose(goal_bearings(poses, goal, reach), want, atol=1e-12)
+
+
+@settings(max_examples=200, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 8))
+def test_consecutive_bounds_are_the_chain_of_the_overlaps_nearest_the_targets(seed, n):
+    from fpmpc import arc_kernels
+    from fpmpc.angles import chain_bounds, intersection, nearest_arc
+
+    rng = np.random.default_rng(seed)
+    arcs = []
+    for _ in range(n + 1):  # one arc per step: none, the full circle, or an arc
+        kind = rng.integers(0, 6)
+        arcs.append(None if kind == 0 else FULL_CIRCLE if kind == 1
+                    else Arc.from_bounds(lo := rng.uniform(-4, 4), lo + rng.uniform(0.1, 4.0)))
+    targets, near = rng.uniform(-4, 4, n + 1), rng.uniform(-4, 4, n)
+    start = np.array([0.0 if a is None else a.start for a in arcs])
+    length = np.array([arc_kernels.NONE if a is None else a.length for a in arcs])
+    got = arc_kernels.consecutive_bounds(start, length, targets, near)
+    pieces = [nearest_arc(intersection([] if a is None else [a], [] if b is None else [b]), targets[k])
+              for k, (a, b) in enumerate(zip(arcs[1:], arcs[:-1], strict=True), start=1)]
+    np.testing.assert_array_equal(got, chain_bounds(pieces, near))

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from fpmpc.compiled import B1, B2, I1, R1, R2, W1, b1, compiled, f8, helper, i8
+from fpmpc.compiled import B1, B2, I1, R1, R2, W1, compiled, f8, helper, i8
 
 #: Gaps between arcs narrower than this are rounding, not directions [rad].
 ARC_EPS = 1e-12
@@ -251,17 +251,17 @@ def chain_bounds(start: np.ndarray, length: np.ndarray, near: np.ndarray) -> np.
     return out
 
 
-@compiled(R2, R2, I1, b1)
-def chosen_arcs(start: np.ndarray, length: np.ndarray, chosen: np.ndarray,
-                after_break_full: bool) -> tuple[np.ndarray, np.ndarray]:
-    """The arc of each row picked by :func:`channel`, as ``(start, length)`` per step; a step
-    past a dead end is a full turn if ``after_break_full``, else :data:`NONE`."""
+@compiled(R2, R2, I1)
+def chosen_arcs(start: np.ndarray, length: np.ndarray, chosen: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """The arc of each row picked by :func:`channel`, as ``(start, length)`` per step: a full
+    turn past a dead end (the directions are left free there), :data:`NONE` without a choice."""
     n = chosen.shape[0]
     s, ln = np.zeros(n), np.full(n, NONE)
     for k in range(n):
         if chosen[k] >= 0:
             s[k], ln[k] = start[k, chosen[k]], length[k, chosen[k]]
-        elif chosen[k] == AFTER_BREAK and after_break_full:
+        elif chosen[k] == AFTER_BREAK:
             s[k], ln[k] = -math.pi, TWO_PI
     return s, ln
 

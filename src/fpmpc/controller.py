@@ -273,9 +273,7 @@ class FPMPC:
         # empty bounds make the rotation QP report infeasible.
         free = attitude_free_table(circle_rf, scene.movers.radii, rb.capsule_half_length,
                                    rb.capsule_radius, p.margin, blocked).full_where_empty(1)
-        theta_pred = np.ascontiguousarray(theta_pred)
-        start, length = arc_kernels.chosen_arcs(free.start, free.length,
-                                                channel_indices(free, theta_pred), True)
+        start, length = arc_kernels.chosen_arcs(free.start, free.length, channel_indices(free, theta_pred))
         bounds = arc_kernels.chain_bounds(start, length, theta_pred)
         rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
         return pred, theta_ref, bounds, rot, slim is not None
@@ -302,10 +300,13 @@ class FPMPC:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
         return pred, psi_ref, psi_bounds, prohibited_ranges(notches), allowed.arcs(0), trans
 
-    def _notches(self, scene: _Scene, poses: F, steps: slice) -> Notches:
-        """Translational notches at ``poses`` of the obstacle models of ``steps``, walls included."""
+    def _notches(self, scene: _Scene, poses: F, steps: slice,
+                 movers: slice | NDArray[np.bool_] = slice(None)) -> Notches:
+        """Translational notches at ``poses`` of the obstacle models of ``steps`` (of the
+        ``movers`` selected), walls included."""
         p, rb, walls = self.params, self.robot, scene.obs.walls
-        starts, ends, radii = scene.segments[0][steps], scene.segments[1][steps], scene.movers.radii
+        starts, ends = scene.segments[0][steps, movers], scene.segments[1][steps, movers]
+        radii = scene.movers.radii[movers]
         if starts.shape[0] != poses.shape[0]:
             shape = (poses.shape[0], *starts.shape[1:])
             starts, ends = np.broadcast_to(starts, shape), np.broadcast_to(ends, shape)
@@ -337,21 +338,17 @@ class FPMPC:
             point_segment_distance(x0[:2], walls.starts, walls.ends) - walls.radii < reach))
         if not np.any(fixed) and not near_wall:
             return None  # nothing standing close enough to prohibit a direction
-        # Only what stands still makes a passage worth turning for: movers open and close theirs.
-        movers = scene.movers
-        scene = _Scene(scene.obs, Obstacles(movers.positions[fixed], movers.velocities[fixed],
-                                            movers.radii[fixed]),
-                       (scene.segments[0][:, fixed], scene.segments[1][:, fixed]))
         slim = float(unwrap_near(goal_bearing - 0.5 * math.pi, x0[2]))
         slim = slim + math.pi * round((x0[2] - slim) / math.pi)
         poses = np.array([[x0[0], x0[1], pmf_attitude, x0[3]], [x0[0], x0[1], slim, x0[3]]])
-        allowed = allowed_arcs(self._notches(scene, poses, slice(0, 1)))
-        miss = [min((a.distance_to(goal_bearing) for a in arcs), default=math.inf) for arcs in allowed]
+        # Only what stands still makes a passage worth turning for: movers open and close theirs.
+        allowed = allowed_arcs(self._notches(scene, poses, slice(0, 1), fixed))
+        pmf_arc, slim_arc = (nearest_arc(arcs, goal_bearing) for arcs in allowed)
+        miss = [math.inf if a is None else a.distance_to(goal_bearing) for a in (pmf_arc, slim_arc)]
         if miss[1] + p.passage_gain >= miss[0]:
             return None
         # a passage, not merely a slimmer way past one obstacle: the opening is narrow
-        arc = nearest_arc(allowed[1], goal_bearing)
-        if arc is None or arc.length > p.passage_arc_max:
+        if slim_arc is None or slim_arc.length > p.passage_arc_max:
             return None
         return slim
 
@@ -372,9 +369,8 @@ class FPMPC:
         """
         enough = self.params.channel_enough if passing else None
         chain = channel_indices(allowed, goal_bearing, reach, enough)
-        start, length = arc_kernels.chosen_arcs(allowed.start, allowed.length, chain, True)
-        return arc_kernels.consecutive_bounds(start, length, goal_bearing,
-                                              np.ascontiguousarray(psi_pred[1:]))
+        start, length = arc_kernels.chosen_arcs(allowed.start, allowed.length, chain)
+        return arc_kernels.consecutive_bounds(start, length, goal_bearing, psi_pred[1:])
 
     def _failure(self, scene: _Scene, status: SolveStatus, stage: str, solve_time: float,
                  diag: Diagnostics, qp_time: float, omega_r: float | None,

@@ -15,12 +15,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fpmpc.kernels import DEGENERATE_SQ as _DEGENERATE_SQ  # segments shorter are points
 from fpmpc.kernels import blocked_halfwidth_ufunc
 
 F = NDArray[np.float64]
-
-# Segments shorter than this are treated as points when dividing by their squared length [m^2].
-_DEGENERATE_SQ = 1e-18
 
 
 def unit(angle: ArrayLike) -> F:

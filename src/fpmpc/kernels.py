@@ -29,11 +29,12 @@ import math
 import numpy as np
 from numba import vectorize
 
+from fpmpc.arc_kernels import TWO_PI as _TWO_PI
 from fpmpc.arc_kernels import complement_into
 from fpmpc.compiled import B2, R1, R2, R3, b1, compiled, f8, helper, i8
 
 #: Segments shorter than this are treated as points when dividing by their squared length [m^2]
-#: (as in :mod:`fpmpc.geometry`).
+#: (here and in :mod:`fpmpc.geometry`).
 DEGENERATE_SQ = 1e-18
 #: Distances below this are treated as zero when taking a bearing or dividing by a distance [m].
 TINY = 1e-12
@@ -43,7 +44,6 @@ ON_CORE = 1e-9
 EDGE_EPS = 1e-9
 
 _HALF_PI = 0.5 * math.pi
-_TWO_PI = 2.0 * math.pi
 
 
 @helper
@@ -209,13 +209,13 @@ def separation_limit(state: np.ndarray, driving: bool, positions: np.ndarray,
         nx, ny = rx / norm, ry / norm
         vx, vy = velocities[j, 0], velocities[j, 1]
         u = math.hypot(vx, vy)
-        closing = vx * nx + vy * ny < 0.0
-        a = max(dx * nx + dy * ny, 0.0) if driving else 0.0
         if u <= moving_speed:
             continue  # standing: the MPC's constraints hold exactly for it
         c = _rectangle_circle(rx, ry, cos, sin, half_depth, half_width, radii[j]) - margin
         if c <= 0.0:
             return 0.0  # a mover within the margin, whichever way it heads
+        closing = vx * nx + vy * ny < 0.0
+        a = max(dx * nx + dy * ny, 0.0) if driving else 0.0
         if not (closing or a > 0.0):
             continue  # neither closing in nor driven towards
         qa, qb = a / (2.0 * decel), (u if closing else 0.0) / decel
@@ -396,7 +396,7 @@ def clip_to_disc(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
                     lo[k, w, 0], lo[k, w, 1] = ax + t0 * dx, ay + t0 * dy
                     hi[k, w, 0], hi[k, w, 1] = ax + t1 * dx, ay + t1 * dy
                     continue
-            _, nx, ny = _closest_on_segment(centres[k, 0], centres[k, 1], ax, ay, ax + dx, ay + dy)
+            _, nx, ny = _closest_on_segment(centres[k, 0], centres[k, 1], ax, ay, ends[w, 0], ends[w, 1])
             lo[k, w, 0], lo[k, w, 1] = nx, ny
             hi[k, w, 0], hi[k, w, 1] = nx, ny
     return lo, hi

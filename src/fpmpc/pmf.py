@@ -33,7 +33,7 @@ from typing import overload
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc import kernels
+from fpmpc import arc_kernels, kernels
 from fpmpc.angles import TWO_PI, Arc, ArcTable, unwrap_near
 
 F = NDArray[np.float64]
@@ -115,10 +115,9 @@ def translational_reference(goal_bearing: F, notches: Notches, eta: float) -> F:
     Obstacles whose notch has no depth at any pose leave the PMF unchanged and are skipped.
     Compiled in :func:`fpmpc.kernels.translational_maximiser`.
     """
-    goal_bearing = np.ascontiguousarray(goal_bearing, dtype=float)
-    psi = kernels.translational_maximiser(goal_bearing, np.ascontiguousarray(notches.lo),
-                                          np.ascontiguousarray(notches.hi),
-                                          np.ascontiguousarray(notches.depth), float(eta))
+    goal_bearing = np.asarray(goal_bearing, dtype=float)
+    psi = kernels.translational_maximiser(goal_bearing, notches.lo, notches.hi, notches.depth,
+                                          float(eta))
     return unwrap_near(psi, goal_bearing)
 
 
@@ -165,7 +164,7 @@ def prohibited_ranges(notches: Notches) -> ProhibitedRanges:
 
 def allowed_table(notches: Notches) -> ArcTable:
     """Allowed arcs of directions at every pose: the complement of its prohibited ranges."""
-    return ArcTable.complement_of(notches.lo, notches.hi, notches.prohibits)
+    return ArcTable(*arc_kernels.complement_rows(notches.lo, notches.hi, notches.prohibits))
 
 
 def allowed_arcs(notches: Notches) -> list[list[Arc]]:
@@ -264,11 +263,14 @@ def attitude_free_table(
     ``on[k, i]`` (walls, see :func:`fpmpc.walls.blocked_attitude_table`), which are repeated a half
     turn later too. A pose without arcs is one at which every attitude touches.
     """
-    n_k = rf.distance.shape[0]
     if extra is None:
-        extra = (np.zeros((n_k, 0)), np.zeros((n_k, 0)), np.zeros((n_k, 0), dtype=bool))
+        extra = _NO_EXTRA
     reach = np.ascontiguousarray(capsule_radius + radii + margin, dtype=float)
     return ArcTable(*kernels.attitude_free(rf.bearings, rf.distance, reach, float(half_length), *extra))
+
+
+#: No further blocked attitude intervals (any number of poses: the kernel reads no column).
+_NO_EXTRA = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0), dtype=bool))
 
 
 def _extra_arrays(n_k: int, extra_blocked: list[tuple[list[float], list[float]]] | None
