@@ -24,7 +24,7 @@ def _with(scenario, **params):
 
 @pytest.fixture(scope="module")
 def crossing():
-    """A generated crossing whose proposed run fails at 10.2 s without a fallback."""
+    """A generated crossing whose proposed run fails at 14.4 s without a fallback."""
     (mapping,) = [m for m in generate("crossing", 5, 1) if m["name"] == "crossing-s1-004"]
     return dataclasses.replace(scenario_from_dict(mapping), duration=30.0)
 
@@ -54,7 +54,19 @@ def test_brake_keeps_computing_and_decelerates_within_its_limit(runs):
     assert np.max(dv) <= p.resume_accel * p.control_period + 1e-12
     braking = code[1:] == FALLBACK_CODES["brake"]
     assert np.all(dv[braking] <= 0.0)  # every fallback period slows down (or stays stopped)
-    assert np.min(speed) == 0.0  # this scene needs a full stop
+
+
+def test_brake_comes_to_a_full_stop_where_the_scene_needs_one():
+    """A generated crowd whose proposed run fails at 12.8 s without a fallback; with ``brake``
+    the robot stops completely, within the deceleration limit, and computes on."""
+    (mapping,) = [m for m in generate("crowd", 10, 1) if m["name"] == "crowd-s1-009"]
+    scene = dataclasses.replace(scenario_from_dict(mapping), duration=30.0)
+    assert simulate(_with(scene, fallback="none"), "proposed").outcome is Outcome.INFEASIBLE
+    traj = simulate(_with(scene, fallback="brake"), "proposed")
+    speed, p = traj.column("speed"), traj.scenario.controller
+    assert traj.outcome not in (Outcome.INFEASIBLE, Outcome.COLLISION)
+    assert np.min(speed) == 0.0
+    assert np.min(np.diff(speed)) >= -p.brake_decel * p.control_period - 1e-12
 
 
 def test_brake_resumes_when_the_problem_is_feasible_again(runs):
@@ -87,10 +99,11 @@ def test_relax_reports_the_violation_and_keeps_the_speed(runs):
 
 
 def test_relax_equals_the_hard_solution_when_feasible():
-    """The exact penalty changes nothing where the hard problem has a solution."""
+    """The exact penalty changes nothing where the hard problem has a solution (the separation
+    monitor, which only runs with a fallback, is switched off to compare like with like)."""
     sc = load_scenario("case1")
     hard = simulate(sc, "proposed")
-    soft = simulate(_with(sc, fallback="relax"), "proposed")
+    soft = simulate(_with(sc, fallback="relax", separation="off"), "proposed")
     assert not np.any(soft.column("fallback"))
     np.testing.assert_array_equal(hard.rows[:, 1:10], soft.rows[:, 1:10])
 

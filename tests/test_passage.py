@@ -40,3 +40,26 @@ def test_without_the_passage_rule_the_robot_does_not_get_through():
     traj = simulate(plain, "proposed")
     assert traj.outcome is not Outcome.REACHED_GOAL
     assert traj.min_clearance > 0.0
+
+
+def _two_post_gap(lookahead: float):
+    """Two standing posts 1.4 m apart (centres) at x = 4.5 m, straight ahead: a 0.8 m gap."""
+    return scenario_from_dict({
+        "name": "posts", "start": {"position": [0.0, 0.0]}, "goal": {"position": [12.0, 0.0]},
+        "obstacles": [{"position": [4.5, 0.7], "radius": 0.3}, {"position": [4.5, -0.7], "radius": 0.3}],
+        "duration": 40.0, "controller": {"passage_lookahead": lookahead},
+    })
+
+
+def test_looking_ahead_turns_before_the_horizon_has_committed_to_a_detour():
+    """Checked only where the posts already prohibit directions, the gap is found after the
+    translation has chosen the way round; with the look-ahead the robot turns in time and goes
+    straight through."""
+    late, early = (simulate(_two_post_gap(a), "proposed") for a in (0.0, 1.75))
+    for traj in (late, early):
+        assert traj.outcome is Outcome.REACHED_GOAL and traj.min_clearance > 0.0
+    at_posts = [int(np.argmin(np.abs(t.column("X") - 4.5))) for t in (late, early)]
+    y_late, y_early = (t.column("Y")[i] for t, i in zip((late, early), at_posts, strict=True))
+    assert abs(y_late) > 0.7  # round a post
+    assert abs(y_early) < 0.1  # between them
+    assert abs(math.cos(early.column("theta_r")[at_posts[1]])) < 0.2  # narrow side first

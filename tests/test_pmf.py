@@ -34,6 +34,7 @@ from fpmpc.pmf import (
     rotation_field,
     rotational_pmf,
     rotational_reference,
+    slew_limited_reference,
     translational_notches,
     translational_pmf,
     translational_reference,
@@ -417,3 +418,23 @@ def test_attitude_free_arcs_empty_when_blocked_all_round_despite_rounding():
     rf = RotationField(np.array([[1.999999999999999]]), np.array([[0.05]]), np.array([[1.0]]),
                        np.array([0.0]))
     assert attitude_free_arcs(rf, 0, np.array([0.5]), HALF_LENGTH, CAPSULE_RADIUS, 0.0) == []
+
+
+@given(st.lists(st.floats(-10.0, 10.0), min_size=1, max_size=12), st.floats(-10.0, 10.0),
+       st.floats(0.01, 5.0), st.floats(0.05, 1.0))
+def test_slew_limited_reference_is_the_reference_behind_a_rate_limit(ref, now, rate, ts):
+    ref = np.array(ref)
+    out = slew_limited_reference(ref, now, rate, ts)
+    steps = np.diff(np.r_[now, out])
+    assert np.all(np.abs(steps) <= rate * ts * (1 + 1e-12) + 1e-12)
+    # each step moves towards its reference, as far as the limit allows, and never past it
+    prev = np.r_[now, out[:-1]]
+    assert np.all((out - prev) * (ref - prev) >= 0.0)
+    assert np.all(np.abs(out - ref) <= np.abs(prev - ref) + 1e-12)
+    reached = np.abs(ref - prev) <= rate * ts
+    np.testing.assert_allclose(out[reached], ref[reached], rtol=0, atol=1e-12)
+
+
+def test_slew_limited_reference_unlimited_is_the_reference():
+    ref = np.array([0.3, 1.4, -2.0])
+    assert slew_limited_reference(ref, 0.0, math.inf, 0.35) is ref

@@ -134,3 +134,21 @@ def test_angular_acceleration_limit_is_respected():
     assert np.max(np.abs(np.diff(w))) <= 2.0 * limited.control_period + 1e-7
     unlimited = simulate(sc, "proposed").column("omega_r")
     assert np.max(np.abs(np.diff(unlimited))) > 2.0 * limited.control_period  # the limit binds
+
+
+def test_a_reorientation_in_free_space_turns_at_the_attitude_reference_rate():
+    """Started 1.2 rad off the goal axis with nothing around, the robot turns at the reference
+    rate (no bound asks for more); the paper's unshaped reference (inf) turns at the input limit."""
+    import dataclasses
+
+    sc = dataclasses.replace(_scene([]), start=np.array([0.0, 0.0, 1.2, -1.2]))
+    p = sc.controller
+    shaped = simulate(sc, "proposed")
+    raw = simulate(dataclasses.replace(sc, controller=p.replace(attitude_ref_rate=math.inf)), "proposed")
+    for traj in (shaped, raw):
+        assert traj.outcome is Outcome.REACHED_GOAL
+        assert abs(math.remainder(traj.column("theta_r")[-1], math.pi)) < 0.01  # faces the goal axis
+    w_shaped, w_raw = (np.max(np.abs(t.column("omega_r"))) for t in (shaped, raw))
+    assert w_shaped <= p.attitude_ref_rate + 1e-6
+    assert w_shaped > 0.9 * p.attitude_ref_rate  # it does turn at about that rate
+    assert w_raw == pytest.approx(p.omega_r_max)

@@ -47,6 +47,7 @@ from fpmpc.pmf import (
     prohibited_ranges,
     rotation_field,
     rotational_reference,
+    slew_limited_reference,
     translational_notches,
     translational_reference,
 )
@@ -262,6 +263,8 @@ class FPMPC:
             slim = self._slim_attitude(scene, float(goal_bearing[0]), float(theta_ref[0]))
             if slim is not None:
                 theta_ref = slim + math.pi * np.round((theta_pred - slim) / math.pi)
+        theta_ref = slew_limited_reference(theta_ref, float(obs.state[2]), p.attitude_ref_rate,
+                                           p.step_time)
         # Walls block attitudes through their own exact check, not through the circle formula.
         circle_rf = rf.select(slice(0, scene.movers.count)) if walls.count else rf
         if walls.count:
@@ -301,7 +304,7 @@ class FPMPC:
         return pred, psi_ref, psi_bounds, prohibited_ranges(notches), allowed.arcs(0), trans
 
     def _notches(self, scene: _Scene, poses: F, steps: slice,
-                 movers: slice | NDArray[np.bool_] = slice(None)) -> Notches:
+                 movers: slice | NDArray[np.bool_] = slice(None), lookahead: float = 0.0) -> Notches:
         """Translational notches at ``poses`` of the obstacle models of ``steps`` (of the
         ``movers`` selected), walls included."""
         p, rb, walls = self.params, self.robot, scene.obs.walls
@@ -316,7 +319,8 @@ class FPMPC:
             ends = np.concatenate([ends, w_ends], axis=1)
             radii = np.concatenate([radii, walls.radii])
         return translational_notches(poses, starts, ends, radii, rb.capsule_half_length,
-                                     rb.capsule_radius, p.margin, p.trans_influence, p.prohibit_distance)
+                                     rb.capsule_radius, p.margin, p.trans_influence,
+                                     p.prohibit_distance + lookahead)
 
     def _slim_attitude(self, scene: _Scene, goal_bearing: float, pmf_attitude: float) -> float | None:
         """The attitude that turns the robot's narrow profile into the goal direction, if that opens
@@ -331,7 +335,8 @@ class FPMPC:
         """
         p, x0 = self.params, scene.obs.state
         rb, walls = self.robot, scene.obs.walls
-        reach = p.prohibit_distance + rb.capsule_half_length + rb.capsule_radius  # centre distance
+        ahead = p.passage_lookahead
+        reach = p.prohibit_distance + ahead + rb.capsule_half_length + rb.capsule_radius  # centre distance
         fixed = np.linalg.norm(scene.movers.velocities, axis=1) <= p.static_speed
         fixed &= np.linalg.norm(scene.movers.positions - x0[:2], axis=1) - scene.movers.radii < reach
         near_wall = walls.count and bool(np.any(
@@ -342,7 +347,7 @@ class FPMPC:
         slim = slim + math.pi * round((x0[2] - slim) / math.pi)
         poses = np.array([[x0[0], x0[1], pmf_attitude, x0[3]], [x0[0], x0[1], slim, x0[3]]])
         # Only what stands still makes a passage worth turning for: movers open and close theirs.
-        allowed = allowed_arcs(self._notches(scene, poses, slice(0, 1), fixed))
+        allowed = allowed_arcs(self._notches(scene, poses, slice(0, 1), fixed, ahead))
         pmf_arc, slim_arc = (nearest_arc(arcs, goal_bearing) for arcs in allowed)
         miss = [math.inf if a is None else a.distance_to(goal_bearing) for a in (pmf_arc, slim_arc)]
         if miss[1] + p.passage_gain >= miss[0]:

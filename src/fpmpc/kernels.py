@@ -338,6 +338,18 @@ def rotational_reference(bearings: np.ndarray, depth: np.ndarray, goal_bearing: 
     return out
 
 
+@compiled(R1, f8, f8)
+def slew_limited(reference: np.ndarray, start: float, max_step: float) -> np.ndarray:
+    """``reference`` followed from ``start`` with each step moving at most ``max_step`` from the
+    previous one (:func:`fpmpc.pmf.slew_limited_reference`)."""
+    out = np.empty(reference.shape[0])
+    prev = start
+    for k in range(reference.shape[0]):
+        prev = min(max(reference[k], prev - max_step), prev + max_step)
+        out[k] = prev
+    return out
+
+
 @compiled(R2, R2, R2, R1, f8, f8, f8, i8)
 def blocked_attitudes(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
                       half_length: float, capsule_radius: float, margin: float,

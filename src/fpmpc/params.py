@@ -26,6 +26,8 @@ MAX_RELAX_PENALTY = 1.0e9  # [1/rad]
 MAX_HORIZON = 600.0  # [s]
 MAX_QP_ITER_LIMIT = 1_000_000  # [-]
 MIN_CONTROL_PERIOD = 1.0e-3  # [s] a shorter period makes a run of millions of periods
+#: Fields for which ``inf`` means "no limit" (or "never").
+_MAY_BE_INF = ("alpha_r_max", "alpha_t_max", "attitude_ref_rate", "passage_gain")
 _WEIGHTS = ("S_r", "Q_r", "R_r", "P_r", "S_t", "Q_t", "R_t", "P_t")
 _SHORT = reprlib.Repr()
 _SHORT.maxlevel, _SHORT.maxstring, _SHORT.maxother, _SHORT.maxlong = 2, 40, 40, 40
@@ -64,6 +66,11 @@ class ControllerParams:
     omega_t_max: float = math.pi  # [rad/s] |omega_t| limit (holds psi while theta_r turns at its limit)
     alpha_r_max: float = math.inf  # [rad/s^2] |d omega_r / dt| limit (inf: none, as in the paper)
     alpha_t_max: float = math.inf  # [rad/s^2] |d omega_t / dt| limit (inf: none, as in the paper)
+    # --- attitude reference shaping (beyond the paper) ---
+    attitude_ref_rate: float = 0.45  # [rad/s] the attitude reference leaves the current attitude
+    #                                  no faster than this (about a quarter turn per 3.5 s horizon,
+    #                                  so a whole reorientation fits in one horizon); the attitude
+    #                                  bounds can still demand faster turns (inf: the paper)
     # --- PMF shapes ---
     rot_goal_grade: float = 0.5  # [-] rotational goal PMF at the goal bearing (1 at right angles)
     rot_dip_halfwidth: float = 0.25 * math.pi  # [rad] rotational obstacle dip half-width (curves only)
@@ -77,6 +84,9 @@ class ControllerParams:
     passage_gain: float = 0.2  # [rad] turn the narrow profile into the goal direction when that
     #                            brings the allowed directions this much nearer the goal (inf: never)
     passage_arc_max: float = 1.0  # [rad] widest opening of directions that counts as a passage
+    passage_lookahead: float = 1.75  # [m] the passage check also counts as prohibiting what
+    #                                  stands this much beyond prohibit_distance (about v_c * horizon,
+    #                                  so the turn starts before the horizon reaches the passage)
     static_speed: float = 0.1  # [m/s] obstacles slower than this count as standing (passages)
     channel_enough: int = 1  # [steps] while passing a passage, allowed-direction chains reaching this
     #                          many steps ahead count as equally long, so the one nearest the goal is
@@ -117,19 +127,18 @@ class ControllerParams:
                 raise ParameterError(f"controller.{f.name}: must be a finite number, got {brief(v)}")
             if isinstance(v, int) and abs(v) > 2**63:
                 raise ParameterError(f"controller.{f.name}: number out of range, got {brief(v)}")
-            if math.isnan(v) or (math.isinf(v) and f.name not in ("alpha_r_max", "alpha_t_max",
-                                                                  "passage_gain")):
+            if math.isnan(v) or (math.isinf(v) and f.name not in _MAY_BE_INF):
                 raise ParameterError(f"controller.{f.name}: must be a finite number, got {brief(v)}")
         positive = ("passage_gain", "passage_arc_max", "horizon", "omega_r_max", "omega_t_max",
-                    "alpha_r_max", "alpha_t_max",
+                    "alpha_r_max", "alpha_t_max", "attitude_ref_rate",
                     "control_period", "rot_influence", "trans_influence", "prohibit_distance",
                     "qp_tolerance", "rot_dip_halfwidth", "wall_view_distance", "brake_decel",
                     "resume_accel", "relax_penalty")
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ParameterError(f"controller.{name}: must be > 0, got {getattr(self, name)!r}")
-        nonneg = ("stop_margin", "static_speed", "S_r", "Q_r", "R_r", "P_r", "S_t", "Q_t", "R_t", "P_t",
-                  "margin", "uncertainty_sigmas")
+        nonneg = ("stop_margin", "static_speed", "passage_lookahead", "S_r", "Q_r", "R_r", "P_r",
+                  "S_t", "Q_t", "R_t", "P_t", "margin", "uncertainty_sigmas")
         for name in nonneg:
             if getattr(self, name) < 0.0:
                 raise ParameterError(f"controller.{name}: must be >= 0, got {getattr(self, name)!r}")

@@ -234,6 +234,22 @@ def rotational_reference(rf: RotationField, goal_grade: float, theta_pred: F) ->
                                         np.asarray(theta_pred, dtype=float))
 
 
+def slew_limited_reference(theta_ref: F, theta_now: float, rate: float, step_time: float) -> F:
+    """The attitude references ``theta_ref`` (steps 1..N) [rad] reshaped into a ramp that leaves
+    the current attitude ``theta_now`` at no more than ``rate`` [rad/s]: step k moves at most
+    ``rate * step_time`` from step k-1, and the reference is followed exactly where it moves
+    slower. ``rate = inf`` returns the references unchanged (the paper).
+
+    The integrated PMF's minimiser jumps whenever the lowest part switches (goal to obstacle, one
+    obstacle to another); with Table I's absolute-error weights the QP answers a jump at the
+    input limit. The ramp turns such a jump into a planned turn; the attitude bounds (12) stay
+    hard constraints, so whenever an obstacle requires a faster turn the QP still makes it.
+    """
+    if rate == math.inf:
+        return theta_ref
+    return kernels.slew_limited(np.asarray(theta_ref, dtype=float), float(theta_now), rate * step_time)
+
+
 def attitude_free_arcs(
     rf: RotationField,
     k: int,
