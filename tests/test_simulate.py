@@ -67,6 +67,24 @@ def test_case2_outcomes(case2):
     assert conv.column("X")[-1] > o1_o2_x  # it failed after passing O1 and O2
 
 
+def test_case2_proposed_passes_between_o1_and_o2_narrow_side_first(case2):
+    traj = case2["proposed"]
+    sc = traj.scenario
+    t, x, y = traj.column("t"), traj.column("X"), traj.column("Y")
+    i = int(np.argmax(x >= sc.obstacles.positions[:2, 0].mean() + sc.obstacles.velocities[0, 0] * t))
+    o1, o2 = sc.obstacles_at(t[i])[:2]
+    assert o2[1] < y[i] < o1[1]
+    gap = float(np.linalg.norm(o1 - o2)) - sc.obstacles.radii[:2].sum()
+    assert gap < sc.robot.width  # only a turn of attitude gets it through
+    assert abs(math.cos(traj.column("theta_r")[i])) < 0.3
+
+
+def test_case2_conventional_turns_at_least_twice_as_fast(case2):
+    """The paper: conventional FPMPC's largest |omega_r| is about four times the proposed one's."""
+    w = {m: metrics(case2[m])["max_abs_omega_r"] for m in case2}
+    assert w["conventional"] >= 2.0 * w["proposed"]
+
+
 def test_same_scenario_same_trajectory_bit_for_bit():
     sc = load_scenario("case1")
     a, b = simulate(sc, "proposed"), simulate(sc, "proposed")
