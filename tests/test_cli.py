@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import csv
 import json
+import math
+from importlib.resources import files
+
+import pytest
 
 from fpmpc.cli import main
 
+CASE2 = files("fpmpc") / "scenarios" / "case2.yaml"
 METRIC_KEYS = {"scenario", "method", "outcome", "end_time", "time_to_goal", "failure_time",
                "min_clearance", "path_length", "max_abs_omega_r", "max_abs_omega_t", "steps",
                "control_period", "step_time_ms"}
@@ -77,6 +82,31 @@ def test_generate_and_bench_from_the_command_line(tmp_path, capsys):
 def test_bench_rejects_an_unknown_method(capsys):
     assert main(["bench", "--count", "1", "--methods", "proposd", "--no-progress"]) == 2
     assert "methods" in capsys.readouterr().err
+
+
+def test_bench_set_overrides_a_controller_parameter_in_every_run(tmp_path):
+    """The Case 2 scene with the paper's unshaped attitude reference turns at the input limit."""
+    out = {}
+    for name, extra in (("shaped", []), ("paper", ["--set", "attitude_ref_rate=inf"])):
+        out[name] = tmp_path / name
+        assert main(["bench", "--count", "0", "--scenarios", str(CASE2), "--methods",
+                     "proposed", "--workers", "1", "--out", str(out[name]), "--no-progress", *extra]) == 0
+    w = {n: float(next(csv.DictReader(d.joinpath("records.csv").open()))["max_abs_omega_r"])
+         for n, d in out.items()}
+    assert w["shaped"] == pytest.approx(0.45, abs=1e-6)
+    assert w["paper"] == pytest.approx(math.pi / 2)
+
+
+@pytest.mark.parametrize("item, field", [
+    ("attitude_ref_rat=inf", "did you mean 'attitude_ref_rate'"),
+    ("margin=-1", "controller.margin"),
+    ("fallback=none", "--fallbacks"),
+    ("margin", "KEY=VALUE"),
+])
+def test_bench_set_rejects_bad_overrides_before_running(item, field, tmp_path, capsys):
+    assert main(["bench", "--count", "1", "--set", item, "--out", str(tmp_path / "b"), "--no-progress"]) == 2
+    assert field in capsys.readouterr().err
+    assert not (tmp_path / "b").exists()
 
 
 def test_simulate_html_and_compare(tmp_path, capsys):

@@ -16,7 +16,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -128,21 +128,29 @@ def campaign_tasks(
     methods: Sequence[str],
     scenario_paths: Sequence[Path] = (),
     settings: Sequence[Setting] = (Setting(),),
+    controller: Mapping[str, Any] | None = None,
 ) -> Iterator[Task]:
     """Tasks for ``count`` generated scenarios per family and the given files, times each method
-    and each setting."""
+    and each setting; ``controller`` overrides named controller parameters in every scenario (over
+    the scenario's own ``controller:`` mapping; a setting's fallback goes over both)."""
     import yaml
 
     from fpmpc.generator import generate
     from fpmpc.scenario import load_scenario, scenario_to_dict
 
+    def with_overrides(mapping: dict[str, Any]) -> dict[str, Any]:
+        if not controller:
+            return mapping
+        return {**mapping, "controller": {**(mapping.get("controller") or {}), **controller}}
+
     for family in families:
         for i, mapping in enumerate(generate(family, count, seed)):
+            mapping = with_overrides(mapping)
             for setting in settings:
                 for method in methods:
                     yield Task(family, seed, i, method, mapping, setting)
     for i, path in enumerate(scenario_files(scenario_paths)):
-        mapping = scenario_to_dict(load_scenario(str(path)))
+        mapping = with_overrides(scenario_to_dict(load_scenario(str(path))))
         yaml.safe_dump(mapping)  # a mapping that cannot be sent to a worker fails here, not there
         for setting in settings:
             for method in methods:

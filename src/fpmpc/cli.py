@@ -9,7 +9,7 @@ import argparse
 import dataclasses
 import sys
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from fpmpc.errors import FpmpcError, ParameterError
 from fpmpc.methods import method_names
@@ -80,6 +80,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="comma-separated position noise levels [m] to sweep; > 0 estimates velocities")
     b.add_argument("--motions", type=_csv, default=["constant"],
                    help="comma-separated mover motions to sweep: constant, weave")
+    b.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a controller parameter in every scenario (repeatable), e.g. "
+                        "--set attitude_ref_rate=inf")
     b.add_argument("--workers", type=int, default=2)
     b.add_argument("--executor", choices=["local", "dask"], default="local")
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
@@ -170,6 +173,30 @@ def _check_names(name: str, values: list[str], allowed: list[str] | tuple[str, .
         if v not in allowed:
             raise ParameterError(f"{name}: unknown value {brief(v)}; use some of {', '.join(allowed)}")
     return values
+
+
+def _controller_overrides(items: list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` items as controller overrides, checked as a scenario's ``controller:`` mapping
+    would be (unknown names get the closest known one suggested)."""
+    import yaml
+
+    from fpmpc.scenario import scenario_from_dict
+
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ParameterError(f"set: expected KEY=VALUE, got {brief(item)}")
+        if key == "fallback":
+            raise ParameterError("set: give the fallback with --fallbacks")
+        text = text.strip()
+        value = float(text) if text.lower() in ("inf", "+inf", "-inf") else yaml.safe_load(text)
+        out[key] = value
+    if out:  # the same checks as a scenario file's, before any work starts
+        scenario_from_dict({"name": "set", "start": {"position": [0.0, 0.0]},
+                            "goal": {"position": [1.0, 0.0]}, "controller": out}, source="--set")
+    return out
 
 
 def _check_out(out: Path) -> Path:
@@ -272,6 +299,7 @@ def _bench(args: argparse.Namespace) -> int:
     _check_range("count", args.count, 0, MAX_COUNT)
     _check_range("seed", args.seed, 0, MAX_SEED)
     _check_range("workers", args.workers, 1, MAX_WORKERS)
+    overrides = _controller_overrides(args.overrides)
     files = scenario_files(args.scenarios)
     for path in files:
         load_scenario(str(path))  # a bad file fails now, not in the middle of the campaign
@@ -287,7 +315,7 @@ def _bench(args: argparse.Namespace) -> int:
     settings = [Setting(fallback, noise, motion) for fallback in (args.fallbacks or [None])
                 for noise in args.noise for motion in args.motions]
     tasks = campaign_tasks(families if args.count else [], args.count, args.seed, args.methods,
-                           args.scenarios, settings)  # lazy: scenarios are generated as workers take them
+                           args.scenarios, settings, overrides)  # lazy: generated as workers take them
     total = (len(families) * args.count + len(files)) * len(args.methods) * len(settings)
     records = run_campaign(tasks, executor, args.out, total=total, progress=not args.no_progress)
     from fpmpc.bench import summary_markdown
