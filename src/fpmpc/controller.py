@@ -91,7 +91,7 @@ class Diagnostics:
     """Everything one control period computed, for figures and debugging."""
 
     predicted: F  # (N+1, 4) poses after both QPs
-    theta_r_ref: F  # [rad] (N,) rotational references for steps 1..N
+    theta_r_ref: F  # [rad] (N,) rotational references for steps 1..N (ramped: attitude_ref_rate)
     theta_r_bounds: F  # [rad] (N, 2) attitude bounds (12)
     psi_ref: F  # [rad] (N,) translational references (world direction) for steps 1..N
     psi_bounds: F  # [rad] (N, 2) allowed world directions (18) for steps 1..N
@@ -306,7 +306,8 @@ class FPMPC:
     def _notches(self, scene: _Scene, poses: F, steps: slice,
                  movers: slice | NDArray[np.bool_] = slice(None), lookahead: float = 0.0) -> Notches:
         """Translational notches at ``poses`` of the obstacle models of ``steps`` (of the
-        ``movers`` selected), walls included."""
+        ``movers`` selected), walls included (the part within ``wall_view_distance`` of each pose);
+        ``lookahead`` [m] extends the distance within which an obstacle prohibits directions."""
         p, rb, walls = self.params, self.robot, scene.obs.walls
         starts, ends = scene.segments[0][steps, movers], scene.segments[1][steps, movers]
         radii = scene.movers.radii[movers]
