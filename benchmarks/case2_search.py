@@ -1,6 +1,6 @@
 """The search behind the built-in Case 2 (docs/method.md 4.2): sampled layouts, the paper's account.
 
-Run: ``python benchmarks/case2_search.py [--workers 2] [--out case2_search.json]`` (about 25
+Run: ``python benchmarks/case2_search.py [--workers 2] [--out case2_search.json]`` (about 8
 minutes on two cores). Three batches of layouts are drawn, each from its own seed. In every batch,
 O1 lies above and O2 below the path, and the two form a gap; O3 crosses the path downwards ahead of
 them, and O4 lies below the path. Each layout is run with both methods, with the controller
