@@ -57,9 +57,9 @@ def test_brake_keeps_computing_and_decelerates_within_its_limit(runs):
 
 
 def test_brake_comes_to_a_full_stop_where_the_scene_needs_one():
-    """A generated crowd whose proposed run fails at 12.8 s without a fallback; with ``brake``
+    """A generated crowd whose proposed run fails at 23.3 s without a fallback; with ``brake``
     the robot stops completely, within the deceleration limit, and computes on."""
-    (mapping,) = [m for m in generate("crowd", 10, 1) if m["name"] == "crowd-s1-009"]
+    (mapping,) = [m for m in generate("crowd", 24, 1) if m["name"] == "crowd-s1-023"]
     scene = dataclasses.replace(scenario_from_dict(mapping), duration=30.0)
     assert simulate(_with(scene, fallback="none"), "proposed").outcome is Outcome.INFEASIBLE
     traj = simulate(_with(scene, fallback="brake"), "proposed")

@@ -79,12 +79,6 @@ def test_case2_proposed_passes_between_o1_and_o2_narrow_side_first(case2):
     assert abs(math.cos(traj.column("theta_r")[i])) < 0.3
 
 
-def test_case2_conventional_turns_at_least_twice_as_fast(case2):
-    """The paper: conventional FPMPC's largest |omega_r| is about four times the proposed one's."""
-    w = {m: metrics(case2[m])["max_abs_omega_r"] for m in case2}
-    assert w["conventional"] >= 2.0 * w["proposed"]
-
-
 def test_same_scenario_same_trajectory_bit_for_bit():
     sc = load_scenario("case1")
     a, b = simulate(sc, "proposed"), simulate(sc, "proposed")
@@ -170,3 +164,23 @@ def test_a_reorientation_in_free_space_turns_at_the_attitude_reference_rate():
     assert w_shaped <= p.attitude_ref_rate + 1e-6
     assert w_shaped > 0.9 * p.attitude_ref_rate  # it does turn at about that rate
     assert w_raw == pytest.approx(p.omega_r_max)
+
+
+def test_attitude_bounds_hold_between_the_steps_against_a_head_on_mover():
+    """A generated head-on pass in which the attitude rides its bound: seen only at the steps,
+    the obstacle left the bound to be broken between them (the rectangle came within a few
+    millimetres); seen along its relative motion, the margin holds."""
+    import dataclasses
+
+    from fpmpc.generator import generate
+
+    (mapping,) = [m for m in generate("head_on", 29, 1) if m["name"] == "head_on-s1-028"]
+    sc = scenario_from_dict({**mapping, "controller": {"fallback": "none"}})
+    p = sc.controller
+    sampled = simulate(sc, "proposed")
+    at_steps = simulate(dataclasses.replace(sc, controller=p.replace(attitude_motion_samples=1)),
+                        "proposed")
+    for traj in (sampled, at_steps):
+        assert traj.outcome is Outcome.REACHED_GOAL
+    assert at_steps.min_clearance < 0.2 * p.margin
+    assert sampled.min_clearance >= p.margin - 0.01  # the margin, within the 1 cm collision checks

@@ -40,6 +40,7 @@ from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obsta
 from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
     Notches,
+    RotationField,
     allowed_arcs,
     allowed_table,
     attitude_free_table,
@@ -274,12 +275,39 @@ class FPMPC:
         # unbounded: it was predicted with last period's inputs, and the translation constraints
         # are what keep the robot away from it. At the first step it is imminent contact, and the
         # empty bounds make the rotation QP report infeasible.
-        free = attitude_free_table(circle_rf, scene.movers.radii, rb.capsule_half_length,
+        bound_rf, bound_radii = circle_rf, scene.movers.radii
+        if p.attitude_motion_samples > 1 and scene.movers.count:
+            bound_rf, bound_radii = self._in_step_field(scene, pred, goal_bearing)
+        free = attitude_free_table(bound_rf, bound_radii, rb.capsule_half_length,
                                    rb.capsule_radius, p.margin, blocked).full_where_empty(1)
         start, length = arc_kernels.chosen_arcs(free.start, free.length, channel_indices(free, theta_pred))
         bounds = arc_kernels.chain_bounds(start, length, theta_pred)
         rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
         return pred, theta_ref, bounds, rot, slim is not None
+
+    def _in_step_field(self, scene: _Scene, pred: F, goal_bearing: F) -> tuple[RotationField, F]:
+        """The obstacles as the attitude bounds of poses 1..N see them, and their radii.
+
+        The attitude is linear within a step, while the edge of the free attitudes, seen from a
+        pose that moves past a moving obstacle, is not: bounds that hold at the poses can be
+        broken between them. So pose k sees each obstacle at ``2 n - 1`` points (``n =
+        attitude_motion_samples``) of its position relative to the robot, evenly spread from step
+        k-1 to step k+1 (linear in between), each placed about pose k. The attitudes of poses k-1,
+        k and k+1 are then all free of these points, and so, within one free arc, is every attitude
+        between them. The last pose has no step after it.
+        """
+        p, rb = self.params, self.robot
+        n = p.attitude_motion_samples
+        rel = scene.segments[0] - pred[:, None, :2]  # (N+1, J, 2) relative positions at the steps
+        here = rel[1:]
+        before = rel[:-1]  # step k-1 for k = 1..N
+        after = np.concatenate([rel[2:], rel[-1:]])  # step k+1 (the last pose: itself)
+        s = (np.linspace(-1.0, 1.0, 2 * n - 1) if n > 1 else np.zeros(1))[:, None, None, None]
+        points = here[None] + np.where(s < 0.0, -s * (before - here)[None], s * (after - here)[None])
+        points = np.moveaxis(points, 0, 1).reshape(here.shape[0], -1, 2) + pred[1:, None, :2]
+        radii = np.tile(scene.movers.radii, 2 * n - 1)
+        return rotation_field(pred[1:], points, radii, goal_bearing[1:], rb.capsule_radius,
+                              p.rot_influence), radii
 
     def _translation(
         self, scene: _Scene, omega_r: F, passing: bool

@@ -71,6 +71,9 @@ class ControllerParams:
     #                                  no faster than this (about a quarter turn per 3.5 s horizon,
     #                                  so a whole reorientation fits in one horizon); the attitude
     #                                  bounds can still demand faster turns (inf: the paper)
+    attitude_motion_samples: int = 3  # [-] the attitude bounds at a pose see each obstacle at
+    #                                  2 n - 1 points of its motion relative to the robot, from the
+    #                                  step before to the step after (1: at the step only, the paper)
     # --- PMF shapes ---
     rot_goal_grade: float = 0.5  # [-] rotational goal PMF at the goal bearing (1 at right angles)
     rot_dip_halfwidth: float = 0.25 * math.pi  # [rad] rotational obstacle dip half-width (curves only)
@@ -153,6 +156,9 @@ class ControllerParams:
             raise ParameterError(f"controller.horizon: must be <= {MAX_HORIZON:g} s, got {self.horizon!r}")
         if not isinstance(self.steps, int) or not 2 <= self.steps <= 200:
             raise ParameterError(f"controller.steps: must be an integer in [2, 200], got {self.steps!r}")
+        if not isinstance(self.attitude_motion_samples, int) or not 1 <= self.attitude_motion_samples <= 16:
+            raise ParameterError("controller.attitude_motion_samples: must be an integer in [1, 16], "
+                                 f"got {self.attitude_motion_samples!r}")
         if not isinstance(self.channel_enough, int) or self.channel_enough < 1:
             raise ParameterError("controller.channel_enough: must be an integer >= 1, "
                                  f"got {self.channel_enough!r}")
