@@ -316,3 +316,30 @@ def test_consecutive_bounds_are_the_chain_of_the_overlaps_nearest_the_targets(se
     pieces = [nearest_arc(intersection([] if a is None else [a], [] if b is None else [b]), targets[k])
               for k, (a, b) in enumerate(zip(arcs[1:], arcs[:-1], strict=True), start=1)]
     np.testing.assert_array_equal(got, chain_bounds(pieces, near))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 8), st.integers(0, 5), st.integers(1, 4), st.integers(0, 2**31 - 1))
+def test_relative_motion_samples_match_the_vectorised_formula(n_k, n_j, samples, seed):
+    """Pose k sees each obstacle at 2 n - 1 points of its motion relative to the robot, linear from
+    step k-1 through k to k+1, placed about pose k; obstacles that reach no pose are left out."""
+    rng = np.random.default_rng(seed)
+    poses = np.c_[np.cumsum(rng.uniform(0.0, 0.3, (n_k, 2)), axis=0), rng.uniform(-3, 3, (n_k, 2))]
+    positions = rng.uniform(-2.0, 4.0, (1, n_j, 2)) + np.arange(n_k)[:, None, None] * rng.uniform(
+        -0.3, 0.3, (1, n_j, 2))
+    radii = rng.uniform(0.1, 0.5, n_j)
+    reach = 0.7
+    points, point_radii = kernels.relative_motion_samples(poses, positions, radii, samples, reach)
+    rel = positions - poses[:, None, :2]
+    m = 2 * samples - 1
+    s = (np.linspace(-1.0, 1.0, m) if m > 1 else np.zeros(1))[:, None, None, None]
+    here, before, after = rel[1:], rel[:-1], np.concatenate([rel[2:], rel[-1:]])
+    offsets = here[None] + np.where(s < 0.0, -s * (before - here)[None], s * (after - here)[None])
+    moved = np.linalg.norm(np.diff(rel, axis=0), axis=2).max(axis=0)
+    keep = np.linalg.norm(rel, axis=2).min(axis=0) - moved < reach + radii
+    want = np.moveaxis(offsets[:, :, keep], 0, 1).reshape(n_k - 1, -1, 2) + poses[1:, None, :2]
+    np.testing.assert_array_equal(points, want)
+    np.testing.assert_array_equal(point_radii, np.tile(radii[keep], m))
+    # what was left out blocks no attitude: every one of its points is out of reach of its pose
+    dropped = np.linalg.norm(offsets[:, :, ~keep], axis=3)
+    assert np.all(dropped >= reach + radii[~keep])

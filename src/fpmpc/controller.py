@@ -36,6 +36,7 @@ from fpmpc.angles import Arc, ArcTable, channel_indices, nearest_arc, unwrap_nea
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.fallback import escape_direction, safest_attitude, separation_speed
 from fpmpc.geometry import point_segment_distance
+from fpmpc.kernels import relative_motion_samples
 from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
 from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
@@ -294,18 +295,13 @@ class FPMPC:
         attitude_motion_samples``) of its position relative to the robot, evenly spread from step
         k-1 to step k+1 (linear in between), each placed about pose k. The attitudes of poses k-1,
         k and k+1 are then all free of these points, and so, within one free arc, is every attitude
-        between them. The last pose has no step after it.
+        between them. The last pose has no step after it. Obstacles that come nowhere near enough
+        to block an attitude are left out (:func:`fpmpc.kernels.relative_motion_samples`).
         """
         p, rb = self.params, self.robot
-        n = p.attitude_motion_samples
-        rel = scene.segments[0] - pred[:, None, :2]  # (N+1, J, 2) relative positions at the steps
-        here = rel[1:]
-        before = rel[:-1]  # step k-1 for k = 1..N
-        after = np.concatenate([rel[2:], rel[-1:]])  # step k+1 (the last pose: itself)
-        s = (np.linspace(-1.0, 1.0, 2 * n - 1) if n > 1 else np.zeros(1))[:, None, None, None]
-        points = here[None] + np.where(s < 0.0, -s * (before - here)[None], s * (after - here)[None])
-        points = np.moveaxis(points, 0, 1).reshape(here.shape[0], -1, 2) + pred[1:, None, :2]
-        radii = np.tile(scene.movers.radii, 2 * n - 1)
+        reach = rb.capsule_half_length + rb.capsule_radius + p.margin
+        points, radii = relative_motion_samples(pred, scene.segments[0], scene.movers.radii,
+                                                p.attitude_motion_samples, reach)
         return rotation_field(pred[1:], points, radii, goal_bearing[1:], rb.capsule_radius,
                               p.rot_influence), radii
 

@@ -338,6 +338,54 @@ def rotational_reference(bearings: np.ndarray, depth: np.ndarray, goal_bearing: 
     return out
 
 
+@compiled(R2, R3, R1, i8, f8)
+def relative_motion_samples(poses: np.ndarray, positions: np.ndarray, radii: np.ndarray,
+                            samples: int, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(points, point_radii)``: for poses 1..K-1 (``poses`` (K, >=2), ``positions`` (K, J, 2)),
+    each obstacle at ``2 samples - 1`` points of its position relative to the robot, evenly spread
+    from step k-1 to step k+1 (the last pose: from k-1 to k), placed about pose k; obstacles no
+    point of which comes within ``reach + radii[j]`` of its pose are left out (they block no
+    attitude). See ``fpmpc.controller.FPMPC._in_step_field``."""
+    n_k, n_j = positions.shape[0], positions.shape[1]
+    m = 2 * samples - 1
+    keep = np.zeros(n_j, dtype=np.bool_)
+    for j in range(n_j):
+        nearest, moved = math.inf, 0.0
+        for k in range(n_k):
+            rx, ry = positions[k, j, 0] - poses[k, 0], positions[k, j, 1] - poses[k, 1]
+            nearest = min(nearest, math.hypot(rx, ry))
+            if k > 0:
+                qx = positions[k - 1, j, 0] - poses[k - 1, 0]
+                qy = positions[k - 1, j, 1] - poses[k - 1, 1]
+                moved = max(moved, math.hypot(rx - qx, ry - qy))
+        keep[j] = nearest - moved < reach + radii[j]
+    n_keep = 0
+    for j in range(n_j):
+        n_keep += keep[j]
+    points = np.empty((n_k - 1, m * n_keep, 2))
+    point_radii = np.empty(m * n_keep)
+    for k in range(1, n_k):
+        nxt = min(k + 1, n_k - 1)
+        c = 0
+        step = 2.0 / (m - 1) if m > 1 else 0.0
+        for i in range(m):
+            # numpy.linspace(-1, 1, m): -1 + i * step, the last one exactly 1
+            s = (1.0 if i == m - 1 else -1.0 + i * step) if m > 1 else 0.0
+            other = k - 1 if s < 0.0 else nxt
+            w = abs(s)
+            for j in range(n_j):
+                if not keep[j]:
+                    continue
+                hx, hy = positions[k, j, 0] - poses[k, 0], positions[k, j, 1] - poses[k, 1]
+                ox = positions[other, j, 0] - poses[other, 0]
+                oy = positions[other, j, 1] - poses[other, 1]
+                points[k - 1, c, 0] = (hx + w * (ox - hx)) + poses[k, 0]
+                points[k - 1, c, 1] = (hy + w * (oy - hy)) + poses[k, 1]
+                point_radii[c] = radii[j]
+                c += 1
+    return points, point_radii
+
+
 @compiled(R1, f8, f8)
 def slew_limited(reference: np.ndarray, start: float, max_step: float) -> np.ndarray:
     """``reference`` followed from ``start`` with each step moving at most ``max_step`` from the
