@@ -28,7 +28,7 @@ from fpmpc.geometry import (
     unit,
 )
 from fpmpc.obstacles import Obstacles
-from fpmpc.pmf import RotationField, attitude_free_arcs_all, attitude_free_table, translational_notches
+from fpmpc.pmf import RotationField, attitude_free_table, translational_notches
 from fpmpc.robot import RobotSpec, rollout, step
 
 HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT = 0.3, 0.2, 0.05, 1.5, 0.5
@@ -176,12 +176,10 @@ def test_attitude_free_table_is_the_complement_of_the_blocked_attitudes(seed, k,
     radii = rng.uniform(0.1, 0.5, j)
     rf = RotationField(bearings, distance, np.zeros((k, j)), np.zeros(k))
     extra = [([0.1 * i], [0.1 * i + 0.2]) if i % 2 else ([], []) for i in range(k)]
-    free = attitude_free_arcs_all(rf, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN, extra)
     x_lo, x_hi, x_on = np.zeros((k, 1)), np.zeros((k, 1)), np.zeros((k, 1), dtype=bool)
     for i, (lows, highs) in enumerate(extra):
         x_lo[i, : len(lows)], x_hi[i, : len(highs)], x_on[i, : len(lows)] = lows, highs, True
-    table = attitude_free_table(rf, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN, (x_lo, x_hi, x_on))
-    assert free == table.lists()
+    free = attitude_free_table(rf, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN, (x_lo, x_hi, x_on)).lists()
     reach = CAPSULE_RADIUS + radii + MARGIN
     for i in range(k):
         half = kernels.blocked_halfwidth_ufunc(distance[i], HALF_LENGTH, reach) if j else np.zeros(0)

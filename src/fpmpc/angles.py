@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from fpmpc import arc_kernels
 
-TWO_PI = 2.0 * math.pi
+TWO_PI = arc_kernels.TWO_PI
 
 #: Gaps between arcs narrower than this are rounding, not directions [rad].
 ARC_EPS = arc_kernels.ARC_EPS

@@ -335,10 +335,9 @@ class FPMPC:
         p, rb, walls = self.params, self.robot, scene.obs.walls
         starts, ends = scene.segments[0][steps, movers], scene.segments[1][steps, movers]
         radii = scene.movers.radii[movers]
-        if starts.shape[0] != poses.shape[0]:
+        if walls.count:  # one row per pose, to append the walls' (translational_notches broadcasts)
             shape = (poses.shape[0], *starts.shape[1:])
             starts, ends = np.broadcast_to(starts, shape), np.broadcast_to(ends, shape)
-        if walls.count:
             w_starts, w_ends = clip_to_disc(walls.starts, walls.ends, poses[:, :2], p.wall_view_distance)
             starts = np.concatenate([starts, w_starts], axis=1)
             ends = np.concatenate([ends, w_ends], axis=1)

@@ -348,39 +348,39 @@ def relative_motion_samples(poses: np.ndarray, positions: np.ndarray, radii: np.
     attitude). See ``fpmpc.controller.FPMPC._in_step_field``."""
     n_k, n_j = positions.shape[0], positions.shape[1]
     m = 2 * samples - 1
+    rel = np.empty((n_k, n_j, 2))
+    for k in range(n_k):
+        for j in range(n_j):
+            rel[k, j, 0], rel[k, j, 1] = positions[k, j, 0] - poses[k, 0], positions[k, j, 1] - poses[k, 1]
     keep = np.zeros(n_j, dtype=np.bool_)
+    n_keep = 0
     for j in range(n_j):
         nearest, moved = math.inf, 0.0
         for k in range(n_k):
-            rx, ry = positions[k, j, 0] - poses[k, 0], positions[k, j, 1] - poses[k, 1]
-            nearest = min(nearest, math.hypot(rx, ry))
+            nearest = min(nearest, math.hypot(rel[k, j, 0], rel[k, j, 1]))
             if k > 0:
-                qx = positions[k - 1, j, 0] - poses[k - 1, 0]
-                qy = positions[k - 1, j, 1] - poses[k - 1, 1]
-                moved = max(moved, math.hypot(rx - qx, ry - qy))
+                moved = max(moved, math.hypot(rel[k, j, 0] - rel[k - 1, j, 0],
+                                              rel[k, j, 1] - rel[k - 1, j, 1]))
         keep[j] = nearest - moved < reach + radii[j]
-    n_keep = 0
-    for j in range(n_j):
         n_keep += keep[j]
+    # numpy.linspace(-1, 1, m): -1 + i * step, the last one exactly 1 (m = 1: the step itself)
+    s = np.zeros(m)
+    for i in range(1, m):
+        s[i] = 1.0 if i == m - 1 else -1.0 + i * (2.0 / (m - 1))
+    if m > 1:
+        s[0] = -1.0
     points = np.empty((n_k - 1, m * n_keep, 2))
     point_radii = np.empty(m * n_keep)
     for k in range(1, n_k):
-        nxt = min(k + 1, n_k - 1)
         c = 0
-        step = 2.0 / (m - 1) if m > 1 else 0.0
         for i in range(m):
-            # numpy.linspace(-1, 1, m): -1 + i * step, the last one exactly 1
-            s = (1.0 if i == m - 1 else -1.0 + i * step) if m > 1 else 0.0
-            other = k - 1 if s < 0.0 else nxt
-            w = abs(s)
+            other, w = (k - 1 if s[i] < 0.0 else min(k + 1, n_k - 1)), abs(s[i])
             for j in range(n_j):
                 if not keep[j]:
                     continue
-                hx, hy = positions[k, j, 0] - poses[k, 0], positions[k, j, 1] - poses[k, 1]
-                ox = positions[other, j, 0] - poses[other, 0]
-                oy = positions[other, j, 1] - poses[other, 1]
-                points[k - 1, c, 0] = (hx + w * (ox - hx)) + poses[k, 0]
-                points[k - 1, c, 1] = (hy + w * (oy - hy)) + poses[k, 1]
+                hx, hy = rel[k, j, 0], rel[k, j, 1]
+                points[k - 1, c, 0] = (hx + w * (rel[other, j, 0] - hx)) + poses[k, 0]
+                points[k - 1, c, 1] = (hy + w * (rel[other, j, 1] - hy)) + poses[k, 1]
                 point_radii[c] = radii[j]
                 c += 1
     return points, point_radii

@@ -289,31 +289,16 @@ def attitude_free_table(
 _NO_EXTRA = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0), dtype=bool))
 
 
-def _extra_arrays(n_k: int, extra_blocked: list[tuple[list[float], list[float]]] | None
-                  ) -> tuple[F, F, NDArray[np.bool_]] | None:
-    """Blocked intervals given as lists ``(lows, highs)`` per pose, as padded arrays."""
-    if not extra_blocked:
-        return None
-    width = max((len(lows) for lows, _ in extra_blocked), default=0)
-    lo, hi, on = np.zeros((n_k, width)), np.zeros((n_k, width)), np.zeros((n_k, width), dtype=bool)
-    for k, (lows, highs) in enumerate(extra_blocked):
-        lo[k, : len(lows)], hi[k, : len(highs)], on[k, : len(lows)] = lows, highs, True
-    return lo, hi, on
-
-
 def attitude_free_arcs_all(
     rf: RotationField,
     radii: F,
     half_length: float,
     capsule_radius: float,
     margin: float,
-    extra_blocked: list[tuple[list[float], list[float]]] | None = None,
 ) -> list[list[Arc]]:
-    """:func:`attitude_free_table` as lists of arcs, with ``extra_blocked[k]`` the further blocked
-    intervals ``(lows, highs)`` of pose k; an empty list for a pose means that every attitude
-    touches there."""
-    extra = _extra_arrays(rf.distance.shape[0], extra_blocked)
-    return attitude_free_table(rf, radii, half_length, capsule_radius, margin, extra).lists()
+    """:func:`attitude_free_table` as lists of arcs; an empty list for a pose means that every
+    attitude touches there."""
+    return attitude_free_table(rf, radii, half_length, capsule_radius, margin).lists()
 
 
 def goal_bearings(poses: F, goal: F, reach: float) -> F:
