@@ -182,7 +182,7 @@ def test_collision_while_stopped_is_reported_apart(speed, outcome):
 
 
 def test_fallback_is_chosen_by_name_and_checked():
-    assert ControllerParams().fallback == "brake"  # the API default
+    assert ControllerParams().fallback == "none"  # the API default: a failure is reported
     assert load_scenario("case1").controller.fallback == "none"  # the paper's, for reproduction
     with pytest.raises(ParameterError, match=r"^controller\.fallback: must be one of none, brake, relax"):
         ControllerParams(fallback="stop")

@@ -83,12 +83,12 @@ def test_blocked_attitudes_match_a_fine_brute_force():
             assert not in_intervals(theta), theta  # and not more than two cells too much
 
 
-def _corridor(obstacles=(), half_width=1.4, length=12.0):
+def _corridor(obstacles=(), half_width=1.4, length=12.0, controller=None):
     return scenario_from_dict({
         "name": "aisle", "start": {"position": [0.0, 0.0]}, "goal": {"position": [length, 0.0]},
         "walls": [{"from": [-1.0, half_width], "to": [length + 1.0, half_width], "thickness": 0.2},
                   {"from": [-1.0, -half_width], "to": [length + 1.0, -half_width], "thickness": 0.2}],
-        "obstacles": list(obstacles), "duration": 60.0,
+        "obstacles": list(obstacles), "duration": 60.0, "controller": controller or {},
     })
 
 
@@ -99,8 +99,10 @@ def test_proposed_drives_down_an_empty_aisle():
 
 
 def test_proposed_passes_a_person_in_the_aisle_without_touching_a_wall():
+    # The person's swept capsule closes every forward direction that the walls leave open, so the
+    # robot has to wait for it: with the brake fallback it does, and then drives on.
     person = {"position": [8.0, 0.2], "velocity": [-0.4, 0.0], "radius": 0.3}
-    traj = simulate(_corridor([person]), "proposed")
+    traj = simulate(_corridor([person], controller={"fallback": "brake"}), "proposed")
     assert traj.outcome in (Outcome.REACHED_GOAL, Outcome.TIMEOUT)
     assert traj.min_clearance > 0.0
 

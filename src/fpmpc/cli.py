@@ -49,7 +49,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--animate", action="store_true", help="also write animation.mp4 and .gif")
     s.add_argument("--html", action="store_true", help="also write replay.html (interactive replay)")
     s.add_argument("--fallback", choices=FALLBACKS, default=None,
-                   help="what to do when a QP has no solution (default: the scenario's, else brake)")
+                   help="what to do when a QP has no solution (default: the scenario's, else none)")
     cmp = sub.add_parser("compare", help="two runs of one scenario side by side")
     cmp.add_argument("runs", nargs=2, metavar="RUN",
                      help="SCENARIO:METHOD, e.g. case1:proposed (SCENARIO a file or built-in name)")

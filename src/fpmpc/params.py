@@ -100,9 +100,10 @@ class ControllerParams:
     uncertainty_sigmas: float = 2.0  # [-] an estimated obstacle's radius grows by this many position
     #                                  standard deviations (largest eigenvalue of its covariance)
     # --- when a QP has no solution ---
-    fallback: str = "brake"  # "none": stop computing, the run ends infeasible (the paper);
-    #                          "brake": decelerate to a stop and turn to the safest attitude, resume
-    #                          when feasible; "relax": soften the bounds with an exact penalty
+    fallback: str = "none"  # "none": report the failure (Command.applicable is false), the run
+    #                         ends infeasible (the paper); "brake": decelerate to a stop and turn to
+    #                         the safest attitude, resume when feasible (recommended on a robot);
+    #                         "relax": soften the bounds with an exact penalty
     brake_decel: float = 1.0  # [m/s^2] deceleration while braking (and the fastest allowed)
     resume_accel: float = 0.5  # [m/s^2] acceleration back to v_c once the QPs are solved again
     separation: str = "monitor"  # "monitor" (with brake or relax): never drive faster than the
