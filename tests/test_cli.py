@@ -66,7 +66,8 @@ def test_generate_and_bench_from_the_command_line(tmp_path, capsys):
     files = sorted(scen.glob("*.yaml"))
     assert len(files) == 2
     out = tmp_path / "bench"
-    assert main(["bench", "--count", "0", "--scenarios", str(scen), "--methods", "fpm,proposed",
+    # files alone: no generated scenarios are added (no --families, no --count)
+    assert main(["bench", "--scenarios", str(scen), "--methods", "fpm,proposed",
                  "--workers", "1", "--out", str(out), "--no-progress"]) == 0
     with (out / "records.csv").open() as fh:
         rows = list(csv.DictReader(fh))

@@ -23,6 +23,7 @@ from fpmpc.simulate import simulate
 #: Bounds of the numeric flags (a bad value fails before any work starts).
 MAX_WORKERS = 256  # [-] bench --workers
 MAX_SEED = 2**63 - 1  # [-] bench --seed, scenarios generate --seed
+DEFAULT_COUNT = 10  # [-] bench: generated scenarios per family unless --count says otherwise
 MAX_SAMPLES = 100_000  # [-] perf --samples
 STEPS_RANGE = (2, 200)  # [-] perf --steps (ControllerParams.steps)
 
@@ -69,7 +70,9 @@ def _parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="every scenario with every method; records, summary, plots")
     b.add_argument("--families", type=_csv, default=None,
                    help="comma-separated generator families (default: all)")
-    b.add_argument("--count", type=int, default=10, help="scenarios per family")
+    b.add_argument("--count", type=int, default=None,
+                   help=f"scenarios per family (default: {DEFAULT_COUNT}; with --scenarios and no "
+                        "--families: 0, only the files)")
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--scenarios", type=Path, nargs="*", default=[],
                    help="scenario files or folders to run as well")
@@ -296,14 +299,17 @@ def _bench(args: argparse.Namespace) -> int:
         raise ParameterError("noise: expected at least one level")
     if not args.motions:
         raise ParameterError("motions: expected at least one motion")
-    _check_range("count", args.count, 0, MAX_COUNT)
+    count = args.count  # files alone run alone; families (asked for or by default) generate
+    if count is None:
+        count = 0 if args.scenarios and args.families is None else DEFAULT_COUNT
+    _check_range("count", count, 0, MAX_COUNT)
     _check_range("seed", args.seed, 0, MAX_SEED)
     _check_range("workers", args.workers, 1, MAX_WORKERS)
     overrides = _controller_overrides(args.overrides)
     files = scenario_files(args.scenarios)
     for path in files:
         load_scenario(str(path))  # a bad file fails now, not in the middle of the campaign
-    if not files and args.count == 0:
+    if not files and count == 0:
         raise ParameterError("count: 0 and no --scenarios: nothing to run")
     _check_out(args.out)
     if args.executor == "dask":
@@ -314,9 +320,9 @@ def _bench(args: argparse.Namespace) -> int:
         executor = LocalExecutor(args.workers)
     settings = [Setting(fallback, noise, motion) for fallback in (args.fallbacks or [None])
                 for noise in args.noise for motion in args.motions]
-    tasks = campaign_tasks(families if args.count else [], args.count, args.seed, args.methods,
+    tasks = campaign_tasks(families if count else [], count, args.seed, args.methods,
                            args.scenarios, settings, overrides)  # lazy: generated as workers take them
-    total = (len(families) * args.count + len(files)) * len(args.methods) * len(settings)
+    total = (len(families) * count + len(files)) * len(args.methods) * len(settings)
     records = run_campaign(tasks, executor, args.out, total=total, progress=not args.no_progress)
     from fpmpc.bench import summary_markdown
 
