@@ -87,9 +87,10 @@ class ControllerParams:
     passage_gain: float = 0.2  # [rad] turn the narrow profile into the goal direction when that
     #                            brings the allowed directions this much nearer the goal (inf: never)
     passage_arc_max: float = 1.0  # [rad] widest opening of directions that counts as a passage
-    passage_lookahead: float = 1.75  # [m] the passage check also counts as prohibiting what
-    #                                  stands this much beyond prohibit_distance (about v_c * horizon,
-    #                                  so the turn starts before the horizon reaches the passage)
+    passage_lookahead: float = 3.0  # [m] the passage check also counts as prohibiting what
+    #                                 stands this much beyond prohibit_distance: a horizon's travel
+    #                                 (1.75 m) and most of a quarter turn at attitude_ref_rate
+    #                                 (3.5 s, 1.75 m), so the turn ends before the horizon arrives
     static_speed: float = 0.1  # [m/s] obstacles slower than this count as standing (passages)
     channel_enough: int = 1  # [steps] while passing a passage, allowed-direction chains reaching this
     #                          many steps ahead count as equally long, so the one nearest the goal is
