@@ -63,3 +63,19 @@ def test_looking_ahead_turns_before_the_horizon_has_committed_to_a_detour():
     assert abs(y_late) > 0.7  # round a post
     assert abs(y_early) < 0.1  # between them
     assert abs(math.cos(early.column("theta_r")[at_posts[1]])) < 0.2  # narrow side first
+
+
+def test_the_look_ahead_leaves_time_for_the_quarter_turn_at_the_ramp_rate():
+    """A 0.6 m gap leaves 0.084 m beside the capsule (0.416 m) and its two margins. The quarter turn
+    at ``attitude_ref_rate`` takes 1.75 m of travel: looking one horizon (1.75 m) ahead, the robot
+    is still turning when its horizon reaches the wall and it never gets in; with the default it
+    has turned by then and drives straight through."""
+    sc = _wall_with_gap(0.6)
+    short = simulate(dataclasses.replace(sc, controller=sc.controller.replace(passage_lookahead=1.75)),
+                     "proposed")
+    assert short.outcome is not Outcome.REACHED_GOAL and short.min_clearance > 0.0
+    traj = simulate(sc, "proposed")
+    assert traj.outcome is Outcome.REACHED_GOAL and traj.min_clearance > 0.0
+    x, y, theta = traj.column("X"), traj.column("Y"), traj.column("theta_r")
+    i = int(np.argmin(np.abs(x - 5.0)))
+    assert abs(y[i]) < 0.1 and abs(math.cos(theta[i])) < 0.1
