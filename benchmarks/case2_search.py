@@ -1,6 +1,6 @@
 """The search behind the built-in Case 2 (docs/method.md 4.2): sampled layouts, the paper's account.
 
-Run: ``python benchmarks/case2_search.py [--workers 2] [--out case2_search.json]`` (about 8
+Run: ``python benchmarks/case2_search.py [--workers 2] [--out out/case2_search.json]`` (about 8
 minutes on two cores). Three batches of layouts are drawn, each from its own seed. In every batch,
 O1 lies above and O2 below the path, and the two form a gap; O3 crosses the path downwards ahead of
 them, and O4 lies below the path. Each layout is run with both methods, with the controller
@@ -26,6 +26,7 @@ import argparse
 import json
 import math
 from multiprocessing import Pool
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -108,7 +109,7 @@ def criteria(r: dict[str, Any], width: float) -> list[bool]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default="case2_search.json")
+    ap.add_argument("--out", default="out/case2_search.json")
     args = ap.parse_args()
     layouts = []
     for batch, (seed, count, *_rest) in BATCHES.items():
@@ -116,6 +117,7 @@ def main() -> None:
         layouts += [sample(rng, batch) for _ in range(count)]
     with Pool(args.workers) as pool:
         results = pool.map(evaluate, layouts, chunksize=4)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     with open(args.out, "w") as fh:
         json.dump(results, fh)
     width = load_scenario("case2").robot.width
