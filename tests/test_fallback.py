@@ -192,6 +192,18 @@ def test_fallback_is_chosen_by_name_and_checked():
     assert scenario_from_dict({**base, "controller": {"fallback": "relax"}}).controller.fallback == "relax"
 
 
+def test_by_default_the_robot_drives_on_where_braking_would_stand_in_a_movers_way():
+    """``crossing-s1-022`` without a fallback in its file: the default (``none``) drives through
+    and arrives; ``brake``'s separation monitor stops the robot for a mover, which then runs into
+    the standing robot (obstacles do not react)."""
+    (mapping,) = [m for m in generate("crossing", 23, 1) if m["name"] == "crossing-s1-022"]
+    assert "fallback" not in mapping["controller"]
+    default = simulate(scenario_from_dict(mapping), "proposed")
+    assert default.outcome is Outcome.REACHED_GOAL and default.min_clearance > 0.0
+    braking = simulate(_with(scenario_from_dict(mapping), fallback="brake"), "proposed")
+    assert braking.outcome is Outcome.COLLISION_WHILE_STOPPED
+
+
 def test_separation_speed_is_the_root_of_the_stopping_condition():
     from fpmpc.fallback import separation_speed
     from fpmpc.robot import RobotSpec
