@@ -635,6 +635,16 @@ def test_a_bad_scenario_among_bench_files_fails_before_the_campaign(
                        "obstacles[0].radius: must be >= 0", out)
 
 
+def test_an_empty_scenario_folder_is_refused_by_name(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    folder = tmp_path / "empty"
+    folder.mkdir()
+    out = tmp_path / "out"
+    assert_cli_refuses(capsys, ["bench", "--scenarios", str(folder), "--no-progress", "--out", str(out)],
+                       f"scenarios: no scenario files (*.yaml, *.yml) in folder {folder}", out)
+
+
 def test_scenario_name_cannot_steer_the_default_output_folder(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -158,11 +158,15 @@ def campaign_tasks(
 
 
 def scenario_files(paths: Sequence[Path]) -> list[Path]:
-    """Files as given, and the ``*.yaml`` / ``*.yml`` files of folders, sorted."""
+    """Files as given, and the ``*.yaml`` / ``*.yml`` files of folders, sorted; a folder without
+    any is an error (it was given to be run)."""
     out: list[Path] = []
     for p in paths:
         if p.is_dir():
-            out.extend(sorted([*p.glob("*.yaml"), *p.glob("*.yml")]))
+            found = sorted([*p.glob("*.yaml"), *p.glob("*.yml")])
+            if not found:
+                raise ParameterError(f"scenarios: no scenario files (*.yaml, *.yml) in folder {p}")
+            out.extend(found)
         else:
             out.append(p)
     return out
