@@ -75,7 +75,8 @@ def _parser() -> argparse.ArgumentParser:
                         "--families: 0, only the files)")
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--scenarios", type=Path, nargs="*", default=[],
-                   help="scenario files or folders to run as well")
+                   help="scenario files or folders to run (with generated scenarios too when "
+                        "--families or --count is given)")
     b.add_argument("--methods", type=_csv, default=["proposed", "conventional"])
     b.add_argument("--fallbacks", type=_csv, default=None,
                    help="comma-separated fallbacks to sweep: none, brake, relax (default: each scenario's)")
