@@ -31,19 +31,18 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc import arc_kernels
+from fpmpc import arc_kernels, kernels
 from fpmpc.angles import Arc, ArcTable, channel_indices, nearest_arc, unwrap_near
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.fallback import escape_direction, safest_attitude, separation_speed
 from fpmpc.geometry import point_segment_distance
-from fpmpc.kernels import relative_motion_samples
 from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
 from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
     Notches,
+    ProhibitedRanges,
     RotationField,
     allowed_arcs,
-    allowed_table,
     attitude_free_table,
     goal_bearings,
     prohibited_ranges,
@@ -51,7 +50,6 @@ from fpmpc.pmf import (
     rotational_reference,
     slew_limited_reference,
     translational_notches,
-    translational_reference,
 )
 from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
 from fpmpc.robot import RobotSpec, body_velocity, rollout
@@ -300,39 +298,55 @@ class FPMPC:
         """
         p, rb = self.params, self.robot
         reach = rb.capsule_half_length + rb.capsule_radius + p.margin
-        points, radii = relative_motion_samples(pred, scene.segments[0], scene.movers.radii,
+        points, radii = kernels.relative_motion_samples(pred, scene.segments[0], scene.movers.radii,
                                                 p.attitude_motion_samples, reach)
         return rotation_field(pred[1:], points, radii, goal_bearing[1:], rb.capsule_radius,
                               p.rot_influence), radii
 
     def _translation(
         self, scene: _Scene, omega_r: F, passing: bool
-    ) -> tuple[F, F, F, list[list[tuple[float, float]]], list[Arc], SolveResult]:
-        """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18)."""
+    ) -> tuple[F, F, F, ProhibitedRanges, list[Arc], SolveResult]:
+        """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18).
+
+        Everything before the QP is one compiled call (:func:`fpmpc.kernels.direction_stage`):
+        the notches at the re-predicted poses, the references, the allowed arcs and the bounds.
+        The allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`): at pose
+        0 an arc that ``psi_1`` can reach this step (within ``Ts omega_t_max`` of ``theta_r,1 +
+        theta_t,0``; ``theta_r,1`` is fixed by now), then the arcs that carry the channel
+        furthest, nearest the goal. During interval ``k`` (from pose ``k`` to ``k+1``) the
+        direction of motion sweeps from ``psi_k`` to ``psi_{k+1}``; when both lie in the allowed
+        arc of pose ``k`` the displacement does too, so the robot cannot enter the grown obstacle
+        model of step ``k``. ``psi_k`` is therefore bounded by the arcs of poses ``k`` and ``k - 1``
+        (their intersection). Beyond a pose where the channel cannot continue (a dead end later in
+        the horizon) the directions are left free: the next periods re-plan before the robot gets
+        there, and only a dead end at the first step makes the QP infeasible. While ``passing`` a
+        narrow passage, chains of ``channel_enough`` steps count as long enough (docs/method.md 3.6).
+        """
         p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
-        notches = self._notches(scene, pred, slice(None))
+        starts, ends, radii = self._notch_inputs(scene, pred, slice(None))
         goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
         psi_pred = pred[:, 2] + pred[:, 3]
-        psi_ref = unwrap_near(translational_reference(goal_bearing[1:], notches.select(slice(1, None)),
-                                                      p.trans_goal_opposite), psi_pred[1:])
-        allowed = allowed_table(notches)
-        # psi_1 can reach theta_r_1 + theta_t_0 +- Ts omega_t_max (theta_r_1 is fixed by now)
-        reach = (pred[1, 2] + obs.state[3], p.step_time * p.omega_t_max)
-        psi_bounds = self._direction_bounds(allowed, goal_bearing, psi_pred, reach, passing)
+        cap = p.channel_enough if passing else pred.shape[0]
+        (lo, hi, depth, clearance, prohibits, psi_ref, start, length, count,
+         psi_bounds) = kernels.direction_stage(
+            pred, starts, ends, radii, rb.capsule_half_length, rb.capsule_radius, p.margin,
+            p.trans_influence, p.prohibit_distance, goal_bearing, p.trans_goal_opposite, psi_pred,
+            float(pred[1, 2] + obs.state[3]), p.step_time * p.omega_t_max, cap)
         theta_r = pred[1:, 2]
         trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
                                      psi_bounds[:, 1] - theta_r, self._last[1])
         if trans.ok:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
-        return pred, psi_ref, psi_bounds, prohibited_ranges(notches), allowed.arcs(0), trans
+        prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))
+        return pred, psi_ref, psi_bounds, prohibited, ArcTable(start, length, count).arcs(0), trans
 
-    def _notches(self, scene: _Scene, poses: F, steps: slice,
-                 movers: slice | NDArray[np.bool_] = slice(None), lookahead: float = 0.0) -> Notches:
-        """Translational notches at ``poses`` of the obstacle models of ``steps`` (of the
-        ``movers`` selected), walls included (the part within ``wall_view_distance`` of each pose);
-        ``lookahead`` [m] extends the distance within which an obstacle prohibits directions."""
-        p, rb, walls = self.params, self.robot, scene.obs.walls
+    def _notch_inputs(self, scene: _Scene, poses: F, steps: slice,
+                      movers: slice | NDArray[np.bool_] = slice(None)) -> tuple[F, F, F]:
+        """``(starts, ends, radii)`` of the obstacle models of ``steps`` (of the ``movers``
+        selected) as the notches at ``poses`` see them, walls included (the part within
+        ``wall_view_distance`` of each pose)."""
+        p, walls = self.params, scene.obs.walls
         starts, ends = scene.segments[0][steps, movers], scene.segments[1][steps, movers]
         radii = scene.movers.radii[movers]
         if walls.count:  # one row per pose, to append the walls' (translational_notches broadcasts)
@@ -342,6 +356,14 @@ class FPMPC:
             starts = np.concatenate([starts, w_starts], axis=1)
             ends = np.concatenate([ends, w_ends], axis=1)
             radii = np.concatenate([radii, walls.radii])
+        return starts, ends, radii
+
+    def _notches(self, scene: _Scene, poses: F, steps: slice,
+                 movers: slice | NDArray[np.bool_] = slice(None), lookahead: float = 0.0) -> Notches:
+        """Translational notches at ``poses`` (:meth:`_notch_inputs`); ``lookahead`` [m] extends
+        the distance within which an obstacle prohibits directions."""
+        p, rb = self.params, self.robot
+        starts, ends, radii = self._notch_inputs(scene, poses, steps, movers)
         return translational_notches(poses, starts, ends, radii, rb.capsule_half_length,
                                      rb.capsule_radius, p.margin, p.trans_influence,
                                      p.prohibit_distance + lookahead)
@@ -380,26 +402,6 @@ class FPMPC:
         if slim_arc is None or slim_arc.length > p.passage_arc_max:
             return None
         return slim
-
-    def _direction_bounds(self, allowed: ArcTable, goal_bearing: F, psi_pred: F,
-                          reach: tuple[float, float], passing: bool) -> F:
-        """Allowed world directions for ``psi_1..psi_N``.
-
-        The allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`): at pose 0
-        an arc that ``psi_1`` can reach (``reach = (centre, half-width)``), then the arcs that carry
-        the channel furthest, nearest the goal. During interval ``k`` (from pose ``k`` to ``k+1``)
-        the direction of motion sweeps from ``psi_k`` to ``psi_{k+1}``; when both lie in the allowed
-        arc of pose ``k`` the displacement does too, so the robot cannot enter the grown obstacle
-        model of step ``k``. ``psi_k`` is therefore bounded by the arcs of poses ``k`` and ``k - 1``
-        (their intersection). Beyond a pose where the channel cannot continue (a dead end later in
-        the horizon) the directions are left free: the next periods re-plan before the robot gets
-        there, and only a dead end at the first step makes the QP infeasible. While ``passing`` a
-        narrow passage, chains of ``channel_enough`` steps count as long enough (docs/method.md 3.6).
-        """
-        enough = self.params.channel_enough if passing else None
-        chain = channel_indices(allowed, goal_bearing, reach, enough)
-        start, length = arc_kernels.chosen_arcs(allowed.start, allowed.length, chain)
-        return arc_kernels.consecutive_bounds(start, length, goal_bearing, psi_pred[1:])
 
     def _failure(self, scene: _Scene, status: SolveStatus, stage: str, solve_time: float,
                  diag: Diagnostics, qp_time: float, omega_r: float | None,

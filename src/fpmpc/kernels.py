@@ -8,6 +8,8 @@ ones documented where they are used:
 * :func:`notches` - :func:`fpmpc.pmf.translational_notches`, built on the exact segment-segment
   distance and the tangent view of a hull of circles of :mod:`fpmpc.geometry`;
 * :func:`translational_maximiser` - the candidate search of :func:`fpmpc.pmf.translational_reference`;
+* :func:`direction_stage` - the translation stage of one control period before its QP (notches,
+  reference, allowed arcs, channel and bounds), one call instead of six;
 * :func:`attitude_free` - :func:`fpmpc.pmf.attitude_free_table`, built on
   :func:`blocked_halfwidth` (also :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth`);
 * :func:`goal_bearings`, :func:`rotation_field`, :func:`rotational_reference` - the functions of
@@ -30,7 +32,7 @@ import numpy as np
 from numba import vectorize
 
 from fpmpc.arc_kernels import TWO_PI as _TWO_PI
-from fpmpc.arc_kernels import complement_into
+from fpmpc.arc_kernels import channel, chosen_arcs, complement_into, complement_rows, consecutive_bounds
 from fpmpc.compiled import B2, R1, R2, R3, b1, compiled, f8, helper, i8
 
 #: Segments shorter than this are treated as points when dividing by their squared length [m^2]
@@ -460,3 +462,35 @@ def clip_to_disc(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
             lo[k, w, 0], lo[k, w, 1] = nx, ny
             hi[k, w, 0], hi[k, w, 1] = nx, ny
     return lo, hi
+
+
+@compiled(R2, R3, R3, R1, f8, f8, f8, f8, f8, R1, f8, R1, f8, f8, i8)
+def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
+                    half_length: float, capsule_radius: float, margin: float, influence: float,
+                    prohibit_distance: float, goal_bearing: np.ndarray, eta: float,
+                    psi_pred: np.ndarray, reach_centre: float, reach_half: float, cap: int
+                    ) -> tuple[np.ndarray, ...]:
+    """The translation stage at the poses ``0..N`` before its QP, in one call.
+
+    Returns ``(lo, hi, depth, clearance, prohibits)`` of :func:`notches`; the references for steps
+    ``1..N`` (:func:`translational_maximiser`, on the branch nearest the goal bearing and then
+    nearest ``psi_pred``); the allowed arcs ``(start, length, count)`` of every pose
+    (:func:`fpmpc.arc_kernels.complement_rows` of the prohibited notches); and the bounds of
+    ``psi_1..psi_N`` from the channel of allowed arcs (:func:`fpmpc.arc_kernels.channel`, step 0
+    within ``reach_half`` of ``reach_centre``, chains of ``cap`` steps long enough) through
+    :func:`fpmpc.arc_kernels.consecutive_bounds`. The same functions, called one after the other
+    from Python, give the same numbers.
+    """
+    lo, hi, depth, clearance, prohibits = notches(poses, starts, ends, radii, half_length,
+                                                  capsule_radius, margin, influence,
+                                                  prohibit_distance)
+    psi = translational_maximiser(goal_bearing[1:], lo[1:], hi[1:], depth[1:], eta)
+    ref = np.empty(psi.shape[0])
+    for k in range(psi.shape[0]):
+        a = psi[k] + _TWO_PI * np.round((goal_bearing[k + 1] - psi[k]) / _TWO_PI)
+        ref[k] = a + _TWO_PI * np.round((psi_pred[k + 1] - a) / _TWO_PI)
+    start, length, count = complement_rows(lo, hi, prohibits)
+    chosen = channel(start, length, count, goal_bearing, reach_centre, reach_half, cap)
+    s, ln = chosen_arcs(start, length, chosen)
+    bounds = consecutive_bounds(s, ln, goal_bearing, psi_pred[1:])
+    return lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds
