@@ -231,6 +231,12 @@ def nearest_index(start: np.ndarray, length: np.ndarray, n: int, angle: float) -
     return best
 
 
+@helper
+def unwrap(angle: float, reference: float) -> float:
+    """``angle + 2 pi n`` on the branch nearest ``reference`` [rad] (:func:`fpmpc.angles.unwrap_near`)."""
+    return angle + TWO_PI * np.round((reference - angle) / TWO_PI)
+
+
 @compiled(R1, R1, R1)
 def chain_bounds(start: np.ndarray, length: np.ndarray, near: np.ndarray) -> np.ndarray:
     """``(lo, hi)`` per step of one arc per step, on one branch of the angle (see
@@ -244,8 +250,7 @@ def chain_bounds(start: np.ndarray, length: np.ndarray, near: np.ndarray) -> np.
             out[k, 0], out[k, 1] = -math.inf, math.inf
         else:
             ref = anchor if anchored else near[k]
-            mid = start[k] + 0.5 * length[k]
-            mid += TWO_PI * round((ref - mid) / TWO_PI)
+            mid = unwrap(start[k] + 0.5 * length[k], ref)
             out[k, 0], out[k, 1] = mid - 0.5 * length[k], mid + 0.5 * length[k]
             anchored, anchor = True, 0.5 * (out[k, 0] + out[k, 1])
     return out

@@ -322,7 +322,7 @@ def _bench(args: argparse.Namespace) -> int:
     settings = [Setting(fallback, noise, motion) for fallback in (args.fallbacks or [None])
                 for noise in args.noise for motion in args.motions]
     tasks = campaign_tasks(families if count else [], count, args.seed, args.methods,
-                           args.scenarios, settings, overrides)  # lazy: generated as workers take them
+                           files, settings, overrides)  # lazy: generated as workers take them
     total = (len(families) * count + len(files)) * len(args.methods) * len(settings)
     records = run_campaign(tasks, executor, args.out, total=total, progress=not args.no_progress)
     from fpmpc.bench import summary_markdown

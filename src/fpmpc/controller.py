@@ -266,7 +266,6 @@ class FPMPC:
         theta_ref = slew_limited_reference(theta_ref, float(obs.state[2]), p.attitude_ref_rate,
                                            p.step_time)
         # Walls block attitudes through their own exact check, not through the circle formula.
-        circle_rf = rf.select(slice(0, scene.movers.count)) if walls.count else rf
         if walls.count:
             blocked = blocked_attitude_table(pred[1:], walls.starts, walls.ends, walls.radii,
                                                  rb.capsule_half_length, rb.capsule_radius, p.margin)
@@ -274,9 +273,11 @@ class FPMPC:
         # unbounded: it was predicted with last period's inputs, and the translation constraints
         # are what keep the robot away from it. At the first step it is imminent contact, and the
         # empty bounds make the rotation QP report infeasible.
-        bound_rf, bound_radii = circle_rf, scene.movers.radii
         if p.attitude_motion_samples > 1 and scene.movers.count:
             bound_rf, bound_radii = self._in_step_field(scene, pred, goal_bearing)
+        else:
+            bound_rf = rf.select(slice(0, scene.movers.count)) if walls.count else rf
+            bound_radii = scene.movers.radii
         free = attitude_free_table(bound_rf, bound_radii, rb.capsule_half_length,
                                    rb.capsule_radius, p.margin, blocked).full_where_empty(1)
         start, length = arc_kernels.chosen_arcs(free.start, free.length, channel_indices(free, theta_pred))

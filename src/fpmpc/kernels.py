@@ -32,7 +32,14 @@ import numpy as np
 from numba import vectorize
 
 from fpmpc.arc_kernels import TWO_PI as _TWO_PI
-from fpmpc.arc_kernels import channel, chosen_arcs, complement_into, complement_rows, consecutive_bounds
+from fpmpc.arc_kernels import (
+    channel,
+    chosen_arcs,
+    complement_into,
+    complement_rows,
+    consecutive_bounds,
+    unwrap,
+)
 from fpmpc.compiled import B2, R1, R2, R3, b1, compiled, f8, helper, i8
 
 #: Segments shorter than this are treated as points when dividing by their squared length [m^2]
@@ -487,8 +494,7 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
     psi = translational_maximiser(goal_bearing[1:], lo[1:], hi[1:], depth[1:], eta)
     ref = np.empty(psi.shape[0])
     for k in range(psi.shape[0]):
-        a = psi[k] + _TWO_PI * np.round((goal_bearing[k + 1] - psi[k]) / _TWO_PI)
-        ref[k] = a + _TWO_PI * np.round((psi_pred[k + 1] - a) / _TWO_PI)
+        ref[k] = unwrap(unwrap(psi[k], goal_bearing[k + 1]), psi_pred[k + 1])
     start, length, count = complement_rows(lo, hi, prohibits)
     chosen = channel(start, length, count, goal_bearing, reach_centre, reach_half, cap)
     s, ln = chosen_arcs(start, length, chosen)
