@@ -375,3 +375,71 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
             table.start, table.length, table.count, bounds)
     for g, w in zip(got, want, strict=True):
         np.testing.assert_array_equal(g, w)
+
+
+def _slim_attitude_from_pieces(state, goal_bearing, pmf_attitude, positions, starts, ends,
+                               velocities, radii, wall_starts, wall_ends, wall_radii, static_speed,
+                               lookahead, wall_view, gain, arc_max):
+    """The passage check written with the Python-level pieces (lists of Arc)."""
+    from fpmpc.angles import nearest_arc, unwrap_near
+    from fpmpc.pmf import allowed_arcs
+    from fpmpc.walls import clip_to_disc
+
+    reach = PROHIBIT + lookahead + HALF_LENGTH + CAPSULE_RADIUS
+    fixed = np.linalg.norm(velocities, axis=1) <= static_speed
+    fixed &= np.linalg.norm(positions - state[:2], axis=1) - radii < reach
+    near_wall = bool(np.any(point_segment_distance(state[:2], wall_starts, wall_ends) - wall_radii
+                            < reach))
+    if not np.any(fixed) and not near_wall:
+        return None
+    slim = float(unwrap_near(goal_bearing - 0.5 * math.pi, float(state[2])))
+    slim = slim + math.pi * round((state[2] - slim) / math.pi)
+    poses = np.array([[state[0], state[1], pmf_attitude, state[3]],
+                      [state[0], state[1], slim, state[3]]])
+    w_s, w_e = clip_to_disc(wall_starts, wall_ends, poses[:, :2], wall_view)
+    s = np.concatenate([np.broadcast_to(starts[fixed], (2, int(fixed.sum()), 2)), w_s], axis=1)
+    e = np.concatenate([np.broadcast_to(ends[fixed], (2, int(fixed.sum()), 2)), w_e], axis=1)
+    notches = translational_notches(poses, s, e, np.concatenate([radii[fixed], wall_radii]),
+                                    HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE,
+                                    PROHIBIT + lookahead)
+    pmf_arc, slim_arc = (nearest_arc(arcs, goal_bearing) for arcs in allowed_arcs(notches))
+    miss = [math.inf if a is None else a.distance_to(goal_bearing) for a in (pmf_arc, slim_arc)]
+    if miss[1] + gain >= miss[0] or slim_arc is None or slim_arc.length > arc_max:
+        return None
+    return slim
+
+
+def test_slim_attitude_is_the_passage_check_of_its_pieces():
+    """The compiled passage check gives exactly the attitude (or none) of the pieces it is made of,
+    on random gaps between standing obstacles, with movers and walls about; both answers occur."""
+    found = 0
+    for seed in range(300):
+        rng = np.random.default_rng(seed)
+        n = int(rng.integers(0, 7))
+        state = np.array([0.0, 0.0, rng.uniform(-math.pi, math.pi), rng.uniform(-1.0, 1.0)])
+        goal = float(rng.uniform(-0.6, 0.6))
+        # a gap of 0.5-1.1 m across the goal bearing, 0.5-3 m ahead, and others anywhere
+        ahead, gap = rng.uniform(0.5, 3.0), rng.uniform(0.5, 1.1)
+        normal = np.array([-math.sin(goal), math.cos(goal)])
+        centre = ahead * np.array([math.cos(goal), math.sin(goal)])
+        radii = rng.uniform(0.1, 0.5, n + 2)
+        positions = np.vstack([centre + (0.5 * gap + radii[0]) * normal,
+                               centre - (0.5 * gap + radii[1]) * normal,
+                               rng.uniform(-4.0, 4.0, (n, 2))])
+        velocities = np.where(rng.random((n + 2, 1)) < 0.7, 0.0, rng.uniform(-0.5, 0.5, (n + 2, 2)))
+        ends = positions + velocities * rng.uniform(0.0, 0.35)
+        n_w = int(rng.integers(0, 3))
+        w_start = rng.uniform(-5.0, 5.0, (n_w, 2))
+        walls = (w_start, w_start + rng.uniform(-3.0, 3.0, (n_w, 2)), rng.uniform(0.05, 0.2, n_w))
+        args = (state, goal, float(rng.uniform(-math.pi, math.pi)), positions, positions, ends,
+                velocities, radii, *walls, 0.05, float(rng.choice([0.0, 3.0])), 6.0,
+                float(rng.choice([0.0, 0.2])), 0.9)
+        got = kernels.slim_attitude(*args[:11], args[11], args[12], args[13], HALF_LENGTH,
+                                    CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT, args[14], args[15])
+        want = _slim_attitude_from_pieces(*args)
+        if want is None:
+            assert math.isnan(got), seed
+        else:
+            assert got == want, seed
+            found += 1
+    assert 20 <= found <= 280

@@ -32,17 +32,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fpmpc import arc_kernels, kernels
-from fpmpc.angles import Arc, ArcTable, channel_indices, nearest_arc, unwrap_near
+from fpmpc.angles import Arc, ArcTable, channel_indices
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.fallback import escape_direction, safest_attitude, separation_speed
-from fpmpc.geometry import point_segment_distance
 from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
 from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
     Notches,
     ProhibitedRanges,
     RotationField,
-    allowed_arcs,
     attitude_free_table,
     goal_bearings,
     prohibited_ranges,
@@ -380,29 +378,14 @@ class FPMPC:
         an opening of at most ``passage_arc_max`` (a passage, not just a slimmer way past one
         obstacle). Only walls and obstacles slower than ``static_speed`` are considered.
         """
-        p, x0 = self.params, scene.obs.state
-        rb, walls = self.robot, scene.obs.walls
-        ahead = p.passage_lookahead
-        reach = p.prohibit_distance + ahead + rb.capsule_half_length + rb.capsule_radius  # centre distance
-        fixed = np.linalg.norm(scene.movers.velocities, axis=1) <= p.static_speed
-        fixed &= np.linalg.norm(scene.movers.positions - x0[:2], axis=1) - scene.movers.radii < reach
-        near_wall = walls.count and bool(np.any(
-            point_segment_distance(x0[:2], walls.starts, walls.ends) - walls.radii < reach))
-        if not np.any(fixed) and not near_wall:
-            return None  # nothing standing close enough to prohibit a direction
-        slim = float(unwrap_near(goal_bearing - 0.5 * math.pi, x0[2]))
-        slim = slim + math.pi * round((x0[2] - slim) / math.pi)
-        poses = np.array([[x0[0], x0[1], pmf_attitude, x0[3]], [x0[0], x0[1], slim, x0[3]]])
-        # Only what stands still makes a passage worth turning for: movers open and close theirs.
-        allowed = allowed_arcs(self._notches(scene, poses, slice(0, 1), fixed, ahead))
-        pmf_arc, slim_arc = (nearest_arc(arcs, goal_bearing) for arcs in allowed)
-        miss = [math.inf if a is None else a.distance_to(goal_bearing) for a in (pmf_arc, slim_arc)]
-        if miss[1] + p.passage_gain >= miss[0]:
-            return None
-        # a passage, not merely a slimmer way past one obstacle: the opening is narrow
-        if slim_arc is None or slim_arc.length > p.passage_arc_max:
-            return None
-        return slim
+        p, rb, walls, movers = self.params, self.robot, scene.obs.walls, scene.movers
+        slim = kernels.slim_attitude(
+            scene.obs.state, goal_bearing, pmf_attitude, movers.positions, scene.segments[0][0],
+            scene.segments[1][0], movers.velocities, movers.radii, walls.starts, walls.ends,
+            walls.radii, p.static_speed, p.passage_lookahead, p.wall_view_distance,
+            rb.capsule_half_length, rb.capsule_radius, p.margin, p.trans_influence,
+            p.prohibit_distance, p.passage_gain, p.passage_arc_max)
+        return None if math.isnan(slim) else slim
 
     def _failure(self, scene: _Scene, status: SolveStatus, stage: str, solve_time: float,
                  diag: Diagnostics, qp_time: float, omega_r: float | None,
