@@ -310,10 +310,11 @@ def test_consecutive_bounds_are_the_chain_of_the_overlaps_nearest_the_targets(se
     targets, near = rng.uniform(-4, 4, n + 1), rng.uniform(-4, 4, n)
     start = np.array([0.0 if a is None else a.start for a in arcs])
     length = np.array([arc_kernels.NONE if a is None else a.length for a in arcs])
-    got = arc_kernels.consecutive_bounds(start, length, targets, near)
+    reach = (near - rng.uniform(0.0, 4.0, n), near + rng.uniform(0.0, 4.0, n) - 3.0)
+    got = arc_kernels.consecutive_bounds(start, length, targets, near, *reach)
     pieces = [nearest_arc(intersection([] if a is None else [a], [] if b is None else [b]), targets[k])
               for k, (a, b) in enumerate(zip(arcs[1:], arcs[:-1], strict=True), start=1)]
-    np.testing.assert_array_equal(got, chain_bounds(pieces, near))
+    np.testing.assert_array_equal(got, chain_bounds(pieces, near, reach))
 
 
 @settings(max_examples=60, deadline=None)
@@ -370,7 +371,10 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
     table = allowed_table(notches)
     chain = channel_indices(table, goal, reach, enough)
     start, length = arc_kernels.chosen_arcs(table.start, table.length, chain)
-    bounds = arc_kernels.consecutive_bounds(start, length, goal, psi_pred[1:])
+    reach = np.arange(1, k) * reach[1]
+    centre = poses[1:, 2] + poses[0, 3]
+    bounds = arc_kernels.consecutive_bounds(start, length, goal, psi_pred[1:], centre - reach,
+                                            centre + reach)
     want = (notches.lo, notches.hi, notches.depth, notches.clearance, notches.prohibits, ref,
             table.start, table.length, table.count, bounds)
     for g, w in zip(got, want, strict=True):
@@ -443,3 +447,45 @@ def test_slim_attitude_is_the_passage_check_of_its_pieces():
             assert got == want, seed
             found += 1
     assert 20 <= found <= 280
+
+
+def test_chain_bounds_take_the_branch_the_angle_can_reach():
+    """The arc -2.7 .. 2.57 rad (the directions outside a prohibited range about pi), placed near
+    3.11: the nearer branch needs at least 3.57, the other at most 2.57; only the second is within
+    reach of an angle that can get to 3.46 at most."""
+    from fpmpc import arc_kernels
+
+    start, length = np.array([-2.709]), np.array([2.567 + 2.709])
+    near = np.array([3.113])
+    free = arc_kernels.chain_bounds(start, length, near, np.array([-np.inf]), np.array([np.inf]))
+    np.testing.assert_allclose(free, [[3.574, 8.85]], atol=2e-3)  # nearest the prediction
+    got = arc_kernels.chain_bounds(start, length, near, np.array([-3.14]), np.array([3.46]))
+    np.testing.assert_allclose(got, [[-2.709, 2.567]], atol=1e-12)  # the reachable branch
+    # out of reach either way: the nearest branch (the QP then reports infeasible)
+    none = arc_kernels.chain_bounds(start, length, near, np.array([2.6]), np.array([3.5]))
+    np.testing.assert_array_equal(none, free)
+    # later steps stay on the first one's branch
+    two = arc_kernels.chain_bounds(np.r_[start, start], np.r_[length, length], np.r_[near, near],
+                                   np.array([-3.14, -np.inf]), np.array([3.46, np.inf]))
+    np.testing.assert_allclose(two, [[-2.709, 2.567]] * 2, atol=1e-12)
+
+
+def test_a_pose_on_a_movers_path_has_the_same_side_prohibited_all_along():
+    """A robot on the line of a mover that comes from behind: the predicted poses lie on its swept
+    core up to rounding noise, and the plan leaves the line upwards at the end. Every pose on the
+    core must prohibit the same half-plane, the one below (towards the line from above), so the
+    horizon keeps a direction; rounding alone decided it before."""
+    k = 11
+    x = np.linspace(0.5, 2.2, k)
+    y = np.r_[1e-17, -2e-9, 3e-10, -1e-8, 5e-9, -4e-9, 1e-9, -7e-9, 2e-9, 0.034, 0.145]
+    poses = np.column_stack([x, y, np.zeros(k), np.zeros(k)])
+    t = np.linspace(0.0, 3.5, k)
+    starts = np.column_stack([-1.7 + 1.2 * t, np.zeros(k)])[:, None, :]
+    ends = np.broadcast_to(np.array([[[-1.7 + 1.2 * 3.5, 0.0]]]), starts.shape)
+    n = translational_notches(poses, starts, ends, np.array([0.3]), HALF_LENGTH, CAPSULE_RADIUS,
+                              MARGIN, INFLUENCE, PROHIBIT)
+    on_core = np.abs(y) < kernels.CORE_TIE
+    centre = 0.5 * (n.lo[on_core, 0] + n.hi[on_core, 0])
+    np.testing.assert_allclose(np.cos(centre), 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.sin(centre), -1.0, atol=1e-12)  # towards -y: the half below
+    assert np.all(n.prohibits[:, 0])

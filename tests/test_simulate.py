@@ -184,3 +184,14 @@ def test_attitude_bounds_hold_between_the_steps_against_a_head_on_mover():
         assert traj.outcome is Outcome.REACHED_GOAL
     assert at_steps.min_clearance < 0.2 * p.margin
     assert sampled.min_clearance >= p.margin - 0.01  # the margin, within the 1 cm collision checks
+
+
+def test_a_goal_behind_an_obstacle_behind_the_robot_is_reached():
+    """The robot drives away from the goal at the start and turns its direction of motion round
+    at the input limit. Last period's plan then runs straight into the obstacle's prohibited
+    range, whose nearer edge lies beyond what the direction can reach; the bounds must take the
+    reachable side (the QP was infeasible at 0.05 s when they took the nearer one)."""
+    traj = simulate(_scene([{"position": [-2.0, 0.5], "radius": 0.3}], goal=(-8.0, 0.0)),
+                    "proposed")
+    assert traj.outcome is Outcome.REACHED_GOAL
+    assert traj.min_clearance > 0.0

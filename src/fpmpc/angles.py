@@ -230,18 +230,23 @@ def channel_indices(table: ArcTable, targets: ArrayLike, first_near: tuple[float
     return arc_kernels.channel(table.start, table.length, table.count, t, centre, half, cap)
 
 
-def chain_bounds(arcs: list[Arc | None], near: ArrayLike) -> NDArray[np.float64]:
+def chain_bounds(arcs: list[Arc | None], near: ArrayLike,
+                 reach: tuple[ArrayLike, ArrayLike] | None = None) -> NDArray[np.float64]:
     """``(lo, hi)`` per step of a sequence of arcs, all on one branch of the angle.
 
     The first bounded step is placed on the branch nearest ``near[k]``, each later one on the
-    branch nearest its predecessor's midpoint, so consecutive bounds never differ by a turn. A full
-    circle gives ``(-inf, inf)``; ``None`` (nothing admissible) gives the empty ``(inf, -inf)``.
-    Compiled in :func:`fpmpc.arc_kernels.chain_bounds`.
+    branch nearest its predecessor's midpoint, so consecutive bounds never differ by a turn. With
+    ``reach = (lo, hi)``, the angles each step can reach at all [rad], the first bounded step
+    takes the neighbouring branch instead when only that one meets its reach (a plan can run into
+    a prohibited range whose nearer edge is the one out of reach). A full circle gives
+    ``(-inf, inf)``; ``None`` (nothing admissible) gives the empty ``(inf, -inf)``. Compiled in
+    :func:`fpmpc.arc_kernels.chain_bounds`.
     """
+    n = len(arcs)
     start = np.array([0.0 if a is None else a.start for a in arcs])
     length = np.array([arc_kernels.NONE if a is None else a.length for a in arcs])
-    ref = _vector(near, len(arcs))
-    return arc_kernels.chain_bounds(start, length, ref)
+    lo, hi = (-math.inf, math.inf) if reach is None else reach
+    return arc_kernels.chain_bounds(start, length, _vector(near, n), _vector(lo, n), _vector(hi, n))
 
 
 def _vector(values: ArrayLike, n: int) -> NDArray[np.float64]:

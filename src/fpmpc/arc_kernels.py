@@ -237,10 +237,25 @@ def unwrap(angle: float, reference: float) -> float:
     return angle + TWO_PI * np.round((reference - angle) / TWO_PI)
 
 
-@compiled(R1, R1, R1)
-def chain_bounds(start: np.ndarray, length: np.ndarray, near: np.ndarray) -> np.ndarray:
+@helper
+def _reachable_branch(mid: float, half: float, near: float, lo: float, hi: float) -> float:
+    """``mid`` if the arc ``mid +- half`` meets ``[lo, hi]``, else the neighbouring branch
+    (``mid +- 2 pi``) that does, the one nearer ``near`` if both; ``mid`` if neither."""
+    if mid + half >= lo and mid - half <= hi:
+        return mid
+    best, gap = mid, math.inf
+    for m in (mid - TWO_PI, mid + TWO_PI):
+        if m + half >= lo and m - half <= hi and abs(m - near) < gap:
+            best, gap = m, abs(m - near)
+    return best
+
+
+@compiled(R1, R1, R1, R1, R1)
+def chain_bounds(start: np.ndarray, length: np.ndarray, near: np.ndarray, reach_lo: np.ndarray,
+                 reach_hi: np.ndarray) -> np.ndarray:
     """``(lo, hi)`` per step of one arc per step, on one branch of the angle (see
-    :func:`fpmpc.angles.chain_bounds`)."""
+    :func:`fpmpc.angles.chain_bounds`); the first bounded step avoids a branch that misses the
+    interval ``reach_lo[k] .. reach_hi[k]`` when a neighbouring one meets it."""
     out = np.empty((start.shape[0], 2))
     anchored, anchor = False, 0.0
     for k in range(start.shape[0]):
@@ -249,9 +264,13 @@ def chain_bounds(start: np.ndarray, length: np.ndarray, near: np.ndarray) -> np.
         elif length[k] >= TWO_PI:
             out[k, 0], out[k, 1] = -math.inf, math.inf
         else:
-            ref = anchor if anchored else near[k]
-            mid = unwrap(start[k] + 0.5 * length[k], ref)
-            out[k, 0], out[k, 1] = mid - 0.5 * length[k], mid + 0.5 * length[k]
+            half = 0.5 * length[k]
+            if anchored:
+                mid = unwrap(start[k] + half, anchor)
+            else:
+                mid = _reachable_branch(unwrap(start[k] + half, near[k]), half, near[k],
+                                        reach_lo[k], reach_hi[k])
+            out[k, 0], out[k, 1] = mid - half, mid + half
             anchored, anchor = True, 0.5 * (out[k, 0] + out[k, 1])
     return out
 
@@ -271,11 +290,12 @@ def chosen_arcs(start: np.ndarray, length: np.ndarray, chosen: np.ndarray
     return s, ln
 
 
-@compiled(R1, R1, R1, R1)
-def consecutive_bounds(s: np.ndarray, ln: np.ndarray, targets: np.ndarray, near: np.ndarray
-                       ) -> np.ndarray:
+@compiled(R1, R1, R1, R1, R1, R1)
+def consecutive_bounds(s: np.ndarray, ln: np.ndarray, targets: np.ndarray, near: np.ndarray,
+                       reach_lo: np.ndarray, reach_hi: np.ndarray) -> np.ndarray:
     """Bounds for steps ``1..K-1`` from the intersection of each step's arc with the previous
-    one's, the piece nearest ``targets[k]`` (``targets`` and ``s`` have K entries, ``near`` K-1)."""
+    one's, the piece nearest ``targets[k]`` (``targets`` and ``s`` have K entries, ``near``,
+    ``reach_lo`` and ``reach_hi`` K-1), placed by :func:`chain_bounds`."""
     n = s.shape[0] - 1
     ps, pl = np.zeros(n), np.full(n, NONE)
     out_s, out_l = np.empty(2), np.empty(2)
@@ -287,4 +307,4 @@ def consecutive_bounds(s: np.ndarray, ln: np.ndarray, targets: np.ndarray, near:
         i = nearest_index(out_s, out_l, m, targets[k])
         if i >= 0:
             ps[k - 1], pl[k - 1] = out_s[i], out_l[i]
-    return chain_bounds(ps, pl, near)
+    return chain_bounds(ps, pl, near, reach_lo, reach_hi)

@@ -279,7 +279,9 @@ class FPMPC:
         free = attitude_free_table(bound_rf, bound_radii, rb.capsule_half_length,
                                    rb.capsule_radius, p.margin, blocked).full_where_empty(1)
         start, length = arc_kernels.chosen_arcs(free.start, free.length, channel_indices(free, theta_pred))
-        bounds = arc_kernels.chain_bounds(start, length, theta_pred)
+        reach = np.arange(1, p.steps + 1) * (p.step_time * p.omega_r_max)
+        bounds = arc_kernels.chain_bounds(start, length, theta_pred, obs.state[2] - reach,
+                                          obs.state[2] + reach)
         rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
         return pred, theta_ref, bounds, rot, slim is not None
 

@@ -52,6 +52,10 @@ DEGENERATE_SQ = 1e-18
 TINY = 1e-12
 #: A robot centre closer than this to an obstacle's core segment has no bearing to it [m].
 ON_CORE = 1e-9
+#: A pose closer than this to an obstacle's core segment counts as lying on it when the
+#: translational notch takes the half-plane towards the core: the side is then decided once for
+#: the whole horizon (:func:`_towards_core`), not by rounding noise in the predicted poses [m].
+CORE_TIE = 1e-6
 #: Offset used to evaluate the translational PMF just inside / outside a notch edge [rad].
 EDGE_EPS = 1e-9
 
@@ -89,6 +93,29 @@ def _segment_distance(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float
                    _closest_on_segment(q1x, q1y, p0x, p0y, p1x, p1y)[0]))
 
 
+@helper
+def _towards_core(poses: np.ndarray, starts: np.ndarray, k: int, j: int, sx: float, sy: float,
+                  tx: float, ty: float) -> tuple[float, float]:
+    """The direction from pose ``k``, lying on the core segment ``[s, t]`` of obstacle ``j``,
+    that counts as towards it: across the segment, coming from the side of the line on which the
+    first pose of the horizon that is off the core lies (the left side if none is). A robot on a
+    mover's path, ahead of it or behind it, thus has the same side prohibited at every step (the
+    poses' rounding noise would otherwise flip it from one step to the next and leave no
+    direction for the horizon). A point core has no side: towards its centre, nudged."""
+    dx, dy = tx - sx, ty - sy
+    length = math.hypot(dx, dy)
+    if length * length <= DEGENERATE_SQ:
+        return sx - poses[k, 0] + ON_CORE, sy - poses[k, 1] + ON_CORE
+    nx, ny = -dy / length, dx / length  # the left normal of the segment
+    side = 1.0
+    for i in range(poses.shape[0]):
+        off = (poses[i, 0] - starts[i, j, 0]) * nx + (poses[i, 1] - starts[i, j, 1]) * ny
+        if abs(off) >= CORE_TIE:
+            side = 1.0 if off > 0.0 else -1.0
+            break
+    return -side * nx, -side * ny
+
+
 @compiled(R2, R3, R3, R1, f8, f8, f8, f8, f8)
 def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
             half_length: float, capsule_radius: float, margin: float, influence: float,
@@ -117,8 +144,8 @@ def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.n
                 # no tangent cone within the margin: the half-plane towards the core segment
                 _, nx, ny = _closest_on_segment(px, py, sx, sy, tx, ty)
                 wx, wy = nx - px, ny - py
-                if math.hypot(wx, wy) < ON_CORE:
-                    wx, wy = sx - px + ON_CORE, sy - py + ON_CORE
+                if math.hypot(wx, wy) < CORE_TIE:
+                    wx, wy = _towards_core(poses, starts, k, j, sx, sy, tx, ty)
                 b = math.atan2(wy, wx)
                 lo[k, j], hi[k, j] = b - _HALF_PI, b + _HALF_PI
             else:
@@ -488,8 +515,9 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
     (:func:`fpmpc.arc_kernels.complement_rows` of the prohibited notches); and the bounds of
     ``psi_1..psi_N`` from the channel of allowed arcs (:func:`fpmpc.arc_kernels.channel`, step 0
     within ``reach_half`` of ``reach_centre``, chains of ``cap`` steps long enough) through
-    :func:`fpmpc.arc_kernels.consecutive_bounds`. The same functions, called one after the other
-    from Python, give the same numbers.
+    :func:`fpmpc.arc_kernels.consecutive_bounds`, on a branch that ``psi_k`` can reach
+    (``theta_r,k + theta_t,0 +- k reach_half``; ``reach_half`` is ``Ts omega_t_max``). The same
+    functions, called one after the other from Python, give the same numbers.
     """
     lo, hi, depth, clearance, prohibits = notches(poses, starts, ends, radii, half_length,
                                                   capsule_radius, margin, influence,
@@ -501,7 +529,13 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
     start, length, count = complement_rows(lo, hi, prohibits)
     chosen = channel(start, length, count, goal_bearing, reach_centre, reach_half, cap)
     s, ln = chosen_arcs(start, length, chosen)
-    bounds = consecutive_bounds(s, ln, goal_bearing, psi_pred[1:])
+    # psi_k = theta_r,k + theta_t,k can reach theta_t,0 +- k Ts omega_t_max about theta_r,k
+    n = poses.shape[0] - 1
+    reach_lo, reach_hi = np.empty(n), np.empty(n)
+    for k in range(n):
+        centre = poses[k + 1, 2] + poses[0, 3]
+        reach_lo[k], reach_hi[k] = centre - (k + 1) * reach_half, centre + (k + 1) * reach_half
+    bounds = consecutive_bounds(s, ln, goal_bearing, psi_pred[1:], reach_lo, reach_hi)
     return lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds
 
 
