@@ -362,10 +362,11 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
     goal = unwrap_near(rng.uniform(-0.5, 0.5, k), 0.0)
     psi_pred = poses[:, 2] + poses[:, 3]
     reach = (float(poses[1, 2] + poses[0, 3]), 0.35 * math.pi)
-    got = kernels.direction_stage(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
-                                  INFLUENCE, PROHIBIT, goal, 0.3, psi_pred, *reach, enough)
+    escape = rng.choice([0.0, 0.5], n_obstacles)
+    got = kernels.direction_stage(poses, starts, ends, radii, escape, HALF_LENGTH, CAPSULE_RADIUS,
+                                  MARGIN, INFLUENCE, PROHIBIT, goal, 0.3, psi_pred, *reach, enough)
     notches = translational_notches(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
-                                    INFLUENCE, PROHIBIT)
+                                    INFLUENCE, PROHIBIT, escape)
     ref = unwrap_near(translational_reference(goal[1:], notches.select(slice(1, None)), 0.3),
                       psi_pred[1:])
     table = allowed_table(notches)
@@ -489,3 +490,20 @@ def test_a_pose_on_a_movers_path_has_the_same_side_prohibited_all_along():
     np.testing.assert_allclose(np.cos(centre), 0.0, atol=1e-12)
     np.testing.assert_allclose(np.sin(centre), -1.0, atol=1e-12)  # towards -y: the half below
     assert np.all(n.prohibits[:, 0])
+
+
+def test_escape_widens_the_half_plane_within_the_margin_only():
+    """Within the margin the notch is the half-plane towards the core, widened by ``escape`` on
+    each side; outside the margin the tangent notch is unchanged."""
+    poses = np.array([[0.0, 0.0, 0.0, 0.0], [0.0, -3.0, 0.0, 0.0]])
+    starts = np.array([[[-2.0, 0.55]], [[-2.0, 0.55]]])  # a mover's core just above the robot
+    ends = np.array([[[2.0, 0.55]], [[2.0, 0.55]]])
+    radii = np.array([0.3])
+    plain = translational_notches(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
+                                  INFLUENCE, 5.0)
+    wide = translational_notches(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
+                                 INFLUENCE, 5.0, escape=np.array([0.4]))
+    assert plain.clearance[0, 0] < MARGIN < plain.clearance[1, 0]
+    np.testing.assert_allclose([plain.lo[0, 0], plain.hi[0, 0]], [0.0, math.pi], atol=1e-12)
+    np.testing.assert_allclose([wide.lo[0, 0], wide.hi[0, 0]], [-0.4, math.pi + 0.4], atol=1e-12)
+    np.testing.assert_array_equal([wide.lo[1, 0], wide.hi[1, 0]], [plain.lo[1, 0], plain.hi[1, 0]])

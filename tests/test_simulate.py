@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -138,7 +139,6 @@ def test_angular_acceleration_limit_is_respected():
     """With alpha_r_max set, consecutive attitude inputs differ by at most alpha_r_max * period."""
     sc = load_scenario("case1")
     limited = sc.controller.replace(alpha_r_max=2.0)
-    import dataclasses
 
     traj = simulate(dataclasses.replace(sc, controller=limited), "proposed")
     w = traj.column("omega_r")
@@ -151,7 +151,6 @@ def test_angular_acceleration_limit_is_respected():
 def test_a_reorientation_in_free_space_turns_at_the_attitude_reference_rate():
     """Started 1.2 rad off the goal axis with nothing around, the robot turns at the reference
     rate (no bound asks for more); the paper's unshaped reference (inf) turns at the input limit."""
-    import dataclasses
 
     sc = dataclasses.replace(_scene([]), start=np.array([0.0, 0.0, 1.2, -1.2]))
     p = sc.controller
@@ -170,7 +169,6 @@ def test_attitude_bounds_hold_between_the_steps_against_a_head_on_mover():
     """A generated head-on pass in which the attitude rides its bound: seen only at the steps,
     the obstacle left the bound to be broken between them (the rectangle came within a few
     millimetres); seen along its relative motion, the margin holds."""
-    import dataclasses
 
     from fpmpc.generator import generate
 
@@ -195,3 +193,17 @@ def test_a_goal_behind_an_obstacle_behind_the_robot_is_reached():
                     "proposed")
     assert traj.outcome is Outcome.REACHED_GOAL
     assert traj.min_clearance > 0.0
+
+
+def test_escape_angle_gets_out_of_the_way_of_a_faster_mover_from_behind():
+    """A mover at 1.2 m/s on the robot's line from behind. Its swept capsule soon covers the
+    robot, and the half-plane within its margin lets the robot drive on along the line until the
+    mover is upon it: the rotation QP then finds no attitude and the run ends infeasible, without
+    contact. With ``escape_angle`` the robot leaves the line and arrives."""
+    mover = [{"position": [-3.0, 0.0], "velocity": [1.2, 0.0], "radius": 0.3}]
+    plain = simulate(_scene(mover), "proposed")
+    sc = _scene(mover)
+    escaping = simulate(dataclasses.replace(sc, controller=sc.controller.replace(escape_angle=0.5)),
+                        "proposed")
+    assert plain.outcome is Outcome.INFEASIBLE and plain.min_clearance > 0.0
+    assert escaping.outcome is Outcome.REACHED_GOAL and escaping.min_clearance > 0.0

@@ -326,12 +326,16 @@ class FPMPC:
         p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
         starts, ends, radii = self._notch_inputs(scene, pred, slice(None))
+        escape = np.zeros(radii.shape[0])
+        if p.escape_angle > 0.0 and scene.movers.count:
+            fast = np.hypot(*scene.movers.velocities.T) > rb.speed
+            escape[:scene.movers.count][fast] = p.escape_angle
         goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
         psi_pred = pred[:, 2] + pred[:, 3]
         cap = p.channel_enough if passing else pred.shape[0]
         (lo, hi, depth, clearance, prohibits, psi_ref, start, length, count,
          psi_bounds) = kernels.direction_stage(
-            pred, starts, ends, radii, rb.capsule_half_length, rb.capsule_radius, p.margin,
+            pred, starts, ends, radii, escape, rb.capsule_half_length, rb.capsule_radius, p.margin,
             p.trans_influence, p.prohibit_distance, goal_bearing, p.trans_goal_opposite, psi_pred,
             float(pred[1, 2] + obs.state[3]), p.step_time * p.omega_t_max, cap)
         theta_r = pred[1:, 2]

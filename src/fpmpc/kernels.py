@@ -116,14 +116,15 @@ def _towards_core(poses: np.ndarray, starts: np.ndarray, k: int, j: int, sx: flo
     return -side * nx, -side * ny
 
 
-@compiled(R2, R3, R3, R1, f8, f8, f8, f8, f8)
+@compiled(R2, R3, R3, R1, R1, f8, f8, f8, f8, f8)
 def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
-            half_length: float, capsule_radius: float, margin: float, influence: float,
-            prohibit_distance: float) -> tuple[np.ndarray, ...]:
+            escape: np.ndarray, half_length: float, capsule_radius: float, margin: float,
+            influence: float, prohibit_distance: float) -> tuple[np.ndarray, ...]:
     """``(lo, hi, depth, clearance, prohibits)``, each ``(K, J)``, of the translational notches.
 
     ``poses`` (K, >=3); ``starts``, ``ends`` (K, J, 2) the obstacle models' core segments; ``radii``
-    (J,). See :func:`fpmpc.pmf.translational_notches` for the meaning of each output.
+    (J,); ``escape`` (J,) [rad] widens each side of the half-plane of a pose within the margin.
+    See :func:`fpmpc.pmf.translational_notches` for the meaning of each output.
     """
     n_k, n_j = starts.shape[0], starts.shape[1]
     lo, hi = np.empty((n_k, n_j)), np.empty((n_k, n_j))
@@ -147,7 +148,7 @@ def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.n
                 if math.hypot(wx, wy) < CORE_TIE:
                     wx, wy = _towards_core(poses, starts, k, j, sx, sy, tx, ty)
                 b = math.atan2(wy, wx)
-                lo[k, j], hi[k, j] = b - _HALF_PI, b + _HALF_PI
+                lo[k, j], hi[k, j] = b - _HALF_PI - escape[j], b + _HALF_PI + escape[j]
             else:
                 # the four circles of the grown hull, seen from the pose through exact tangents
                 grown = capsule_radius + radii[j] + margin
@@ -501,8 +502,9 @@ def clip_to_disc(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
     return lo, hi
 
 
-@compiled(R2, R3, R3, R1, f8, f8, f8, f8, f8, R1, f8, R1, f8, f8, i8)
+@compiled(R2, R3, R3, R1, R1, f8, f8, f8, f8, f8, R1, f8, R1, f8, f8, i8)
 def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
+                    escape: np.ndarray,
                     half_length: float, capsule_radius: float, margin: float, influence: float,
                     prohibit_distance: float, goal_bearing: np.ndarray, eta: float,
                     psi_pred: np.ndarray, reach_centre: float, reach_half: float, cap: int
@@ -519,7 +521,7 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
     (``theta_r,k + theta_t,0 +- k reach_half``; ``reach_half`` is ``Ts omega_t_max``). The same
     functions, called one after the other from Python, give the same numbers.
     """
-    lo, hi, depth, clearance, prohibits = notches(poses, starts, ends, radii, half_length,
+    lo, hi, depth, clearance, prohibits = notches(poses, starts, ends, radii, escape, half_length,
                                                   capsule_radius, margin, influence,
                                                   prohibit_distance)
     psi = translational_maximiser(goal_bearing[1:], lo[1:], hi[1:], depth[1:], eta)
@@ -591,8 +593,9 @@ def slim_attitude(state: np.ndarray, goal_bearing: float, pmf_attitude: float,
     if n_w:
         w_s, w_e = clip_to_disc(wall_starts, wall_ends, poses[:1, :2], wall_view)
         seg_s[:, n:], seg_e[:, n:], seg_r[n:] = w_s[0], w_e[0], wall_radii
-    lo, hi, _, _, prohibits = notches(poses, seg_s, seg_e, seg_r, half_length, capsule_radius,
-                                      margin, influence, prohibit_distance + lookahead)
+    lo, hi, _, _, prohibits = notches(poses, seg_s, seg_e, seg_r, np.zeros(n + n_w), half_length,
+                                      capsule_radius, margin, influence,
+                                      prohibit_distance + lookahead)
     start, length, count = complement_rows(lo, hi, prohibits)
     miss, arc = np.full(2, math.inf), np.zeros(2, dtype=np.int64)
     for k in range(2):

@@ -83,6 +83,8 @@ class ControllerParams:
     trans_influence: float = 1.5  # [m] capsule clearance below which an obstacle notches the PMF
     prohibit_distance: float = 1.5  # [m] capsule clearance below which an obstacle prohibits directions
     margin: float = 0.05  # [m] safety margin added to every grown obstacle
+    escape_angle: float = 0.0  # [rad] inside the margin of a mover faster than v_c, directions
+    #                            leading out less steeply than this are prohibited too (0: off)
     # --- narrow passages (beyond the paper) ---
     passage_gain: float = 0.2  # [rad] turn the narrow profile into the goal direction when that
     #                            brings the allowed directions this much nearer the goal (inf: never)
@@ -142,8 +144,8 @@ class ControllerParams:
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ParameterError(f"controller.{name}: must be > 0, got {getattr(self, name)!r}")
-        nonneg = ("stop_margin", "static_speed", "passage_lookahead", "S_r", "Q_r", "R_r", "P_r",
-                  "S_t", "Q_t", "R_t", "P_t", "margin", "uncertainty_sigmas")
+        nonneg = ("stop_margin", "static_speed", "passage_lookahead", "escape_angle", "S_r", "Q_r",
+                  "R_r", "P_r", "S_t", "Q_t", "R_t", "P_t", "margin", "uncertainty_sigmas")
         for name in nonneg:
             if getattr(self, name) < 0.0:
                 raise ParameterError(f"controller.{name}: must be >= 0, got {getattr(self, name)!r}")

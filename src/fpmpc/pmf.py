@@ -66,6 +66,7 @@ def translational_notches(
     margin: float,
     influence: float,
     prohibit_distance: float,
+    escape: F | None = None,
 ) -> Notches:
     """Obstacle notches of the translational PMF at each pose (``poses`` (K, >=3), obstacles (K, J)).
 
@@ -75,7 +76,9 @@ def translational_notches(
     (:func:`fpmpc.geometry.minkowski_with_capsule`, :func:`fpmpc.geometry.hull_of_circles_view`).
     Within the margin of the grown obstacle no tangent cone exists: the notch is then the
     half-plane of directions from the robot's centre towards the nearest point of the obstacle's
-    segment. Compiled in :func:`fpmpc.kernels.notches`.
+    segment; ``escape`` [rad] (J,), zero by default, widens that half-plane by as much on each
+    side, so that only directions leading out at least that steeply remain. Compiled in
+    :func:`fpmpc.kernels.notches`.
     """
     poses = np.asarray(poses, dtype=float)
     starts, ends = np.asarray(starts, dtype=float), np.asarray(ends, dtype=float)
@@ -83,9 +86,10 @@ def translational_notches(
         shape = (poses.shape[0], *np.broadcast_shapes(starts.shape[1:], ends.shape[1:]))
         starts, ends = np.broadcast_to(starts, shape), np.broadcast_to(ends, shape)
     radii = np.asarray(radii, dtype=float)
+    widen = np.zeros(radii.shape) if escape is None else np.asarray(escape, dtype=float)
     lo, hi, depth, clearance, prohibits = kernels.notches(
-        poses, starts, ends, radii, float(half_length), float(capsule_radius), float(margin),
-        float(influence), float(prohibit_distance))
+        poses, starts, ends, radii, widen, float(half_length), float(capsule_radius),
+        float(margin), float(influence), float(prohibit_distance))
     return Notches(lo, hi, depth, clearance, prohibits)
 
 
