@@ -1,7 +1,7 @@
 """Hand-made edge cases through every method: what each does where the geometry is awkward.
 
 Run: ``python benchmarks/edge_cases.py [--methods proposed,conventional,fpm,orca,nmpc]
-[--out out/edge_cases]`` (about 2 minutes). Each case is written as a schema-v1 scenario file to
+[--out out/edge_cases]`` (about a minute). Each case is written as a schema-v1 scenario file to
 ``OUT/<name>.yaml`` (so ``fpmpc simulate OUT/<name>.yaml`` repeats it), run with each method under
 the scenario's defaults (``fallback: none``), and reported as one Markdown table of outcome, end
 time and least clearance, also written to ``OUT/edge_cases.md``. The cases and what they probe are
@@ -32,17 +32,19 @@ def _o(x: float, y: float, vx: float = 0.0, vy: float = 0.0, r: float = 0.3) -> 
 CASES: dict[str, tuple[str, list[Obstacle], dict[str, Any]]] = {
     "behind-fast": ("a mover from straight behind at 1.2 m/s, on the robot's line",
                     [_o(-3.0, 0.0, 1.2)], {}),
+    "behind-fast-offset": ("the same, 0.2 m beside the robot's line", [_o(-3.0, 0.2, 1.2)], {}),
     "behind-slow": ("a mover from straight behind at 0.6 m/s, just faster than the robot",
                     [_o(-1.5, 0.0, 0.6, r=0.4)], {}),
     "rammer": ("a head-on mover at 1.5 m/s on the robot's line", [_o(10.0, 0.0, -1.5)], {}),
+    "rammer-offset": ("the same, 0.2 m beside the robot's line", [_o(10.0, 0.2, -1.5)], {}),
     "side-rammer": ("a mover crossing from the side at 2 m/s", [_o(3.0, -6.0, 0.0, 2.0)], {}),
     "goal-behind": ("the goal behind the robot, an obstacle beside the way back",
                     [_o(-2.0, 0.5)], {"goal": {"position": [-8.0, 0.0]}}),
     "wrapped-start": ("start angles far outside [-pi, pi) (theta_r 7, theta_t -9 rad)",
                       [_o(4.0, 0.2)], {"start": {"position": [0.0, 0.0], "theta_r": 7.0,
                                                   "theta_t": -9.0}}),
-    "capsule-overlap-start": ("an obstacle 5 cm from the rectangle's long side: its covering "
-                              "capsule already overlaps it", [_o(0.0, 0.85)], {}),
+    "capsule-overlap-start": ("an obstacle 5 cm from one of the rectangle's 0.4 m ends: the "
+                              "covering capsule already overlaps it", [_o(0.0, 0.85)], {}),
     "margin-front-start": ("an obstacle 3 cm ahead of the rectangle, within the margin",
                            [_o(0.53, 0.0)], {}),
     "goal-crossed-later": ("a mover that crosses the goal after the robot has arrived",

@@ -47,7 +47,6 @@ from fpmpc.pmf import (
     rotation_field,
     rotational_reference,
     slew_limited_reference,
-    translational_notches,
 )
 from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
 from fpmpc.robot import RobotSpec, body_velocity, rollout
@@ -325,7 +324,7 @@ class FPMPC:
         """
         p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
-        starts, ends, radii = self._notch_inputs(scene, pred, slice(None))
+        starts, ends, radii = self._notch_inputs(scene, pred)
         escape = np.zeros(radii.shape[0])
         if p.escape_angle > 0.0 and scene.movers.count:
             fast = np.hypot(*scene.movers.velocities.T) > rb.speed
@@ -346,32 +345,17 @@ class FPMPC:
         prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))
         return pred, psi_ref, psi_bounds, prohibited, ArcTable(start, length, count).arcs(0), trans
 
-    def _notch_inputs(self, scene: _Scene, poses: F, steps: slice,
-                      movers: slice | NDArray[np.bool_] = slice(None)) -> tuple[F, F, F]:
-        """``(starts, ends, radii)`` of the obstacle models of ``steps`` (of the ``movers``
-        selected) as the notches at ``poses`` see them, walls included (the part within
-        ``wall_view_distance`` of each pose)."""
+    def _notch_inputs(self, scene: _Scene, poses: F) -> tuple[F, F, F]:
+        """``(starts, ends, radii)`` of the obstacle models of steps ``0..N`` as the notches at
+        ``poses`` see them, walls included (the part within ``wall_view_distance`` of each pose)."""
         p, walls = self.params, scene.obs.walls
-        starts, ends = scene.segments[0][steps, movers], scene.segments[1][steps, movers]
-        radii = scene.movers.radii[movers]
-        if walls.count:  # one row per pose, to append the walls' (translational_notches broadcasts)
-            shape = (poses.shape[0], *starts.shape[1:])
-            starts, ends = np.broadcast_to(starts, shape), np.broadcast_to(ends, shape)
+        (starts, ends), radii = scene.segments, scene.movers.radii
+        if walls.count:
             w_starts, w_ends = clip_to_disc(walls.starts, walls.ends, poses[:, :2], p.wall_view_distance)
             starts = np.concatenate([starts, w_starts], axis=1)
             ends = np.concatenate([ends, w_ends], axis=1)
             radii = np.concatenate([radii, walls.radii])
         return starts, ends, radii
-
-    def _notches(self, scene: _Scene, poses: F, steps: slice,
-                 movers: slice | NDArray[np.bool_] = slice(None), lookahead: float = 0.0) -> Notches:
-        """Translational notches at ``poses`` (:meth:`_notch_inputs`); ``lookahead`` [m] extends
-        the distance within which an obstacle prohibits directions."""
-        p, rb = self.params, self.robot
-        starts, ends, radii = self._notch_inputs(scene, poses, steps, movers)
-        return translational_notches(poses, starts, ends, radii, rb.capsule_half_length,
-                                     rb.capsule_radius, p.margin, p.trans_influence,
-                                     p.prohibit_distance + lookahead)
 
     def _slim_attitude(self, scene: _Scene, goal_bearing: float, pmf_attitude: float) -> float | None:
         """The attitude that turns the robot's narrow profile into the goal direction, if that opens
