@@ -24,8 +24,8 @@ def _with(scenario, **params):
 
 @pytest.fixture(scope="module")
 def crossing():
-    """A generated crossing whose proposed run fails at 14.4 s without a fallback."""
-    (mapping,) = [m for m in generate("crossing", 5, 1) if m["name"] == "crossing-s1-004"]
+    """A generated crossing whose proposed run fails at 12.3 s without a fallback."""
+    (mapping,) = [m for m in generate("crossing", 36, 1) if m["name"] == "crossing-s1-035"]
     return dataclasses.replace(scenario_from_dict(mapping), duration=30.0)
 
 

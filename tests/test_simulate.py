@@ -168,12 +168,13 @@ def test_a_reorientation_in_free_space_turns_at_the_attitude_reference_rate():
 def test_attitude_bounds_hold_between_the_steps_against_a_head_on_mover():
     """A generated head-on pass in which the attitude rides its bound: seen only at the steps,
     the obstacle left the bound to be broken between them (the rectangle came within a few
-    millimetres); seen along its relative motion, the margin holds."""
+    millimetres); seen along its relative motion, the margin holds. Without ``escape_angle``,
+    which takes the robot off this mover's path earlier, so that the pass rides the bound."""
 
     from fpmpc.generator import generate
 
     (mapping,) = [m for m in generate("head_on", 29, 1) if m["name"] == "head_on-s1-028"]
-    sc = scenario_from_dict({**mapping, "controller": {"fallback": "none"}})
+    sc = scenario_from_dict({**mapping, "controller": {"fallback": "none", "escape_angle": 0.0}})
     p = sc.controller
     sampled = simulate(sc, "proposed")
     at_steps = simulate(dataclasses.replace(sc, controller=p.replace(attitude_motion_samples=1)),
@@ -197,13 +198,37 @@ def test_a_goal_behind_an_obstacle_behind_the_robot_is_reached():
 
 def test_escape_angle_gets_out_of_the_way_of_a_faster_mover_from_behind():
     """A mover at 1.2 m/s on the robot's line from behind. Its swept capsule soon covers the
-    robot, and the half-plane within its margin lets the robot drive on along the line until the
-    mover is upon it: the rotation QP then finds no attitude and the run ends infeasible, without
-    contact. With ``escape_angle`` the robot leaves the line and arrives."""
+    robot. Without ``escape_angle`` the half-plane within its margin lets the robot drive on along
+    the line until the mover is upon it: the rotation QP then finds no attitude and the run ends
+    infeasible, without contact. With it (the default) the robot leaves the line and arrives."""
     mover = [{"position": [-3.0, 0.0], "velocity": [1.2, 0.0], "radius": 0.3}]
-    plain = simulate(_scene(mover), "proposed")
+    escaping = simulate(_scene(mover), "proposed")
     sc = _scene(mover)
-    escaping = simulate(dataclasses.replace(sc, controller=sc.controller.replace(escape_angle=0.5)),
-                        "proposed")
+    plain = simulate(dataclasses.replace(sc, controller=sc.controller.replace(escape_angle=0.0)),
+                     "proposed")
     assert plain.outcome is Outcome.INFEASIBLE and plain.min_clearance > 0.0
     assert escaping.outcome is Outcome.REACHED_GOAL and escaping.min_clearance > 0.0
+
+
+def test_escape_is_dropped_in_a_period_whose_qp_it_would_leave_without_solution(monkeypatch):
+    """In this aisle a walker faster than the robot comes within its margin where the walls leave
+    no direction that leads out at ``escape_angle``: with the widening required, the run ended
+    infeasible. The widening is a preference: in those periods the translation stage is run again
+    without it, and the robot arrives."""
+    from fpmpc import controller
+    from fpmpc.generator import generate
+
+    (mapping,) = [m for m in generate("corridor", 19, 2) if m["name"] == "corridor-s2-018"]
+    sc = scenario_from_dict(mapping)
+    calls = []
+    stage = controller.kernels.direction_stage
+
+    def counted(*args):
+        calls.append(bool(np.any(args[4])))  # whether this call widens
+        return stage(*args)
+
+    monkeypatch.setattr(controller.kernels, "direction_stage", counted)
+    traj = simulate(sc, "proposed")
+    assert traj.outcome is Outcome.REACHED_GOAL and traj.min_clearance > 0.0
+    assert len(calls) > metrics(traj)["steps"]  # some periods ran the stage a second time
+    assert not all(calls)  # ... without the widening

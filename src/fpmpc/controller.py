@@ -321,6 +321,9 @@ class FPMPC:
         the horizon) the directions are left free: the next periods re-plan before the robot gets
         there, and only a dead end at the first step makes the QP infeasible. While ``passing`` a
         narrow passage, chains of ``channel_enough`` steps count as long enough (docs/method.md 3.6).
+        Within the margin of a mover faster than the robot, the half-plane is widened by
+        ``escape_angle`` so that the robot leaves its path; if the QP then has no solution, the
+        stage is run again without the widening (docs/method.md 3.6).
         """
         p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
@@ -332,14 +335,23 @@ class FPMPC:
         goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
         psi_pred = pred[:, 2] + pred[:, 3]
         cap = p.channel_enough if passing else pred.shape[0]
-        (lo, hi, depth, clearance, prohibits, psi_ref, start, length, count,
-         psi_bounds) = kernels.direction_stage(
-            pred, starts, ends, radii, escape, rb.capsule_half_length, rb.capsule_radius, p.margin,
-            p.trans_influence, p.prohibit_distance, goal_bearing, p.trans_goal_opposite, psi_pred,
-            float(pred[1, 2] + obs.state[3]), p.step_time * p.omega_t_max, cap)
         theta_r = pred[1:, 2]
-        trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
-                                     psi_bounds[:, 1] - theta_r, self._last[1])
+        spent = (0.0, 0.0)  # solver and call times of an escape attempt that had no solution
+        for widen in ((escape, np.zeros_like(escape)) if escape.any() else (escape,)):
+            (lo, hi, depth, clearance, prohibits, psi_ref, start, length, count,
+             psi_bounds) = kernels.direction_stage(
+                pred, starts, ends, radii, widen, rb.capsule_half_length, rb.capsule_radius,
+                p.margin, p.trans_influence, p.prohibit_distance, goal_bearing,
+                p.trans_goal_opposite, psi_pred, float(pred[1, 2] + obs.state[3]),
+                p.step_time * p.omega_t_max, cap)
+            trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
+                                         psi_bounds[:, 1] - theta_r, self._last[1])
+            if spent[1]:
+                trans = dataclasses.replace(trans, solve_time=trans.solve_time + spent[0],
+                                            call_time=trans.call_time + spent[1])
+            if trans.ok:
+                break
+            spent = (trans.solve_time, trans.call_time)
         if trans.ok:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
         prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))

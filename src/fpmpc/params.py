@@ -83,8 +83,9 @@ class ControllerParams:
     trans_influence: float = 1.5  # [m] capsule clearance below which an obstacle notches the PMF
     prohibit_distance: float = 1.5  # [m] capsule clearance below which an obstacle prohibits directions
     margin: float = 0.05  # [m] safety margin added to every grown obstacle
-    escape_angle: float = 0.0  # [rad] inside the margin of a mover faster than v_c, directions
-    #                            leading out less steeply than this are prohibited too (0: off)
+    escape_angle: float = 0.5  # [rad] inside the margin of a mover faster than v_c, directions
+    #                            leading out less steeply than this are prohibited too, unless the
+    #                            translation QP then has no solution (0: off)
     # --- narrow passages (beyond the paper) ---
     passage_gain: float = 0.2  # [rad] turn the narrow profile into the goal direction when that
     #                            brings the allowed directions this much nearer the goal (inf: never)
