@@ -85,7 +85,7 @@ class ControllerParams:
     margin: float = 0.05  # [m] safety margin added to every grown obstacle
     escape_angle: float = 0.5  # [rad] inside the margin of a mover faster than v_c, directions
     #                            leading out less steeply than this are prohibited too, unless the
-    #                            translation QP then has no solution (0: off)
+    #                            translation QP then has no solution (0: off; at most pi/2)
     # --- narrow passages (beyond the paper) ---
     passage_gain: float = 0.2  # [rad] turn the narrow profile into the goal direction when that
     #                            brings the allowed directions this much nearer the goal (inf: never)
@@ -157,6 +157,9 @@ class ControllerParams:
         if self.relax_penalty > MAX_RELAX_PENALTY:
             raise ParameterError(f"controller.relax_penalty: must be <= {MAX_RELAX_PENALTY:g}, "
                                  f"got {self.relax_penalty!r}")
+        if self.escape_angle > 0.5 * math.pi:
+            raise ParameterError("controller.escape_angle: must be <= pi/2 rad (wider prohibits "
+                                 f"every direction), got {self.escape_angle!r}")
         if self.horizon > MAX_HORIZON:
             raise ParameterError(f"controller.horizon: must be <= {MAX_HORIZON:g} s, got {self.horizon!r}")
         if not isinstance(self.steps, int) or not 2 <= self.steps <= 200:
