@@ -364,7 +364,7 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
     reach = (float(poses[1, 2] + poses[0, 3]), 0.35 * math.pi)
     escape = rng.choice([0.0, 0.5], n_obstacles)
     got = kernels.direction_stage(poses, starts, ends, radii, escape, HALF_LENGTH, CAPSULE_RADIUS,
-                                  MARGIN, INFLUENCE, PROHIBIT, goal, 0.3, psi_pred, *reach, enough)
+                                  MARGIN, INFLUENCE, PROHIBIT, goal, 0.3, psi_pred, reach[1], enough)
     notches = translational_notches(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
                                     INFLUENCE, PROHIBIT, escape)
     ref = unwrap_near(translational_reference(goal[1:], notches.select(slice(1, None)), 0.3),
@@ -376,8 +376,9 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
     centre = poses[1:, 2] + poses[0, 3]
     bounds = arc_kernels.consecutive_bounds(start, length, goal, psi_pred[1:], centre - reach,
                                             centre + reach)
+    widened = bool(np.any((notches.clearance < MARGIN) & (escape > 0.0)))
     want = (notches.lo, notches.hi, notches.depth, notches.clearance, notches.prohibits, ref,
-            table.start, table.length, table.count, bounds)
+            table.start, table.length, table.count, bounds, widened)
     for g, w in zip(got, want, strict=True):
         np.testing.assert_array_equal(g, w)
 
@@ -471,14 +472,16 @@ def test_chain_bounds_take_the_branch_the_angle_can_reach():
     np.testing.assert_allclose(two, [[-2.709, 2.567]] * 2, atol=1e-12)
 
 
-def test_a_pose_on_a_movers_path_has_the_same_side_prohibited_all_along():
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_a_pose_on_a_movers_path_has_the_same_side_prohibited_all_along(side):
     """A robot on the line of a mover that comes from behind: the predicted poses lie on its swept
-    core up to rounding noise, and the plan leaves the line upwards at the end. Every pose on the
-    core must prohibit the same half-plane, the one below (towards the line from above), so the
+    core up to rounding noise, and the plan leaves the line at the end (upwards, and in the mirror
+    image downwards, where the side differs from the default). Every pose on the core must
+    prohibit the same half-plane, the one across the line from where the plan goes, so the
     horizon keeps a direction; rounding alone decided it before."""
     k = 11
     x = np.linspace(0.5, 2.2, k)
-    y = np.r_[1e-17, -2e-9, 3e-10, -1e-8, 5e-9, -4e-9, 1e-9, -7e-9, 2e-9, 0.034, 0.145]
+    y = np.r_[1e-17, -2e-9, 3e-10, -1e-8, 5e-9, -4e-9, 1e-9, -7e-9, 2e-9, 0.034 * side, 0.145 * side]
     poses = np.column_stack([x, y, np.zeros(k), np.zeros(k)])
     t = np.linspace(0.0, 3.5, k)
     starts = np.column_stack([-1.7 + 1.2 * t, np.zeros(k)])[:, None, :]
@@ -488,7 +491,7 @@ def test_a_pose_on_a_movers_path_has_the_same_side_prohibited_all_along():
     on_core = np.abs(y) < kernels.CORE_TIE
     centre = 0.5 * (n.lo[on_core, 0] + n.hi[on_core, 0])
     np.testing.assert_allclose(np.cos(centre), 0.0, atol=1e-12)
-    np.testing.assert_allclose(np.sin(centre), -1.0, atol=1e-12)  # towards -y: the half below
+    np.testing.assert_allclose(np.sin(centre), -side, atol=1e-12)  # the half below (side 1)
     assert np.all(n.prohibits[:, 0])
 
 

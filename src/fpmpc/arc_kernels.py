@@ -238,14 +238,20 @@ def unwrap(angle: float, reference: float) -> float:
 
 
 @helper
+def _meets(mid: float, half: float, lo: float, hi: float) -> bool:
+    """Whether the interval ``mid +- half`` meets ``[lo, hi]``."""
+    return mid + half >= lo and mid - half <= hi
+
+
+@helper
 def _reachable_branch(mid: float, half: float, near: float, lo: float, hi: float) -> float:
     """``mid`` if the arc ``mid +- half`` meets ``[lo, hi]``, else the neighbouring branch
     (``mid +- 2 pi``) that does, the one nearer ``near`` if both; ``mid`` if neither."""
-    if mid + half >= lo and mid - half <= hi:
+    if _meets(mid, half, lo, hi):
         return mid
     best, gap = mid, math.inf
     for m in (mid - TWO_PI, mid + TWO_PI):
-        if m + half >= lo and m - half <= hi and abs(m - near) < gap:
+        if _meets(m, half, lo, hi) and abs(m - near) < gap:
             best, gap = m, abs(m - near)
     return best
 

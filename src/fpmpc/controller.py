@@ -155,6 +155,8 @@ class FPMPC:
         p = self.params
         n, ts = p.steps, p.step_time
         self._times = ts * np.arange(n + 1)
+        #: [rad] how far the attitude can turn by steps 1..N at omega_r_max (the bounds' branch)
+        self._turn_reach = np.arange(1, n + 1) * (ts * p.omega_r_max)
         self._rot_qp = self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max)
         self._trans_qp = self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max)
         self._soft_qp: tuple[HorizonQP, HorizonQP] | None = None
@@ -278,9 +280,8 @@ class FPMPC:
         free = attitude_free_table(bound_rf, bound_radii, rb.capsule_half_length,
                                    rb.capsule_radius, p.margin, blocked).full_where_empty(1)
         start, length = arc_kernels.chosen_arcs(free.start, free.length, channel_indices(free, theta_pred))
-        reach = np.arange(1, p.steps + 1) * (p.step_time * p.omega_r_max)
-        bounds = arc_kernels.chain_bounds(start, length, theta_pred, obs.state[2] - reach,
-                                          obs.state[2] + reach)
+        bounds = arc_kernels.chain_bounds(start, length, theta_pred, obs.state[2] - self._turn_reach,
+                                          obs.state[2] + self._turn_reach)
         rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
         return pred, theta_ref, bounds, rot, slim is not None
 
@@ -323,35 +324,34 @@ class FPMPC:
         narrow passage, chains of ``channel_enough`` steps count as long enough (docs/method.md 3.6).
         Within the margin of a mover faster than the robot, the half-plane is widened by
         ``escape_angle`` so that the robot leaves its path; if the QP then has no solution, the
-        stage is run again without the widening (docs/method.md 3.6).
+        stage is run again without the widening, if the widening changed a notch at all
+        (docs/method.md 3.6).
         """
         p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
         starts, ends, radii = self._notch_inputs(scene, pred)
-        escape = np.zeros(radii.shape[0])
-        if p.escape_angle > 0.0 and scene.movers.count:
-            fast = np.hypot(*scene.movers.velocities.T) > rb.speed
-            escape[:scene.movers.count][fast] = p.escape_angle
+        escape = kernels.escape_angles(scene.movers.velocities, radii.shape[0], rb.speed,
+                                       p.escape_angle)
         goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
         psi_pred = pred[:, 2] + pred[:, 3]
         cap = p.channel_enough if passing else pred.shape[0]
         theta_r = pred[1:, 2]
         spent = (0.0, 0.0)  # solver and call times of an escape attempt that had no solution
-        for widen in ((escape, np.zeros_like(escape)) if escape.any() else (escape,)):
-            (lo, hi, depth, clearance, prohibits, psi_ref, start, length, count,
-             psi_bounds) = kernels.direction_stage(
-                pred, starts, ends, radii, widen, rb.capsule_half_length, rb.capsule_radius,
+        while True:
+            (lo, hi, depth, clearance, prohibits, psi_ref, start, length, count, psi_bounds,
+             widened) = kernels.direction_stage(
+                pred, starts, ends, radii, escape, rb.capsule_half_length, rb.capsule_radius,
                 p.margin, p.trans_influence, p.prohibit_distance, goal_bearing,
-                p.trans_goal_opposite, psi_pred, float(pred[1, 2] + obs.state[3]),
-                p.step_time * p.omega_t_max, cap)
+                p.trans_goal_opposite, psi_pred, p.step_time * p.omega_t_max, cap)
             trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
                                          psi_bounds[:, 1] - theta_r, self._last[1])
             if spent[1]:
                 trans = dataclasses.replace(trans, solve_time=trans.solve_time + spent[0],
                                             call_time=trans.call_time + spent[1])
-            if trans.ok:
+            if trans.ok or not widened:
                 break
-            spent = (trans.solve_time, trans.call_time)
+            # the escape is a preference: without a solution, the plain half-planes once more
+            escape, spent = np.zeros_like(escape), (trans.solve_time, trans.call_time)
         if trans.ok:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
         prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))

@@ -11,6 +11,7 @@ ones documented where they are used:
 * :func:`direction_stage` - the translation stage of one control period before its QP (notches,
   reference, allowed arcs, channel and bounds), one call instead of six;
 * :func:`slim_attitude` - the passage check of :meth:`fpmpc.controller.FPMPC._slim_attitude`;
+* :func:`escape_angles` - which obstacles the escape rule widens (movers faster than the robot);
 * :func:`attitude_free` - :func:`fpmpc.pmf.attitude_free_table`, built on
   :func:`blocked_halfwidth` (also :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth`);
 * :func:`goal_bearings`, :func:`rotation_field`, :func:`rotational_reference` - the functions of
@@ -502,24 +503,25 @@ def clip_to_disc(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
     return lo, hi
 
 
-@compiled(R2, R3, R3, R1, R1, f8, f8, f8, f8, f8, R1, f8, R1, f8, f8, i8)
+@compiled(R2, R3, R3, R1, R1, f8, f8, f8, f8, f8, R1, f8, R1, f8, i8)
 def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
                     escape: np.ndarray,
                     half_length: float, capsule_radius: float, margin: float, influence: float,
                     prohibit_distance: float, goal_bearing: np.ndarray, eta: float,
-                    psi_pred: np.ndarray, reach_centre: float, reach_half: float, cap: int
+                    psi_pred: np.ndarray, reach_half: float, cap: int
                     ) -> tuple[np.ndarray, ...]:
     """The translation stage at the poses ``0..N`` before its QP, in one call.
 
     Returns ``(lo, hi, depth, clearance, prohibits)`` of :func:`notches`; the references for steps
     ``1..N`` (:func:`translational_maximiser`, on the branch nearest the goal bearing and then
     nearest ``psi_pred``); the allowed arcs ``(start, length, count)`` of every pose
-    (:func:`fpmpc.arc_kernels.complement_rows` of the prohibited notches); and the bounds of
-    ``psi_1..psi_N`` from the channel of allowed arcs (:func:`fpmpc.arc_kernels.channel`, step 0
-    within ``reach_half`` of ``reach_centre``, chains of ``cap`` steps long enough) through
-    :func:`fpmpc.arc_kernels.consecutive_bounds`, on a branch that ``psi_k`` can reach
-    (``theta_r,k + theta_t,0 +- k reach_half``; ``reach_half`` is ``Ts omega_t_max``). The same
-    functions, called one after the other from Python, give the same numbers.
+    (:func:`fpmpc.arc_kernels.complement_rows` of the prohibited notches); the bounds of
+    ``psi_1..psi_N`` from the channel of allowed arcs (:func:`fpmpc.arc_kernels.channel`, chains of
+    ``cap`` steps long enough) through :func:`fpmpc.arc_kernels.consecutive_bounds`, on a branch
+    that ``psi_k`` can reach; and whether ``escape`` widened any notch. ``psi_k = theta_r,k +
+    theta_t,k`` can reach ``theta_r,k + theta_t,0 +- k reach_half`` (``reach_half`` is ``Ts
+    omega_t_max``; step 0 of the channel must hold a direction within that of ``psi_1``'s
+    centre). The same functions, called one after the other from Python, give the same numbers.
     """
     lo, hi, depth, clearance, prohibits = notches(poses, starts, ends, radii, escape, half_length,
                                                   capsule_radius, margin, influence,
@@ -529,16 +531,34 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
     for k in range(psi.shape[0]):
         ref[k] = unwrap(unwrap(psi[k], goal_bearing[k + 1]), psi_pred[k + 1])
     start, length, count = complement_rows(lo, hi, prohibits)
-    chosen = channel(start, length, count, goal_bearing, reach_centre, reach_half, cap)
+    chosen = channel(start, length, count, goal_bearing, poses[1, 2] + poses[0, 3], reach_half,
+                     cap)
     s, ln = chosen_arcs(start, length, chosen)
-    # psi_k = theta_r,k + theta_t,k can reach theta_t,0 +- k Ts omega_t_max about theta_r,k
     n = poses.shape[0] - 1
     reach_lo, reach_hi = np.empty(n), np.empty(n)
     for k in range(n):
         centre = poses[k + 1, 2] + poses[0, 3]
         reach_lo[k], reach_hi[k] = centre - (k + 1) * reach_half, centre + (k + 1) * reach_half
     bounds = consecutive_bounds(s, ln, goal_bearing, psi_pred[1:], reach_lo, reach_hi)
-    return lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds
+    widened = False
+    for j in range(escape.shape[0]):
+        if escape[j] > 0.0:
+            for k in range(clearance.shape[0]):
+                widened = widened or clearance[k, j] < margin
+    return lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds, widened
+
+
+@compiled(R2, i8, f8, f8)
+def escape_angles(velocities: np.ndarray, count: int, speed: float, angle: float) -> np.ndarray:
+    """Per obstacle of ``count`` (movers first, as ``velocities`` (J, 2), then walls), ``angle``
+    [rad] for a mover faster than ``speed`` [m/s] and 0 for the rest (the escape of
+    :func:`notches`)."""
+    out = np.zeros(count)
+    if angle > 0.0:
+        for j in range(velocities.shape[0]):
+            if math.hypot(velocities[j, 0], velocities[j, 1]) > speed:
+                out[j] = angle
+    return out
 
 
 
