@@ -336,3 +336,20 @@ def test_channel_first_step_must_be_reachable_when_possible():
     # nothing reachable: every arc of step 0 is a candidate again
     chosen = channel([[a, b], [a, b]], 0.0, first_near=(-2.0, 0.0))
     assert chosen == [a, a]
+
+
+def test_channel_first_link_must_be_reachable_not_only_the_first_arc():
+    """Step 1 is bounded by the directions common to the arcs of steps 0 and 1. The arc behind
+    comes within reach at step 0 (its end, -1.283 rad, is 0.99 rad from the centre), but its link
+    ends at -1.403 rad, 1.11 rad away: with a reach of 1.0 rad the chain ahead is taken even though
+    the one behind is longer; with 1.2 rad the longer chain is."""
+    from fpmpc.angles import channel
+
+    ahead0, ahead1 = _arc(-0.1, 0.3), _arc(-0.08, 0.35)
+    behind0, behind1 = _arc(2.3, 5.0), _arc(2.45, 4.88)
+    arcs = [[ahead0, behind0], [ahead1, behind1], [behind1], [behind1]]
+    assert channel(arcs, 0.0, first_near=(-0.29, 1.0)) == [ahead0, ahead1, None, None]
+    assert channel(arcs, 0.0, first_near=(-0.29, 1.2)) == [behind0, behind1, behind1, behind1]
+    # an arc that nothing in step 1 overlaps bounds step 1 by itself: it counts when within reach
+    lone, other = _arc(0.0, 0.4), _arc(2.0, 2.5)
+    assert channel([[lone, other], [other]], 0.0, first_near=(0.2, 0.1)) == [lone, None]

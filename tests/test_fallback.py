@@ -23,15 +23,15 @@ def _with(scenario, **params):
 
 
 @pytest.fixture(scope="module")
-def crossing():
-    """A generated crossing whose proposed run fails at 12.3 s without a fallback."""
-    (mapping,) = [m for m in generate("crossing", 36, 1) if m["name"] == "crossing-s1-035"]
+def crowd():
+    """A generated crowd whose proposed run fails at 13.95 s without a fallback."""
+    (mapping,) = [m for m in generate("crowd", 18, 1) if m["name"] == "crowd-s1-017"]
     return dataclasses.replace(scenario_from_dict(mapping), duration=30.0)
 
 
 @pytest.fixture(scope="module")
-def runs(crossing):
-    return {fb: simulate(_with(crossing, fallback=fb), "proposed") for fb in ("none", "brake", "relax")}
+def runs(crowd):
+    return {fb: simulate(_with(crowd, fallback=fb), "proposed") for fb in ("none", "brake", "relax")}
 
 
 def test_none_stops_the_run_as_infeasible(runs):
@@ -57,9 +57,9 @@ def test_brake_keeps_computing_and_decelerates_within_its_limit(runs):
 
 
 def test_brake_comes_to_a_full_stop_where_the_scene_needs_one():
-    """A generated crowd whose proposed run fails at 23.3 s without a fallback; with ``brake``
+    """A generated crowd whose proposed run fails at 4.7 s without a fallback; with ``brake``
     the robot stops completely, within the deceleration limit, and computes on."""
-    (mapping,) = [m for m in generate("crowd", 24, 1) if m["name"] == "crowd-s1-023"]
+    (mapping,) = [m for m in generate("crowd", 37, 1) if m["name"] == "crowd-s1-036"]
     scene = dataclasses.replace(scenario_from_dict(mapping), duration=30.0)
     assert simulate(_with(scene, fallback="none"), "proposed").outcome is Outcome.INFEASIBLE
     traj = simulate(_with(scene, fallback="brake"), "proposed")

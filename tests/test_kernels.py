@@ -510,3 +510,32 @@ def test_escape_widens_the_half_plane_within_the_margin_only():
     np.testing.assert_allclose([plain.lo[0, 0], plain.hi[0, 0]], [0.0, math.pi], atol=1e-12)
     np.testing.assert_allclose([wide.lo[0, 0], wide.hi[0, 0]], [-0.4, math.pi + 0.4], atol=1e-12)
     np.testing.assert_array_equal([wide.lo[1, 0], wide.hi[1, 0]], [plain.lo[1, 0], plain.hi[1, 0]])
+
+
+def test_the_kernel_cache_is_dropped_when_a_compiled_module_changes(tmp_path):
+    """numba checks a cached function against its own file only; a change in any module that
+    uses :mod:`fpmpc.compiled` must drop the whole cache, a change elsewhere must not."""
+    from fpmpc.compiled import CACHE_STAMP, drop_stale_cache
+
+    (tmp_path / "kernels_a.py").write_text("from fpmpc.compiled import compiled\n")
+    (tmp_path / "plain.py").write_text("x = 1\n")
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+
+    def cached_files() -> list[str]:
+        names = ("kernels_a.f-3.py311.nbi", "kernels_a.f-3.py311.1.nbc")
+        for name in names:
+            (cache / name).write_bytes(b"machine code")
+        return list(names)
+
+    cached_files()
+    assert drop_stale_cache(tmp_path)  # no stamp yet: made from unknown sources
+    assert not list(cache.glob("*.nb?")) and (cache / CACHE_STAMP).is_file()
+    names = cached_files()
+    assert not drop_stale_cache(tmp_path)  # the same sources: kept
+    (tmp_path / "plain.py").write_text("x = 2\n")
+    assert not drop_stale_cache(tmp_path)  # a module without kernels changed: kept
+    assert sorted(p.name for p in cache.glob("*.nb?")) == sorted(names)
+    (tmp_path / "kernels_a.py").write_text("from fpmpc.compiled import compiled\n# edited\n")
+    assert drop_stale_cache(tmp_path)
+    assert not list(cache.glob("*.nb?"))

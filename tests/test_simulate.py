@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from fpmpc.generator import generate
 from fpmpc.metrics import metrics
 from fpmpc.scenario import load_scenario, scenario_from_dict
 from fpmpc.simulate import COLUMNS, TIMING_COLUMNS, Outcome, simulate
@@ -194,6 +195,18 @@ def test_a_goal_behind_an_obstacle_behind_the_robot_is_reached():
                     "proposed")
     assert traj.outcome is Outcome.REACHED_GOAL
     assert traj.min_clearance > 0.0
+
+
+def test_a_reachable_way_ahead_is_kept_when_the_longer_way_back_is_out_of_reach():
+    """``static-s1-004`` at 4.0 s: the chain of allowed arcs behind the robot is one pose longer
+    than the one ahead, and its first arc comes within reach of the direction of motion, but the
+    bound it gives step 1 lies 0.007 rad beyond it; taking it made the QP infeasible (both
+    methods). The channel now checks the link it bounds step 1 with, and the run arrives."""
+    (mapping,) = [m for m in generate("static", 5, 1) if m["name"] == "static-s1-004"]
+    for method in ("proposed", "conventional"):
+        traj = simulate(scenario_from_dict(mapping), method)
+        assert traj.outcome is Outcome.REACHED_GOAL, method
+        assert traj.min_clearance > 0.0
 
 
 def test_escape_angle_gets_out_of_the_way_of_a_faster_mover_from_behind():

@@ -200,10 +200,13 @@ def channel(
     """A chain of arcs, one per step, each overlapping the previous one, kept near ``targets``.
 
     ``arcs[k]`` are the admissible arcs of step ``k``. A backward pass gives every arc the length
-    of the longest chain that starts from it. Step 0 takes, among the arcs within ``half`` of
-    ``centre`` (``first_near = (centre, half)``; all of them if none is), the one with the longest
-    chain, ties going to the arc nearest ``targets[0]``; each later step takes, among the arcs
-    overlapping the previous choice, the one with the longest chain, ties nearest its target.
+    of the longest chain that starts from it. Step 0 takes the arc with the longest chain, ties
+    going to the arc nearest ``targets[0]``; each later step takes, among the arcs overlapping the
+    previous choice, the one with the longest chain, ties nearest its target. With ``first_near =
+    (centre, half)`` the first link must come within ``half`` of ``centre``: the directions common
+    to the arcs of steps 0 and 1 (the piece nearest ``targets[1]``), which is what bounds step 1,
+    or the arc of step 0 alone where nothing in step 1 overlaps it. Steps 0 and 1 are then chosen
+    among such links only, unless there is none.
     Where the chain cannot continue, the remaining steps get ``after_break``. Step 0 is ``None``
     only when ``arcs[0]`` is empty. With ``enough``, chains that reach at least that many further
     steps count as equally long. Compiled in :func:`fpmpc.arc_kernels.channel`.

@@ -112,62 +112,18 @@ def complement_rows(lo: np.ndarray, hi: np.ndarray, on: np.ndarray
 
 @helper
 def _best(start: np.ndarray, length: np.ndarray, count: int, reach: np.ndarray, cap: int,
-          target: float, use_prev: bool, prev_s: float, prev_l: float, use_near: bool,
-          near_centre: float, near_half: float) -> int:
-    """Among the arcs of a row (those overlapping ``prev`` if ``use_prev``, those within
-    ``near_half`` of ``near_centre`` if ``use_near``), the one with the longest chain (capped at
-    ``cap``), ties nearest ``target``, then the first; ``NO_ARC`` if there is none."""
+          target: float, use_prev: bool, prev_s: float, prev_l: float) -> int:
+    """Among the arcs of a row (those overlapping ``prev`` if ``use_prev``), the one with the
+    longest chain (capped at ``cap``), ties nearest ``target``, then the first; ``NO_ARC`` if
+    there is none."""
     best, key_reach, key_dist = NO_ARC, 0, 0.0
     for i in range(count):
         if use_prev and not overlaps(start[i], length[i], prev_s, prev_l):
-            continue
-        if use_near and distance_to(start[i], length[i], near_centre) > near_half:
             continue
         r, d = min(reach[i], cap), distance_to(start[i], length[i], target)
         if best == NO_ARC or r > key_reach or (r == key_reach and d < key_dist):
             best, key_reach, key_dist = i, r, d
     return best
-
-
-@compiled(R2, R2, I1, R1, f8, f8, i8)
-def channel(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: np.ndarray,
-            near_centre: float, near_half: float, cap: int) -> np.ndarray:
-    """Index of the chosen arc of each row (see :func:`fpmpc.angles.channel`): ``NO_ARC`` for
-    every row when row 0 is empty, ``AFTER_BREAK`` past a dead end. Step 0 prefers the arcs within
-    ``near_half`` of ``near_centre`` (a negative ``near_half``: no preference); chains longer than
-    ``cap`` further steps count as equally long."""
-    n = count.shape[0]
-    chosen = np.full(n, NO_ARC, dtype=np.int64)
-    if n == 0:
-        return chosen
-    reach = np.zeros(start.shape, dtype=np.int64)  # further steps a chain from each arc covers
-    for k in range(n - 2, -1, -1):
-        for i in range(count[k]):
-            r = 0
-            for j in range(count[k + 1]):
-                if overlaps(start[k, i], length[k, i], start[k + 1, j], length[k + 1, j]):
-                    r = max(r, 1 + reach[k + 1, j])
-            reach[k, i] = r
-    i0 = NO_ARC
-    if near_half >= 0.0:
-        i0 = _best(start[0], length[0], count[0], reach[0], cap, targets[0], False, 0.0, 0.0,
-                   True, near_centre, near_half)
-    if i0 == NO_ARC:
-        i0 = _best(start[0], length[0], count[0], reach[0], cap, targets[0], False, 0.0, 0.0,
-                   False, 0.0, 0.0)
-    if i0 == NO_ARC:
-        return chosen
-    chosen[0] = i0
-    ps, pl = start[0, i0], length[0, i0]
-    for k in range(1, n):
-        ik = _best(start[k], length[k], count[k], reach[k], cap, targets[k], True, ps, pl, False,
-                   0.0, 0.0)
-        if ik == NO_ARC:
-            chosen[k:] = AFTER_BREAK
-            break
-        chosen[k] = ik
-        ps, pl = start[k, ik], length[k, ik]
-    return chosen
 
 
 @compiled(f8, f8, f8, f8, W1, W1, i8)
@@ -229,6 +185,95 @@ def nearest_index(start: np.ndarray, length: np.ndarray, n: int, angle: float) -
         if d < dist:
             best, dist = i, d
     return best
+
+
+@helper
+def _link_within(s0: float, l0: float, s1: float, l1: float, target: float, centre: float,
+                 half: float) -> bool:
+    """Whether the directions common to an arc of row 0 and one of row 1, the piece nearest
+    ``target`` (as :func:`consecutive_bounds` bounds step 1), come within ``half`` of
+    ``centre``."""
+    out_s, out_l = np.empty(2), np.empty(2)
+    m = intersection_into(np.array([s1]), np.array([l1]), np.array([s0]), np.array([l0]), out_s,
+                          out_l)
+    i = nearest_index(out_s, out_l, m, target)
+    return i >= 0 and distance_to(out_s[i], out_l[i], centre) <= half
+
+
+@helper
+def _first_links(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: np.ndarray,
+                 reach: np.ndarray, centre: float, half: float) -> np.ndarray:
+    """Row 0 of ``reach`` counted only through links within ``half`` of ``centre``, -1 for an
+    arc without one.
+
+    The bound of step 1 is the intersection of the arcs of rows 0 and 1, so an arc of row 0 that
+    comes within reach can still lead only to bounds out of reach. An arc that overlaps nothing
+    in row 1 (a dead end after row 0) leaves step 1 bounded by itself alone.
+    """
+    out = np.full(start.shape, -1, dtype=np.int64)
+    for i in range(count[0]):
+        s0, l0, linked = start[0, i], length[0, i], False
+        for j in range(count[1]):
+            if overlaps(s0, l0, start[1, j], length[1, j]):
+                linked = True
+                if _link_within(s0, l0, start[1, j], length[1, j], targets[1], centre, half):
+                    out[0, i] = max(out[0, i], 1 + reach[1, j])
+        if not linked and distance_to(s0, l0, centre) <= half:
+            out[0, i] = 0
+    return out
+
+
+@compiled(R2, R2, I1, R1, f8, f8, i8)
+def channel(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: np.ndarray,
+            near_centre: float, near_half: float, cap: int) -> np.ndarray:
+    """Index of the chosen arc of each row (see :func:`fpmpc.angles.channel`): ``NO_ARC`` for
+    every row when row 0 is empty, ``AFTER_BREAK`` past a dead end. Step 0 prefers the arcs whose
+    first link is within ``near_half`` of ``near_centre`` (:func:`_first_links`; a negative
+    ``near_half``: no preference), and step 1 then keeps to such a link; chains longer than
+    ``cap`` further steps count as equally long."""
+    n = count.shape[0]
+    chosen = np.full(n, NO_ARC, dtype=np.int64)
+    if n == 0:
+        return chosen
+    reach = np.zeros(start.shape, dtype=np.int64)  # further steps a chain from each arc covers
+    for k in range(n - 2, -1, -1):
+        for i in range(count[k]):
+            r = 0
+            for j in range(count[k + 1]):
+                if overlaps(start[k, i], length[k, i], start[k + 1, j], length[k + 1, j]):
+                    r = max(r, 1 + reach[k + 1, j])
+            reach[k, i] = r
+    i0, near = NO_ARC, near_half >= 0.0 and n >= 2
+    if near:
+        link = _first_links(start, length, count, targets, reach, near_centre, near_half)
+        i0 = _best(start[0], length[0], count[0], link[0], cap, targets[0], False, 0.0, 0.0)
+        if i0 != NO_ARC and link[0, i0] < 0:
+            i0 = NO_ARC  # no arc of row 0 has a link within reach
+    if i0 == NO_ARC:
+        near = False
+        i0 = _best(start[0], length[0], count[0], reach[0], cap, targets[0], False, 0.0, 0.0)
+    if i0 == NO_ARC:
+        return chosen
+    chosen[0] = i0
+    ps, pl = start[0, i0], length[0, i0]
+    for k in range(1, n):
+        if k == 1 and near:  # the links of the chosen arc that are within reach
+            row = np.full(count[1], -1, dtype=np.int64)
+            for j in range(count[1]):
+                if _link_within(ps, pl, start[1, j], length[1, j], targets[1], near_centre,
+                                near_half):
+                    row[j] = reach[1, j]
+            ik = _best(start[1], length[1], count[1], row, cap, targets[1], True, ps, pl)
+            if ik != NO_ARC and row[ik] < 0:
+                ik = NO_ARC
+        else:
+            ik = _best(start[k], length[k], count[k], reach[k], cap, targets[k], True, ps, pl)
+        if ik == NO_ARC:
+            chosen[k:] = AFTER_BREAK
+            break
+        chosen[k] = ik
+        ps, pl = start[k, ik], length[k, ik]
+    return chosen
 
 
 @helper

@@ -6,11 +6,19 @@ only the first import after installation (or after a change of the source) pays 
 (about 15 s on the development machine; loading the cache takes a fraction of a second). Input
 arrays are typed read-only with any layout, which also accepts writable, strided and broadcast
 arrays; outputs that a caller passes in are writable. No fast-math: IEEE arithmetic throughout.
+
+numba checks a cached function against its own source file only, while fpmpc's kernels inline
+helpers from the other compiled modules: an edit of ``arc_kernels.py`` alone would leave
+``kernels.direction_stage`` running the old helpers from its cache. So the cache next to the
+sources is dropped whenever the compiled modules change together (:func:`drop_stale_cache`, at
+import). An installation from a package gets fresh source files, which invalidate everything.
 """
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar
 
 from numba import njit, types
@@ -29,6 +37,44 @@ B2 = types.Array(types.boolean, 2, "A", readonly=True)
 W1 = types.Array(types.float64, 1, "A")
 #: Scalars.
 f8, i8, b1 = types.float64, types.int64, types.boolean
+
+
+#: The file, in the cache folder next to the sources, that records which sources it was made from.
+CACHE_STAMP = "fpmpc-compiled-sources.sha256"
+
+
+def drop_stale_cache(package: Path) -> bool:
+    """Delete numba's cache files in ``package/__pycache__`` unless they were made from the
+    current sources of the modules that import :mod:`fpmpc.compiled`; True if any were deleted.
+
+    Nothing happens where the folder cannot be written (numba then caches in the user's cache
+    folder, and only a new installation, with new source files, changes the sources there).
+    """
+    sources = sorted(p for p in package.glob("*.py") if "fpmpc.compiled import" in p.read_text()
+                     or p.name == "compiled.py")
+    digest = hashlib.sha256()
+    for path in sources:
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    cache, now = package / "__pycache__", digest.hexdigest()
+    stamp = cache / CACHE_STAMP
+    try:
+        if stamp.read_text() == now:
+            return False
+    except OSError:
+        pass
+    dropped = False
+    try:
+        for stale in (*cache.glob("*.nbi"), *cache.glob("*.nbc")):
+            stale.unlink(missing_ok=True)
+            dropped = True
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(now)
+    except OSError:
+        pass  # a read-only installation
+    return dropped
+
+
+drop_stale_cache(Path(__file__).parent)
 
 
 def compiled(*arg_types: types.Type) -> Callable[[_F], _F]:
