@@ -24,8 +24,8 @@ def _with(scenario, **params):
 
 @pytest.fixture(scope="module")
 def crowd():
-    """A generated crowd whose proposed run fails at 13.95 s without a fallback."""
-    (mapping,) = [m for m in generate("crowd", 18, 1) if m["name"] == "crowd-s1-017"]
+    """A generated crowd whose proposed run fails at 2.55 s without a fallback."""
+    (mapping,) = [m for m in generate("crowd", 14, 1) if m["name"] == "crowd-s1-013"]
     return dataclasses.replace(scenario_from_dict(mapping), duration=30.0)
 
 
@@ -57,9 +57,9 @@ def test_brake_keeps_computing_and_decelerates_within_its_limit(runs):
 
 
 def test_brake_comes_to_a_full_stop_where_the_scene_needs_one():
-    """A generated crowd whose proposed run fails at 4.7 s without a fallback; with ``brake``
+    """A generated corridor whose proposed run fails at 14.85 s without a fallback; with ``brake``
     the robot stops completely, within the deceleration limit, and computes on."""
-    (mapping,) = [m for m in generate("crowd", 37, 1) if m["name"] == "crowd-s1-036"]
+    (mapping,) = [m for m in generate("corridor", 4, 1) if m["name"] == "corridor-s1-003"]
     scene = dataclasses.replace(scenario_from_dict(mapping), duration=30.0)
     assert simulate(_with(scene, fallback="none"), "proposed").outcome is Outcome.INFEASIBLE
     traj = simulate(_with(scene, fallback="brake"), "proposed")

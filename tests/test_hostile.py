@@ -328,6 +328,8 @@ MALFORMED = [
      "controller.horizn: unknown key; did you mean 'horizon'?"),
     ("fallback-unknown", with_(controller={"fallback": "stop"}),
      "controller.fallback: must be one of none, brake, relax, got 'stop'"),
+    ("far-prohibitions-unknown", with_(controller={"far_prohibitions": True}),
+     "controller.far_prohibitions: must be one of soft, hard, got True"),
     ("escape-too-wide", with_(controller={"escape_angle": 2.0}),
      "controller.escape_angle: must be <= pi/2 rad"),
     ("escape-negative", with_(controller={"escape_angle": -0.1}), "controller.escape_angle: must be >= 0"),

@@ -209,6 +209,22 @@ def test_a_reachable_way_ahead_is_kept_when_the_longer_way_back_is_out_of_reach(
         assert traj.min_clearance > 0.0
 
 
+def test_far_obstacles_give_way_when_the_horizon_has_no_direction_left():
+    """``static-s1-023`` at 13.6 s: everything but a way back that the direction of motion cannot
+    turn to in one step is prohibited, mostly by obstacles 0.5-1.5 m away. With the paper's hard
+    prohibitions the run ends infeasible; with ``far_prohibitions: soft`` (the default) only the
+    obstacles within one step's reach of the margin prohibit in such a period, and the robot
+    arrives, no nearer than the margin to anything."""
+    (mapping,) = [m for m in generate("static", 24, 1) if m["name"] == "static-s1-023"]
+    sc = scenario_from_dict(mapping)
+    hard = simulate(dataclasses.replace(sc, controller=sc.controller.replace(
+        far_prohibitions="hard")), "proposed")
+    assert hard.outcome is Outcome.INFEASIBLE and hard.min_clearance > 0.0
+    soft = simulate(sc, "proposed")
+    assert soft.outcome is Outcome.REACHED_GOAL
+    assert soft.min_clearance >= sc.controller.margin - 0.01  # within the 1 cm collision checks
+
+
 def test_escape_angle_gets_out_of_the_way_of_a_faster_mover_from_behind():
     """A mover at 1.2 m/s on the robot's line from behind. Its swept capsule soon covers the
     robot. Without ``escape_angle`` the half-plane within its margin lets the robot drive on along

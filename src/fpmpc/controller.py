@@ -157,6 +157,10 @@ class FPMPC:
         self._times = ts * np.arange(n + 1)
         #: [rad] how far the attitude can turn by steps 1..N at omega_r_max (the bounds' branch)
         self._turn_reach = np.arange(1, n + 1) * (ts * p.omega_r_max)
+        #: [m] the least clearance from which one step cannot bring the robot within the margin:
+        #: its centre travels v_c Ts and the capsule's ends turn by at most omega_r_max Ts
+        self._one_step_reach = p.margin + ts * (self.robot.speed
+                                                + self.robot.capsule_half_length * p.omega_r_max)
         self._rot_qp = self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max)
         self._trans_qp = self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max)
         self._soft_qp: tuple[HorizonQP, HorizonQP] | None = None
@@ -309,23 +313,26 @@ class FPMPC:
     ) -> tuple[F, F, F, ProhibitedRanges, list[Arc], SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18).
 
-        Everything before the QP is one compiled call (:func:`fpmpc.kernels.direction_stage`):
-        the notches at the re-predicted poses, the references, the allowed arcs and the bounds.
-        The allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`): at pose
-        0 an arc that ``psi_1`` can reach this step (within ``Ts omega_t_max`` of ``theta_r,1 +
-        theta_t,0``; ``theta_r,1`` is fixed by now), then the arcs that carry the channel
-        furthest, nearest the goal. During interval ``k`` (from pose ``k`` to ``k+1``) the
-        direction of motion sweeps from ``psi_k`` to ``psi_{k+1}``; when both lie in the allowed
-        arc of pose ``k`` the displacement does too, so the robot cannot enter the grown obstacle
-        model of step ``k``. ``psi_k`` is therefore bounded by the arcs of poses ``k`` and ``k - 1``
-        (their intersection). Beyond a pose where the channel cannot continue (a dead end later in
-        the horizon) the directions are left free: the next periods re-plan before the robot gets
-        there, and only a dead end at the first step makes the QP infeasible. While ``passing`` a
-        narrow passage, chains of ``channel_enough`` steps count as long enough (docs/method.md 3.6).
-        Within the margin of a mover faster than the robot, the half-plane is widened by
-        ``escape_angle`` so that the robot leaves its path; if the QP then has no solution, the
-        stage is run again without the widening, if the widening changed a notch at all
-        (docs/method.md 3.6).
+        Everything before the QP is one compiled call (:func:`fpmpc.kernels.direction_stage`): the
+        notches at the re-predicted poses, the references, the allowed arcs and the bounds. The
+        allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`): at pose 0 an
+        arc whose link with pose 1, which bounds ``psi_1``, ``psi_1`` can reach this step (within
+        ``Ts omega_t_max`` of ``theta_r,1 + theta_t,0``; ``theta_r,1`` is fixed by now), then the
+        arcs that carry the channel furthest, nearest the goal. During interval ``k`` (from pose
+        ``k`` to ``k+1``) the direction of motion sweeps from ``psi_k`` to ``psi_{k+1}``; when both
+        lie in the allowed arc of pose ``k`` the displacement does too, so the robot cannot enter
+        the grown obstacle model of step ``k``. ``psi_k`` is therefore bounded by the arcs of poses
+        ``k`` and ``k - 1`` (their intersection). Beyond a pose where the channel cannot continue (a
+        dead end later in the horizon) the directions are left free: the next periods re-plan before
+        the robot gets there, and only a dead end at the first step makes the QP infeasible. While
+        ``passing`` a narrow passage, chains of ``channel_enough`` steps count as long enough
+        (docs/method.md 3.6). Within the margin of a mover faster than the robot, the half-plane is
+        widened by ``escape_angle`` so that the robot leaves its path; if the QP then has no
+        solution, the stage is run again without the widening, if the widening changed a notch at
+        all. If there is still no solution and ``far_prohibitions`` is ``"soft"``, it is run once
+        more with only the obstacles within one step's reach of the margin prohibiting directions:
+        from further away no direction followed for one step can bring the robot within the margin,
+        so the argument above still holds interval by interval (docs/method.md 3.6).
         """
         p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
@@ -336,22 +343,29 @@ class FPMPC:
         psi_pred = pred[:, 2] + pred[:, 3]
         cap = p.channel_enough if passing else pred.shape[0]
         theta_r = pred[1:, 2]
-        spent = (0.0, 0.0)  # solver and call times of an escape attempt that had no solution
+        distance = p.prohibit_distance
+        spent = (0.0, 0.0)  # solver and call times of the attempts that had no solution
         while True:
             (lo, hi, depth, clearance, prohibits, psi_ref, start, length, count, psi_bounds,
              widened) = kernels.direction_stage(
                 pred, starts, ends, radii, escape, rb.capsule_half_length, rb.capsule_radius,
-                p.margin, p.trans_influence, p.prohibit_distance, goal_bearing,
-                p.trans_goal_opposite, psi_pred, p.step_time * p.omega_t_max, cap)
+                p.margin, p.trans_influence, distance, goal_bearing, p.trans_goal_opposite,
+                psi_pred, p.step_time * p.omega_t_max, cap)
             trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
                                          psi_bounds[:, 1] - theta_r, self._last[1])
             if spent[1]:
                 trans = dataclasses.replace(trans, solve_time=trans.solve_time + spent[0],
                                             call_time=trans.call_time + spent[1])
-            if trans.ok or not widened:
+            if trans.ok:
                 break
-            # the escape is a preference: without a solution, the plain half-planes once more
-            escape, spent = np.zeros_like(escape), (trans.solve_time, trans.call_time)
+            spent = (trans.solve_time, trans.call_time)
+            if widened:  # the escape is a preference: the plain half-planes once more
+                escape = np.zeros_like(escape)
+            elif (p.far_prohibitions == "soft" and distance > self._one_step_reach
+                  and np.any(prohibits & (clearance >= self._one_step_reach))):
+                distance = self._one_step_reach  # so is staying clear of the far obstacles
+            else:
+                break
         if trans.ok:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
         prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))

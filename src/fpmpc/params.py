@@ -17,9 +17,13 @@ from fpmpc.errors import ParameterError
 
 #: What the controller does when a horizon QP has no solution (see ``ControllerParams.fallback``).
 FALLBACKS = ("none", "brake", "relax")
-#: Fields that are names rather than numbers.
+#: Speed and separation monitoring (``ControllerParams.separation``).
 SEPARATION_MODES = ("off", "monitor")
-_CHOICES: dict[str, tuple[str, ...]] = {"fallback": FALLBACKS, "separation": SEPARATION_MODES}
+#: How obstacles beyond one step's reach prohibit directions (``ControllerParams.far_prohibitions``).
+FAR_PROHIBITIONS = ("soft", "hard")
+#: Fields that are names rather than numbers.
+_CHOICES: dict[str, tuple[str, ...]] = {"fallback": FALLBACKS, "separation": SEPARATION_MODES,
+                                         "far_prohibitions": FAR_PROHIBITIONS}
 #: Upper bounds beyond which the QP solver's setup fails or its integers overflow.
 MAX_WEIGHT = 1.0e6  # [-] every S_*, Q_*, R_*, P_* weight
 MAX_RELAX_PENALTY = 1.0e9  # [1/rad]
@@ -86,6 +90,11 @@ class ControllerParams:
     escape_angle: float = 0.5  # [rad] inside the margin of a mover faster than v_c, directions
     #                            leading out less steeply than this are prohibited too, unless the
     #                            translation QP then has no solution (0: off; at most pi/2)
+    far_prohibitions: str = "soft"  # "soft": when the translation QP has no solution, it is solved
+    #                                 again with only the obstacles within one step's reach of the
+    #                                 margin prohibiting (margin + v_c Ts + half-length omega_r_max
+    #                                 Ts; the others still shape the PMF); "hard": every obstacle
+    #                                 within prohibit_distance, always (the paper)
     # --- narrow passages (beyond the paper) ---
     passage_gain: float = 0.2  # [rad] turn the narrow profile into the goal direction when that
     #                            brings the allowed directions this much nearer the goal (inf: never)
