@@ -202,25 +202,29 @@ def _link_within(s0: float, l0: float, s1: float, l1: float, target: float, cent
 
 @helper
 def _first_links(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: np.ndarray,
-                 reach: np.ndarray, centre: float, half: float) -> np.ndarray:
-    """Row 0 of ``reach`` counted only through links within ``half`` of ``centre``, -1 for an
-    arc without one.
+                 reach: np.ndarray, centre: float, half: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(within, chain)``: whether arc ``i`` of row 0 and arc ``j`` of row 1 make a link within
+    ``half`` of ``centre`` (``within[i, j]``), and row 0 of ``reach`` counted only through such
+    links, -1 for an arc without one (``chain[i]``).
 
     The bound of step 1 is the intersection of the arcs of rows 0 and 1, so an arc of row 0 that
     comes within reach can still lead only to bounds out of reach. An arc that overlaps nothing
     in row 1 (a dead end after row 0) leaves step 1 bounded by itself alone.
     """
-    out = np.full(start.shape, -1, dtype=np.int64)
+    within = np.zeros((count[0], count[1]), dtype=np.bool_)
+    chain = np.full(count[0], -1, dtype=np.int64)
     for i in range(count[0]):
         s0, l0, linked = start[0, i], length[0, i], False
         for j in range(count[1]):
             if overlaps(s0, l0, start[1, j], length[1, j]):
                 linked = True
-                if _link_within(s0, l0, start[1, j], length[1, j], targets[1], centre, half):
-                    out[0, i] = max(out[0, i], 1 + reach[1, j])
+                within[i, j] = _link_within(s0, l0, start[1, j], length[1, j], targets[1], centre,
+                                            half)
+                if within[i, j]:
+                    chain[i] = max(chain[i], 1 + reach[1, j])
         if not linked and distance_to(s0, l0, centre) <= half:
-            out[0, i] = 0
-    return out
+            chain[i] = 0
+    return within, chain
 
 
 @compiled(R2, R2, I1, R1, f8, f8, i8)
@@ -244,10 +248,11 @@ def channel(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: n
                     r = max(r, 1 + reach[k + 1, j])
             reach[k, i] = r
     i0, near = NO_ARC, near_half >= 0.0 and n >= 2
+    within = np.zeros((0, 0), dtype=np.bool_)
     if near:
-        link = _first_links(start, length, count, targets, reach, near_centre, near_half)
-        i0 = _best(start[0], length[0], count[0], link[0], cap, targets[0], False, 0.0, 0.0)
-        if i0 != NO_ARC and link[0, i0] < 0:
+        within, chain = _first_links(start, length, count, targets, reach, near_centre, near_half)
+        i0 = _best(start[0], length[0], count[0], chain, cap, targets[0], False, 0.0, 0.0)
+        if i0 != NO_ARC and chain[i0] < 0:
             i0 = NO_ARC  # no arc of row 0 has a link within reach
     if i0 == NO_ARC:
         near = False
@@ -257,12 +262,8 @@ def channel(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: n
     chosen[0] = i0
     ps, pl = start[0, i0], length[0, i0]
     for k in range(1, n):
-        if k == 1 and near:  # the links of the chosen arc that are within reach
-            row = np.full(count[1], -1, dtype=np.int64)
-            for j in range(count[1]):
-                if _link_within(ps, pl, start[1, j], length[1, j], targets[1], near_centre,
-                                near_half):
-                    row[j] = reach[1, j]
+        if k == 1 and near:  # only the links of the chosen arc that are within reach
+            row = np.where(within[i0], reach[1, : count[1]], -1)
             ik = _best(start[1], length[1], count[1], row, cap, targets[1], True, ps, pl)
             if ik != NO_ARC and row[ik] < 0:
                 ik = NO_ARC
