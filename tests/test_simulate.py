@@ -69,6 +69,13 @@ def test_case2_outcomes(case2):
     assert conv.column("X")[-1] > o1_o2_x  # it failed after passing O1 and O2
 
 
+def test_case2_conventional_turns_at_least_twice_as_fast(case2):
+    """The paper's Fig. 8: the conventional method's attitude input peaks far above the proposed
+    method's (about four times there; docs/method.md 4.2 on how rare this is here)."""
+    proposed, conventional = (metrics(case2[m])["max_abs_omega_r"] for m in ("proposed", "conventional"))
+    assert conventional >= 2.0 * proposed > 0.0
+
+
 def test_case2_proposed_passes_between_o1_and_o2_narrow_side_first(case2):
     traj = case2["proposed"]
     sc = traj.scenario

@@ -9,16 +9,16 @@ goal:
   position: [12.0, 0.0]
   tolerance: 0.3
 obstacles:
-  - position: [3.83, 0.54]    # O1: with O2, a slow pair drifting ahead; the gap between them
-    velocity: [0.066, 0.013]  #     (0.86 m when the robot is in it) is narrower than the robot's width
+  - position: [4.63, 0.35]    # O1: with O2, a slow pair ahead that drifts apart; the gap between
+    velocity: [0.029, 0.055]  #     them (0.91 m when the robot is in it) is narrower than its width
     radius: 0.3
-  - position: [3.66, -0.91]   # O2
-    velocity: [0.066, 0.013]
+  - position: [4.38, -0.65]   # O2
+    velocity: [0.029, 0.002]
     radius: 0.3
-  - position: [8.05, 3.96]    # O3: crosses the path downwards
-    velocity: [0.0, -0.25]
+  - position: [7.63, 3.85]    # O3: crosses the path downwards
+    velocity: [0.0, -0.26]
     radius: 0.3
-  - position: [8.63, -1.93]   # O4: drifts down below the path
+  - position: [8.17, -1.77]   # O4: drifts down below the path
     velocity: [0.0, -0.06]
     radius: 0.3
 duration: 60.0
