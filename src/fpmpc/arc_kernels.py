@@ -56,19 +56,12 @@ def overlaps(s1: float, l1: float, s2: float, l2: float) -> bool:
     return contains(s1, l1, s2) or contains(s2, l2, s1)
 
 
-@compiled(R1, R1, B1, W1, W1)
-def complement_into(lo: np.ndarray, hi: np.ndarray, on: np.ndarray, out_start: np.ndarray,
-                    out_length: np.ndarray) -> int:
-    """Write the directions outside every interval ``[lo_i, hi_i]`` with ``on[i]`` as sorted arcs
-    into ``out_*`` (room for ``max(1, len(lo))``) and return their number.
-
-    One sweep: with the starts wrapped and sorted, a gap opens before interval ``i`` when its start
-    lies beyond the coverage so far; the coverage starts at the largest end minus a turn, which
-    accounts for the intervals that wrap past ``+pi``. An interval of a full turn leaves nothing.
-    """
+@helper
+def complement_using(lo: np.ndarray, hi: np.ndarray, on: np.ndarray, s: np.ndarray,
+                     ln: np.ndarray, out_start: np.ndarray, out_length: np.ndarray) -> int:
+    """:func:`complement_into` with its sorted intervals kept in the caller's ``s`` and ``ln``
+    (room for ``len(lo)`` each), so that a loop over many rows allocates nothing."""
     n = 0
-    s = np.empty(lo.shape[0])
-    ln = np.empty(lo.shape[0])
     for i in range(lo.shape[0]):
         if not on[i]:
             continue
@@ -97,6 +90,20 @@ def complement_into(lo: np.ndarray, hi: np.ndarray, on: np.ndarray, out_start: n
     return m
 
 
+@compiled(R1, R1, B1, W1, W1)
+def complement_into(lo: np.ndarray, hi: np.ndarray, on: np.ndarray, out_start: np.ndarray,
+                    out_length: np.ndarray) -> int:
+    """Write the directions outside every interval ``[lo_i, hi_i]`` with ``on[i]`` as sorted arcs
+    into ``out_*`` (room for ``max(1, len(lo))``) and return their number.
+
+    One sweep: with the starts wrapped and sorted, a gap opens before interval ``i`` when its start
+    lies beyond the coverage so far; the coverage starts at the largest end minus a turn, which
+    accounts for the intervals that wrap past ``+pi``. An interval of a full turn leaves nothing.
+    """
+    return complement_using(lo, hi, on, np.empty(lo.shape[0]), np.empty(lo.shape[0]), out_start,
+                       out_length)
+
+
 @compiled(R2, R2, B2)
 def complement_rows(lo: np.ndarray, hi: np.ndarray, on: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -105,8 +112,9 @@ def complement_rows(lo: np.ndarray, hi: np.ndarray, on: np.ndarray
     n_k, width = lo.shape[0], max(lo.shape[1], 1)
     start, length = np.zeros((n_k, width)), np.zeros((n_k, width))
     count = np.empty(n_k, dtype=np.int64)
+    s, ln = np.empty(width), np.empty(width)
     for k in range(n_k):
-        count[k] = complement_into(lo[k], hi[k], on[k], start[k], length[k])
+        count[k] = complement_using(lo[k], hi[k], on[k], s, ln, start[k], length[k])
     return start, length, count
 
 
@@ -176,6 +184,21 @@ def intersection_into(s1: np.ndarray, l1: np.ndarray, s2: np.ndarray, l2: np.nda
     return union_into(piece_s, piece_l, n, out_start, out_length)
 
 
+@helper
+def _intersect_arcs(s1: float, l1: float, s2: float, l2: float, out_start: np.ndarray,
+                    out_length: np.ndarray, work: np.ndarray, on: np.ndarray) -> int:
+    """:func:`intersection_into` of two single arcs, the same numbers, in the caller's scratch:
+    ``work`` of shape (8, 2), ``on`` two ``True``; ``out_*`` room for 2 each."""
+    n = intersect_pair_into(s1, l1, s2, l2, work[0], work[1], 0)  # the pieces
+    for i in range(n):  # their union, as union_into: the complement of their complement
+        work[2, i] = work[0, i] + work[1, i]
+    m = complement_using(work[0, :n], work[2, :n], on[:n], work[6], work[7], work[3], work[4])
+    for i in range(m):
+        work[5, i] = work[3, i] + work[4, i]
+    return complement_using(work[3, :m], work[5, :m], on[:m], work[6], work[7], out_start,
+                            out_length)
+
+
 @compiled(R1, R1, i8, f8)
 def nearest_index(start: np.ndarray, length: np.ndarray, n: int, angle: float) -> int:
     """The first of the ``n`` arcs at the smallest angle from ``angle`` (0 inside); -1 if none."""
@@ -189,15 +212,13 @@ def nearest_index(start: np.ndarray, length: np.ndarray, n: int, angle: float) -
 
 @helper
 def _link_within(s0: float, l0: float, s1: float, l1: float, target: float, centre: float,
-                 half: float) -> bool:
+                 half: float, work: np.ndarray, on: np.ndarray) -> bool:
     """Whether the directions common to an arc of row 0 and one of row 1, the piece nearest
     ``target`` (as :func:`consecutive_bounds` bounds step 1), come within ``half`` of
-    ``centre``."""
-    out_s, out_l = np.empty(2), np.empty(2)
-    m = intersection_into(np.array([s1]), np.array([l1]), np.array([s0]), np.array([l0]), out_s,
-                          out_l)
-    i = nearest_index(out_s, out_l, m, target)
-    return i >= 0 and distance_to(out_s[i], out_l[i], centre) <= half
+    ``centre``; ``work`` (10, 2) and ``on`` are scratch (:func:`_intersect_arcs`)."""
+    m = _intersect_arcs(s1, l1, s0, l0, work[8], work[9], work, on)
+    i = nearest_index(work[8], work[9], m, target)
+    return i >= 0 and distance_to(work[8, i], work[9, i], centre) <= half
 
 
 @helper
@@ -213,13 +234,14 @@ def _first_links(start: np.ndarray, length: np.ndarray, count: np.ndarray, targe
     """
     within = np.zeros((count[0], count[1]), dtype=np.bool_)
     chain = np.full(count[0], -1, dtype=np.int64)
+    work, on = np.empty((10, 2)), np.ones(2, dtype=np.bool_)
     for i in range(count[0]):
         s0, l0, linked = start[0, i], length[0, i], False
         for j in range(count[1]):
             if overlaps(s0, l0, start[1, j], length[1, j]):
                 linked = True
                 within[i, j] = _link_within(s0, l0, start[1, j], length[1, j], targets[1], centre,
-                                            half)
+                                            half, work, on)
                 if within[i, j]:
                     chain[i] = max(chain[i], 1 + reach[1, j])
         if not linked and distance_to(s0, l0, centre) <= half:
@@ -351,11 +373,11 @@ def consecutive_bounds(s: np.ndarray, ln: np.ndarray, targets: np.ndarray, near:
     n = s.shape[0] - 1
     ps, pl = np.zeros(n), np.full(n, NONE)
     out_s, out_l = np.empty(2), np.empty(2)
+    work, on = np.empty((8, 2)), np.ones(2, dtype=np.bool_)
     for k in range(1, n + 1):
         if ln[k] < 0.0 or ln[k - 1] < 0.0:
             continue
-        m = intersection_into(s[k : k + 1], ln[k : k + 1], s[k - 1 : k], ln[k - 1 : k], out_s,
-                              out_l)
+        m = _intersect_arcs(s[k], ln[k], s[k - 1], ln[k - 1], out_s, out_l, work, on)
         i = nearest_index(out_s, out_l, m, targets[k])
         if i >= 0:
             ps[k - 1], pl[k - 1] = out_s[i], out_l[i]

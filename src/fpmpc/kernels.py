@@ -37,8 +37,8 @@ from fpmpc.arc_kernels import TWO_PI as _TWO_PI
 from fpmpc.arc_kernels import (
     channel,
     chosen_arcs,
-    complement_into,
     complement_rows,
+    complement_using,
     consecutive_bounds,
     distance_to,
     nearest_index,
@@ -309,6 +309,7 @@ def attitude_free(bearings: np.ndarray, distance: np.ndarray, reach: np.ndarray,
     on = np.zeros(width, dtype=np.bool_)
     start, length = np.zeros((n_k, max(width, 1))), np.zeros((n_k, max(width, 1)))
     count = np.empty(n_k, dtype=np.int64)
+    s, ln = np.empty(width), np.empty(width)  # the complement's scratch
     for k in range(n_k):
         for j in range(n_j):
             half = blocked_halfwidth(distance[k, j], half_length, reach[j])
@@ -320,7 +321,7 @@ def attitude_free(bearings: np.ndarray, distance: np.ndarray, reach: np.ndarray,
         for i in range(half_turn):
             lo[half_turn + i], hi[half_turn + i] = lo[i] + math.pi, hi[i] + math.pi
             on[half_turn + i] = on[i]
-        count[k] = complement_into(lo, hi, on, start[k], length[k])
+        count[k] = complement_using(lo, hi, on, s, ln, start[k], length[k])
     return start, length, count
 
 
