@@ -101,7 +101,7 @@ def complement_into(lo: np.ndarray, hi: np.ndarray, on: np.ndarray, out_start: n
     accounts for the intervals that wrap past ``+pi``. An interval of a full turn leaves nothing.
     """
     return complement_using(lo, hi, on, np.empty(lo.shape[0]), np.empty(lo.shape[0]), out_start,
-                       out_length)
+                            out_length)
 
 
 @compiled(R2, R2, B2)
@@ -160,14 +160,26 @@ def intersect_pair_into(s1: float, l1: float, s2: float, l2: float, out_start: n
     return at
 
 
+@helper
+def union_using(start: np.ndarray, length: np.ndarray, n: int, on: np.ndarray, work: np.ndarray,
+                out_start: np.ndarray, out_length: np.ndarray) -> int:
+    """:func:`union_into` in the caller's scratch: ``on`` at least ``n`` ``True``, ``work`` of
+    shape (5, at least ``max(n, 1)``)."""
+    for i in range(n):
+        work[0, i] = start[i] + length[i]
+    m = complement_using(start[:n], work[0, :n], on[:n], work[3], work[4], work[1], work[2])
+    for i in range(m):
+        work[0, i] = work[1, i] + work[2, i]
+    return complement_using(work[1, :m], work[0, :m], on[:m], work[3], work[4], out_start,
+                            out_length)
+
+
 @compiled(R1, R1, i8, W1, W1)
 def union_into(start: np.ndarray, length: np.ndarray, n: int, out_start: np.ndarray,
                out_length: np.ndarray) -> int:
     """Disjoint sorted arcs covering the first ``n`` arcs (the complement of their complement)."""
-    on = np.ones(max(n, 1), dtype=np.bool_)
-    gap_s, gap_l = np.empty(max(n, 1)), np.empty(max(n, 1))
-    m = complement_into(start[:n], start[:n] + length[:n], on[:n], gap_s, gap_l)
-    return complement_into(gap_s[:m], gap_s[:m] + gap_l[:m], on[:m], out_start, out_length)
+    return union_using(start, length, n, np.ones(max(n, 1), dtype=np.bool_),
+                       np.empty((5, max(n, 1))), out_start, out_length)
 
 
 @compiled(R1, R1, R1, R1, W1, W1)
@@ -188,15 +200,9 @@ def intersection_into(s1: np.ndarray, l1: np.ndarray, s2: np.ndarray, l2: np.nda
 def _intersect_arcs(s1: float, l1: float, s2: float, l2: float, out_start: np.ndarray,
                     out_length: np.ndarray, work: np.ndarray, on: np.ndarray) -> int:
     """:func:`intersection_into` of two single arcs, the same numbers, in the caller's scratch:
-    ``work`` of shape (8, 2), ``on`` two ``True``; ``out_*`` room for 2 each."""
-    n = intersect_pair_into(s1, l1, s2, l2, work[0], work[1], 0)  # the pieces
-    for i in range(n):  # their union, as union_into: the complement of their complement
-        work[2, i] = work[0, i] + work[1, i]
-    m = complement_using(work[0, :n], work[2, :n], on[:n], work[6], work[7], work[3], work[4])
-    for i in range(m):
-        work[5, i] = work[3, i] + work[4, i]
-    return complement_using(work[3, :m], work[5, :m], on[:m], work[6], work[7], out_start,
-                            out_length)
+    ``work`` of shape (7, 2), ``on`` two ``True``; ``out_*`` room for 2 each."""
+    n = intersect_pair_into(s1, l1, s2, l2, work[0], work[1], 0)
+    return union_using(work[0], work[1], n, on, work[2:], out_start, out_length)
 
 
 @compiled(R1, R1, i8, f8)
@@ -215,10 +221,10 @@ def _link_within(s0: float, l0: float, s1: float, l1: float, target: float, cent
                  half: float, work: np.ndarray, on: np.ndarray) -> bool:
     """Whether the directions common to an arc of row 0 and one of row 1, the piece nearest
     ``target`` (as :func:`consecutive_bounds` bounds step 1), come within ``half`` of
-    ``centre``; ``work`` (10, 2) and ``on`` are scratch (:func:`_intersect_arcs`)."""
-    m = _intersect_arcs(s1, l1, s0, l0, work[8], work[9], work, on)
-    i = nearest_index(work[8], work[9], m, target)
-    return i >= 0 and distance_to(work[8, i], work[9, i], centre) <= half
+    ``centre``; ``work`` (9, 2) and ``on`` are scratch (:func:`_intersect_arcs`)."""
+    m = _intersect_arcs(s1, l1, s0, l0, work[7], work[8], work, on)
+    i = nearest_index(work[7], work[8], m, target)
+    return i >= 0 and distance_to(work[7, i], work[8, i], centre) <= half
 
 
 @helper
@@ -234,7 +240,7 @@ def _first_links(start: np.ndarray, length: np.ndarray, count: np.ndarray, targe
     """
     within = np.zeros((count[0], count[1]), dtype=np.bool_)
     chain = np.full(count[0], -1, dtype=np.int64)
-    work, on = np.empty((10, 2)), np.ones(2, dtype=np.bool_)
+    work, on = np.empty((9, 2)), np.ones(2, dtype=np.bool_)
     for i in range(count[0]):
         s0, l0, linked = start[0, i], length[0, i], False
         for j in range(count[1]):
@@ -373,7 +379,7 @@ def consecutive_bounds(s: np.ndarray, ln: np.ndarray, targets: np.ndarray, near:
     n = s.shape[0] - 1
     ps, pl = np.zeros(n), np.full(n, NONE)
     out_s, out_l = np.empty(2), np.empty(2)
-    work, on = np.empty((8, 2)), np.ones(2, dtype=np.bool_)
+    work, on = np.empty((7, 2)), np.ones(2, dtype=np.bool_)
     for k in range(1, n + 1):
         if ln[k] < 0.0 or ln[k - 1] < 0.0:
             continue
