@@ -25,12 +25,14 @@ from typing import Any
 import numpy as np
 import yaml
 
+from fpmpc.robot import RobotSpec
+
 SEED = 77  # [-] the random stream of the 120 files
 COUNT = 120  # [-] scenes
 FAST_SPEED = (0.3, 1.2)  # [m/s] the aimed mover's speed
 MEET_X = (2.0, 10.0)  # [m] where along the path it meets the robot
 MEET_JITTER = 2.0  # [s] +- on the time it gets there
-ROBOT_SPEED = 0.5  # [m/s] the speed the meeting is timed for (the default v_c)
+ROBOT_SPEED = RobotSpec().speed  # [m/s] the speed the meeting is timed for (the default v_c)
 
 
 def scenes() -> list[dict[str, Any]]:

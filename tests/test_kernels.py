@@ -539,3 +539,17 @@ def test_the_kernel_cache_is_dropped_when_a_compiled_module_changes(tmp_path):
     (tmp_path / "kernels_a.py").write_text("from fpmpc.compiled import compiled\n# edited\n")
     assert drop_stale_cache(tmp_path)
     assert not list(cache.glob("*.nb?"))
+
+
+def test_importing_fpmpc_stamps_its_cache_with_the_current_sources():
+    """The check runs at import on fpmpc's own folder (where that folder can be written)."""
+    import os
+    from pathlib import Path
+
+    import fpmpc.compiled
+    from fpmpc.compiled import CACHE_STAMP, sources_digest
+
+    package = Path(fpmpc.compiled.__file__).parent
+    if not os.access(package, os.W_OK):
+        pytest.skip("a read-only installation: numba caches elsewhere and nothing is stamped")
+    assert (package / "__pycache__" / CACHE_STAMP).read_text() == sources_digest(package)

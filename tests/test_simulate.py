@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 import numpy as np
@@ -268,3 +269,4 @@ def test_escape_is_dropped_in_a_period_whose_qp_it_would_leave_without_solution(
     assert traj.outcome is Outcome.REACHED_GOAL and traj.min_clearance > 0.0
     assert len(calls) > metrics(traj)["steps"]  # some periods ran the stage a second time
     assert not all(calls)  # ... without the widening
+    assert any(a and not b for a, b in itertools.pairwise(calls))  # right after a widened one

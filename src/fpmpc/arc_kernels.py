@@ -275,29 +275,25 @@ def channel(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: n
                 if overlaps(start[k, i], length[k, i], start[k + 1, j], length[k + 1, j]):
                     r = max(r, 1 + reach[k + 1, j])
             reach[k, i] = r
-    i0, near = NO_ARC, near_half >= 0.0 and n >= 2
-    within = np.zeros((0, 0), dtype=np.bool_)
-    if near:
+    i0 = NO_ARC
+    first = reach[min(1, n - 1)]  # the chain lengths step 1 chooses by
+    if near_half >= 0.0 and n >= 2:
         within, chain = _first_links(start, length, count, targets, reach, near_centre, near_half)
         i0 = _best(start[0], length[0], count[0], chain, cap, targets[0], False, 0.0, 0.0)
-        if i0 != NO_ARC and chain[i0] < 0:
+        if i0 != NO_ARC and chain[i0] >= 0:  # step 1 then keeps to the links within reach
+            first = np.where(within[i0], reach[1, : count[1]], -1)
+        else:
             i0 = NO_ARC  # no arc of row 0 has a link within reach
     if i0 == NO_ARC:
-        near = False
         i0 = _best(start[0], length[0], count[0], reach[0], cap, targets[0], False, 0.0, 0.0)
     if i0 == NO_ARC:
         return chosen
     chosen[0] = i0
     ps, pl = start[0, i0], length[0, i0]
     for k in range(1, n):
-        if k == 1 and near:  # only the links of the chosen arc that are within reach
-            row = np.where(within[i0], reach[1, : count[1]], -1)
-            ik = _best(start[1], length[1], count[1], row, cap, targets[1], True, ps, pl)
-            if ik != NO_ARC and row[ik] < 0:
-                ik = NO_ARC
-        else:
-            ik = _best(start[k], length[k], count[k], reach[k], cap, targets[k], True, ps, pl)
-        if ik == NO_ARC:
+        row = first if k == 1 else reach[k]
+        ik = _best(start[k], length[k], count[k], row, cap, targets[k], True, ps, pl)
+        if ik == NO_ARC or row[ik] < 0:
             chosen[k:] = AFTER_BREAK
             break
         chosen[k] = ik

@@ -43,6 +43,16 @@ f8, i8, b1 = types.float64, types.int64, types.boolean
 CACHE_STAMP = "fpmpc-compiled-sources.sha256"
 
 
+def sources_digest(package: Path) -> str:
+    """SHA-256 of the modules in ``package`` that import :mod:`fpmpc.compiled`, and of it."""
+    sources = sorted(p for p in package.glob("*.py") if "fpmpc.compiled import" in p.read_text()
+                     or p.name == "compiled.py")
+    digest = hashlib.sha256()
+    for path in sources:
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
 def drop_stale_cache(package: Path) -> bool:
     """Delete numba's cache files in ``package/__pycache__`` unless they were made from the
     current sources of the modules that import :mod:`fpmpc.compiled`; True if any were deleted.
@@ -50,12 +60,7 @@ def drop_stale_cache(package: Path) -> bool:
     Nothing happens where the folder cannot be written (numba then caches in the user's cache
     folder, and only a new installation, with new source files, changes the sources there).
     """
-    sources = sorted(p for p in package.glob("*.py") if "fpmpc.compiled import" in p.read_text()
-                     or p.name == "compiled.py")
-    digest = hashlib.sha256()
-    for path in sources:
-        digest.update(path.name.encode() + b"\0" + path.read_bytes())
-    cache, now = package / "__pycache__", digest.hexdigest()
+    cache, now = package / "__pycache__", sources_digest(package)
     stamp = cache / CACHE_STAMP
     try:
         if stamp.read_text() == now:

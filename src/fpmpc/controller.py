@@ -343,8 +343,8 @@ class FPMPC:
         psi_pred = pred[:, 2] + pred[:, 3]
         cap = p.channel_enough if passing else pred.shape[0]
         theta_r = pred[1:, 2]
-        distance = p.prohibit_distance
-        spent = (0.0, 0.0)  # solver and call times of the attempts that had no solution
+        distance, attempts = p.prohibit_distance, 0
+        solve_time = call_time = 0.0  # over the attempts
         while True:
             (lo, hi, depth, clearance, prohibits, psi_ref, start, length, count, psi_bounds,
              widened) = kernels.direction_stage(
@@ -353,12 +353,10 @@ class FPMPC:
                 psi_pred, p.step_time * p.omega_t_max, cap)
             trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
                                          psi_bounds[:, 1] - theta_r, self._last[1])
-            if spent[1]:
-                trans = dataclasses.replace(trans, solve_time=trans.solve_time + spent[0],
-                                            call_time=trans.call_time + spent[1])
+            attempts, solve_time, call_time = (attempts + 1, solve_time + trans.solve_time,
+                                               call_time + trans.call_time)
             if trans.ok:
                 break
-            spent = (trans.solve_time, trans.call_time)
             if widened:  # the escape is a preference: the plain half-planes once more
                 escape = np.zeros_like(escape)
             elif (p.far_prohibitions == "soft" and distance > self._one_step_reach
@@ -366,6 +364,8 @@ class FPMPC:
                 distance = self._one_step_reach  # so is staying clear of the far obstacles
             else:
                 break
+        if attempts > 1:
+            trans = dataclasses.replace(trans, solve_time=solve_time, call_time=call_time)
         if trans.ok:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
         prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))

@@ -562,7 +562,6 @@ def escape_angles(velocities: np.ndarray, count: int, speed: float, angle: float
     return out
 
 
-
 @compiled(R1, f8, f8, R2, R2, R2, R2, R1, R2, R2, R1, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8)
 def slim_attitude(state: np.ndarray, goal_bearing: float, pmf_attitude: float,
                   positions: np.ndarray, starts: np.ndarray, ends: np.ndarray,
