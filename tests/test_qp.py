@@ -16,7 +16,9 @@ import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fpmpc.qp import HorizonQP, HorizonWeights, SolveStatus
+from fpmpc import daqp_native
+from fpmpc.daqp_native import DaqpWorkspace
+from fpmpc.qp import DaqpBackend, HorizonQP, HorizonWeights, SolveStatus, horizon_matrices
 
 N = 10
 DT = 0.35
@@ -248,3 +250,51 @@ def test_acceleration_limited_qp_matches_independent_formulation(seed):
     assert np.all(np.abs(steps[1:]) <= alpha * DT + 1e-7)
     _, obj = _solve_reference(w, omega_max, theta0, ref, lo, hi, omega_last, (alpha, period))
     assert res.objective == pytest.approx(obj, rel=1e-5, abs=1e-6)
+
+
+@settings(max_examples=5, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.booleans(), st.booleans())
+def test_daqp_from_compiled_code_gives_what_daqp_model_gives(seed, soft, rate_limited):
+    """The default path calls DAQP's C functions from compiled code; ``daqp.Model`` from Python is
+    the reference. Same solver, data, settings and warm start: the same numbers, bit for bit, over a
+    sequence of warm-started solves that includes infeasible ones."""
+    rng = np.random.default_rng(seed)
+    w, omega_max, theta0, ref, lo, hi, omega_last = _random_instance(rng)
+    options = {"soft_penalty": 5.0 if soft else None,
+               "accel_max": 2.0 if rate_limited else math.inf, "period": 0.1}
+    native = HorizonQP(N, DT, w, omega_max, **options)
+    model = HorizonQP(N, DT, w, omega_max, backend=DaqpBackend(), **options)
+    assert native._native is not None and model._native is None
+    statuses = set()
+    for step in range(30):
+        theta0 += 0.05 * rng.standard_normal()
+        lo, hi = lo + 0.05 * rng.standard_normal(N), hi + 0.05 * rng.standard_normal(N)
+        if step % 10 == 4:  # beyond what the inputs reach, or crossed
+            lo[6] = theta0 + 7 * DT * omega_max + 0.5
+        a = native.solve(theta0, ref, lo, hi, omega_last)
+        b = model.solve(theta0, ref, lo, hi, omega_last)
+        statuses.add(a.status)
+        assert (a.status, a.iterations) == (b.status, b.iterations)
+        np.testing.assert_array_equal(a.omega, b.omega)
+        np.testing.assert_array_equal(a.theta, b.theta)
+        assert a.objective == b.objective or (math.isnan(a.objective) and math.isnan(b.objective))
+        assert a.solve_time > 0.0 or not a.ok
+        if a.ok:
+            omega_last = float(a.omega[0])
+    assert SolveStatus.SOLVED in statuses
+
+
+def test_the_compiled_daqp_path_refuses_vectors_it_cannot_read_in_place():
+    H, f, A = horizon_matrices(N, DT, HorizonWeights(1.0, 1.0, 0.1, 1.0))
+    m = 2 * N + A.shape[0]
+    lower, upper = np.zeros(2 * m)[::2], np.ones(m)
+    with pytest.raises(ValueError, match="lower: DAQP reads it in place"):
+        DaqpWorkspace(H, np.r_[np.zeros(N), f], A, lower, upper, 1e-9, 1000, 1e-6)
+
+
+def test_an_unsupported_daqp_release_is_refused_by_name(monkeypatch):
+    monkeypatch.setattr(daqp_native.importlib.metadata, "version", lambda name: "0.12.0")
+    with pytest.raises(ImportError, match=r"daqp: fpmpc needs DAQP 0\.11\.x, found 0\.12\.0"):
+        daqp_native.check_layout()
+    monkeypatch.undo()
+    daqp_native.check_layout()  # the installed release passes

@@ -24,14 +24,19 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from numba import types
 from numpy.typing import NDArray
 
 from fpmpc.compiled import R1, R2, W1, b1, compiled, f8, i8
+from fpmpc.daqp_native import DaqpWorkspace, solve_in_place
 
 F = NDArray[np.float64]
 
 # Bound magnitude that the solver treats as "no bound" [rad].
 INFINITE_BOUND = 1e30
+#: [-] DAQP's proximal-point regularisation (``eps_prox``): the slack variables have no quadratic
+#: cost, so the Hessian is only positive semi-definite
+DAQP_EPS_PROX = 1e-6
 
 
 class SolveStatus(enum.Enum):
@@ -79,7 +84,8 @@ class DaqpBackend:
     proximal-point iterations (``eps_prox``) handle that and converge to the exact optimum.
     """
 
-    def __init__(self, tolerance: float = 1e-9, iter_limit: int = 1000, eps_prox: float = 1e-6) -> None:
+    def __init__(self, tolerance: float = 1e-9, iter_limit: int = 1000,
+                 eps_prox: float = DAQP_EPS_PROX) -> None:
         import daqp
 
         self._model = daqp.Model()
@@ -181,14 +187,37 @@ class HorizonQP:
         if np.isfinite(accel_max):
             step = np.r_[self.period, np.full(n - 1, dt)] * accel_max
             self._lower[-n:], self._upper[-n:] = -step, step
-        self._backend: QPBackend = backend or DaqpBackend(tolerance, iter_limit)
-        self._backend.setup(self._H, self._f, self._A, self._lower, self._upper)
+        #: A backend given by the caller is called from Python; by default DAQP is called from
+        #: compiled code on the vectors above (:mod:`fpmpc.daqp_native`), the same solver, faster.
+        self._backend: QPBackend | None = backend
+        self._native: DaqpWorkspace | None = None
+        if backend is None:
+            self._native = DaqpWorkspace(self._H, self._f, self._A, self._lower, self._upper,
+                                         tolerance, iter_limit, DAQP_EPS_PROX)
+        else:
+            backend.setup(self._H, self._f, self._A, self._lower, self._upper)
 
     def solve(self, theta0: float, ref: F, lo: F, hi: F, omega_last: float) -> SolveResult:
         """Solve for the inputs given ``theta_0``, references and bounds for ``theta_1..theta_N``."""
         soft = self.soft_penalty is not None
         lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
         ref = np.asarray(ref, dtype=float)
+        if self._native is not None:
+            t0 = time.perf_counter()
+            code, omega, theta, violation, relaxation, objective, solve_time, iters = _solve_native(
+                *self._native.handles, self._native.result_words, self._native.result_ints,
+                self._native.x, self._f, self._lower, self._upper, self.n, float(theta0), ref, lo,
+                hi, float(omega_last), self.dt, self.weights.P, soft, self.accel_max * self.period,
+                self.omega_max, self._H)
+            call = time.perf_counter() - t0
+            status = _STATUS[code]
+            if status is SolveStatus.SOLVED and violation <= self.violation_limit:
+                return SolveResult(status, omega, theta, objective, solve_time, call, iters,
+                                   violation, relaxation)
+            if status is SolveStatus.SOLVED:  # see below
+                status = SolveStatus.NOT_CONVERGED
+            return self._failed(status, solve_time, iters, call)
+        assert self._backend is not None
         if not _fill_vectors(self._f, self._lower, self._upper, self.n, float(theta0), ref, lo, hi,
                              float(omega_last), 2.0 * self.dt * self.weights.P, soft,
                              self.accel_max * self.period):
@@ -212,6 +241,10 @@ class HorizonQP:
         n = self.n
         return SolveResult(status, np.zeros(n), np.full(n, np.nan), float("nan"), solve_time, call,
                            iters, float("nan"))
+
+
+#: Status by the code :func:`_solve_native` returns.
+_STATUS = (SolveStatus.SOLVED, SolveStatus.INFEASIBLE, SolveStatus.NOT_CONVERGED)
 
 
 @compiled(W1, W1, W1, i8, f8, R1, R1, R1, f8, f8, b1, f8)
@@ -285,3 +318,24 @@ def _check_solution(z: F, n: int, theta0: float, dt: float, lo: F, hi: F, omega_
         objective += 0.5 * omega[i] * row
     objective += f[0] * omega[0]
     return omega, theta, outside, relaxation, objective
+
+
+@compiled(i8, i8, i8, W1, types.Array(types.int32, 1, "A"), R1, W1, W1, W1, i8, f8, R1, R1, R1,
+          f8, f8, f8, b1, f8, f8, R2)
+def _solve_native(work: int, problem: int, result: int, words: F, ints: NDArray[np.int32], x: F,
+                  f: F, lower: F, upper: F, n: int, theta0: float, ref: F, lo: F, hi: F,
+                  omega_last: float, dt: float, P: float, soft: bool, reach: float,
+                  omega_max: float, H: F) -> tuple[int, F, F, float, float, float, float, int]:
+    """:meth:`HorizonQP.solve` on a :class:`~fpmpc.daqp_native.DaqpWorkspace` over ``f``,
+    ``lower`` and ``upper``, in one compiled call: ``(status code, omega, theta, violation,
+    relaxation, objective, solve time [s], iterations)``, the code indexing :data:`_STATUS`."""
+    omega, theta = np.zeros(n), np.full(n, np.nan)
+    if not _fill_vectors(f, lower, upper, n, theta0, ref, lo, hi, omega_last, 2.0 * dt * P, soft,
+                         reach):
+        return 1, omega, theta, np.nan, 0.0, np.nan, 0.0, 0
+    flag, iters, solve_time = solve_in_place(work, problem, result, words, ints)
+    if flag < 1:
+        return (1 if flag == -1 else 2), omega, theta, np.nan, 0.0, np.nan, solve_time, iters
+    omega, theta, violation, relaxation, objective = _check_solution(
+        x, n, theta0, dt, lo, hi, omega_max, soft, f, H, dt * P * omega_last**2)
+    return 0, omega, theta, violation, relaxation, objective, solve_time, iters
