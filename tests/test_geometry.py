@@ -10,6 +10,7 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
+from fpmpc import kernels
 from fpmpc.geometry import (
     bearing,
     capsule_blocked_axis_halfwidth,
@@ -327,6 +328,20 @@ def test_swept_capsule_broadcasts():
     np.testing.assert_allclose(s[1], p + 1.0)
     np.testing.assert_allclose(e[0], p + 2.0)
 
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(0, 12), st.integers(1, 41))
+def test_the_compiled_swept_segments_are_the_swept_capsules_of_each_step(seed, j, k):
+    """SweptModel's compiled segments: step k's capsule runs from step k's position to the last
+    step's, exactly as swept_capsule gives it."""
+    rng = np.random.default_rng(seed)
+    p, v = rng.uniform(-20.0, 20.0, (j, 2)), rng.uniform(-3.0, 3.0, (j, 2))
+    times = np.sort(rng.uniform(0.0, 15.0, k))
+    start, end = kernels.swept_segments(p, v, times)
+    s, e = swept_capsule(p[None], v[None], times[:, None], times[-1:, None])
+    np.testing.assert_array_equal(start, s)
+    np.testing.assert_array_equal(end, np.broadcast_to(e, s.shape))
 
 # ----------------------------------------------------------------------------- Minkowski sum
 

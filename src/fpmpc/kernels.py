@@ -117,6 +117,23 @@ def _towards_core(poses: np.ndarray, starts: np.ndarray, k: int, j: int, sx: flo
     return -side * nx, -side * ny
 
 
+@compiled(R2, R2, R1)
+def swept_segments(positions: np.ndarray, velocities: np.ndarray,
+                   times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The swept obstacle model's segments (:class:`fpmpc.obstacles.SweptModel`): for each step
+    time ``t_k`` (K,) [s], the segment an obstacle at ``positions`` (J, 2) [m] moving at
+    ``velocities`` (J, 2) [m/s] covers from ``t_k`` to the last time; ``(start, end)``, (K, J, 2)."""
+    k, j = times.shape[0], positions.shape[0]
+    start, end = np.empty((k, j, 2)), np.empty((k, j, 2))
+    last = times[k - 1]
+    for i in range(k):
+        for o in range(j):
+            for c in range(2):
+                start[i, o, c] = positions[o, c] + velocities[o, c] * times[i]
+                end[i, o, c] = positions[o, c] + velocities[o, c] * last
+    return start, end
+
+
 @compiled(R2, R3, R3, R1, R1, f8, f8, f8, f8, f8)
 def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
             escape: np.ndarray, half_length: float, capsule_radius: float, margin: float,

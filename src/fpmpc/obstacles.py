@@ -20,8 +20,8 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fpmpc import kernels
 from fpmpc.errors import ObservationError
-from fpmpc.geometry import swept_capsule
 
 F = NDArray[np.float64]
 
@@ -132,9 +132,8 @@ class SweptModel:
     name: ClassVar[str] = "swept"
 
     def segments(self, obstacles: Obstacles, step_times: F) -> tuple[F, F]:
-        start, end = swept_capsule(obstacles.positions[None], obstacles.velocities[None],
-                                   step_times[:, None], step_times[-1:, None])
-        return start, np.broadcast_to(end, start.shape)  # every step's capsule ends at the horizon
+        # what geometry.swept_capsule gives for each step time and the horizon's end, compiled
+        return kernels.swept_segments(obstacles.positions, obstacles.velocities, step_times)
 
 
 @dataclass(frozen=True, slots=True)
