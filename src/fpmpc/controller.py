@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fpmpc import arc_kernels, kernels
-from fpmpc.angles import Arc, ArcTable, channel_indices
+from fpmpc.angles import ArcTable, channel_indices
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.fallback import escape_direction, safest_attitude, separation_speed
 from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
@@ -211,7 +211,7 @@ class FPMPC:
 
         # 3-4. translation at the poses re-predicted with the new attitude inputs
         translation = self._translation(scene, rot.omega, passing)
-        pred, psi_ref, psi_bounds, prohibited, allowed0, trans = translation
+        pred, psi_ref, psi_bounds, prohibited, allowed, trans = translation
         solve_time = rot.solve_time + trans.solve_time
         qp_time = rot.call_time + trans.call_time
         if not trans.ok and self._soft_qp is not None:
@@ -226,7 +226,7 @@ class FPMPC:
                            rot, trans, obs.obstacles, fallback)
         if not trans.ok:
             return self._failure(scene, trans.status, "translation", solve_time, diag, qp_time,
-                                 float(rot.omega[0]), allowed0)
+                                 float(rot.omega[0]), allowed)
 
         # 5. keep the sequences for the next period and apply the first inputs
         self._omega_r, self._omega_t = rot.omega, trans.omega
@@ -310,7 +310,7 @@ class FPMPC:
 
     def _translation(
         self, scene: _Scene, omega_r: F, passing: bool
-    ) -> tuple[F, F, F, ProhibitedRanges, list[Arc], SolveResult]:
+    ) -> tuple[F, F, F, ProhibitedRanges, ArcTable, SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18).
 
         Everything before the QP is one compiled call (:func:`fpmpc.kernels.direction_stage`): the
@@ -369,7 +369,7 @@ class FPMPC:
         if trans.ok:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
         prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))
-        return pred, psi_ref, psi_bounds, prohibited, ArcTable(start, length, count).arcs(0), trans
+        return pred, psi_ref, psi_bounds, prohibited, ArcTable(start, length, count), trans
 
     def _notch_inputs(self, scene: _Scene, poses: F) -> tuple[F, F, F]:
         """``(starts, ends, radii)`` of the obstacle models of steps ``0..N`` as the notches at
@@ -405,8 +405,9 @@ class FPMPC:
 
     def _failure(self, scene: _Scene, status: SolveStatus, stage: str, solve_time: float,
                  diag: Diagnostics, qp_time: float, omega_r: float | None,
-                 allowed0: list[Arc] | None) -> Command:
-        """The command of a period whose QPs failed: the fallback's, or none (``fallback: none``)."""
+                 allowed: ArcTable | None) -> Command:
+        """The command of a period whose QPs failed: the fallback's, or none (``fallback: none``);
+        ``allowed``: the allowed directions along the horizon, if the translation stage ran."""
         p, rb, x0 = self.params, self.robot, scene.obs.state
         if p.fallback == "none":
             ux, uy = body_velocity(x0[3], self._speed)
@@ -418,7 +419,8 @@ class FPMPC:
         if omega_r is None:
             target = safest_attitude(rb, x0, scene.movers, scene.obs.walls, p.safe_attitude_samples)
             omega_r = float(np.clip((target - x0[2]) / dt, -p.omega_r_max, p.omega_r_max))
-        psi_target = escape_direction(x0, scene.movers, scene.obs.walls, allowed0)
+        psi_target = escape_direction(x0, scene.movers, scene.obs.walls,
+                                      None if allowed is None else allowed.arcs(0))
         turn = (psi_target - (x0[2] + x0[3])) / dt - omega_r
         omega_t = float(np.clip(turn, -p.omega_t_max, p.omega_t_max))
         self._last = np.array([omega_r, omega_t])
