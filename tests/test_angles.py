@@ -15,7 +15,9 @@ from fpmpc.angles import (
     Arc,
     angular_distance,
     complement,
+    intersection,
     nearest_arc,
+    overlaps,
     union,
     unwrap_near,
     wrap,
@@ -326,6 +328,25 @@ def test_channel_prefers_the_longer_chain_then_the_goal():
     chosen = channel(arcs, 0.0, after_break=full, enough=1)
     assert chosen == [near_goal, near_goal, full, full]
 
+
+
+@settings(max_examples=300, deadline=None)
+@given(arcs_st, arcs_st)
+@example(Arc.from_bounds(-0.009, 3.1325), Arc.from_bounds(3.1325, 2 * math.pi - 0.009))
+def test_arcs_overlap_exactly_when_their_intersection_keeps_a_piece(a, b):
+    """The channel links two steps' arcs by ``overlaps`` and then bounds the step by their
+    intersection, so the two must agree: arcs touching end to end (two complementary half-planes,
+    the example) do not overlap, and a chain does not continue through them."""
+    assert overlaps(a, b) == bool(intersection([a], [b])) == overlaps(b, a)
+
+
+def test_a_channel_stops_where_consecutive_arcs_only_touch():
+    from fpmpc.angles import channel
+
+    upper, lower = _arc(-0.009, 3.1325), _arc(3.1325, 2 * math.pi - 0.009)
+    full = Arc(-math.pi, 2 * math.pi)
+    assert channel([[upper], [upper], [lower], [lower]], 1.0, after_break=full) == [upper, upper,
+                                                                                   full, full]
 
 def test_channel_first_step_must_be_reachable_when_possible():
     from fpmpc.angles import channel

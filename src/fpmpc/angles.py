@@ -172,8 +172,9 @@ def nearest_arc(arcs: list[Arc], angle: float) -> Arc | None:
 
 
 def overlaps(a: Arc, b: Arc) -> bool:
-    """Whether two arcs share a direction (one of them holds the other's start)."""
-    return a.contains(b.start) or b.contains(a.start)
+    """Whether two arcs share more than :data:`fpmpc.arc_kernels.ARC_EPS` of directions (arcs
+    that only touch end to end do not)."""
+    return bool(arc_kernels.overlaps(a.start, a.length, b.start, b.length))
 
 
 def intersection(a: list[Arc], b: list[Arc]) -> list[Arc]:

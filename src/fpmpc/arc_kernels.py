@@ -53,7 +53,16 @@ def distance_to(start: float, length: float, angle: float) -> float:
 
 @helper
 def overlaps(s1: float, l1: float, s2: float, l2: float) -> bool:
-    return contains(s1, l1, s2) or contains(s2, l2, s1)
+    """Whether two arcs share more than ``ARC_EPS`` of directions, the pieces that
+    :func:`intersect_pair_into` keeps: arcs that only touch end to end share none, so a chain
+    cannot continue through them (their common bound would be empty)."""
+    if l1 >= TWO_PI or l2 >= TWO_PI:
+        return True
+    off2 = (s2 - s1) % TWO_PI  # where the second starts, measured along the first
+    if off2 <= l1 and min(l2, l1 - off2) > ARC_EPS:
+        return True
+    off1 = (s1 - s2) % TWO_PI
+    return 0.0 < off1 <= l2 and off2 != 0.0 and min(l1, l2 - off1) > ARC_EPS
 
 
 @helper
