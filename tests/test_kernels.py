@@ -24,6 +24,7 @@ from fpmpc.geometry import (
     hull_of_circles_view,
     minkowski_with_capsule,
     point_segment_distance,
+    segment_segment_closest,
     segment_segment_distance,
     unit,
 )
@@ -42,7 +43,13 @@ def _numpy_notches(poses, starts, ends, radii):
     clearance = segment_segment_distance(P - e, P + e, starts, ends) - CAPSULE_RADIUS - radii
     grown = np.broadcast_to(CAPSULE_RADIUS + radii + MARGIN, clearance.shape)
     lo, hi = hull_of_circles_view(P, minkowski_with_capsule(starts, ends, axis, HALF_LENGTH), grown)
-    towards = closest_point_on_segment(P, starts, ends) - P
+    # within the margin: for a model that stands still, across the normal of the closest points
+    # of the axis and the core; for a moving one, or where the axis reaches the core, from the
+    # centre towards the core
+    gap, on_axis, on_core = segment_segment_closest(P - e, P + e, starts, ends)
+    fixed = np.all((starts == starts[:1]) & (ends == ends[:1]), axis=(0, 2))
+    towards = np.where(((gap < kernels.CORE_TIE) | ~fixed)[..., None],
+                       closest_point_on_segment(P, starts, ends) - P, on_core - on_axis)
     b = np.arctan2(towards[..., 1], towards[..., 0])
     inside = clearance < MARGIN
     lo, hi = np.where(inside, b - 0.5 * math.pi, lo), np.where(inside, b + 0.5 * math.pi, hi)
@@ -57,6 +64,8 @@ def test_notches_agree_with_the_vectorised_geometry(seed, k, j):
     poses = np.column_stack([rng.uniform(-2, 2, (k, 2)), rng.uniform(-4, 4, k), np.zeros(k)])
     starts = rng.uniform(-3, 3, (k, j, 2))
     ends = starts + rng.uniform(-1.5, 1.5, (k, j, 2)) * rng.integers(0, 2, (k, j, 1))  # some points
+    still = rng.random(j) < 0.5  # models that stand still over the steps
+    starts[:, still], ends[:, still] = starts[:1, still], ends[:1, still]
     radii = rng.uniform(0.05, 0.6, j)
     got = translational_notches(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
                                 INFLUENCE, PROHIBIT)
@@ -363,10 +372,12 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
     psi_pred = poses[:, 2] + poses[:, 3]
     reach = (float(poses[1, 2] + poses[0, 3]), 0.35 * math.pi)
     escape = rng.choice([0.0, 0.5], n_obstacles)
-    got = kernels.direction_stage(poses, starts, ends, radii, escape, HALF_LENGTH, CAPSULE_RADIUS,
-                                  MARGIN, INFLUENCE, PROHIBIT, goal, 0.3, psi_pred, reach[1], enough)
+    fixed = rng.random(n_obstacles) < 0.5
+    got = kernels.direction_stage(poses, starts, ends, radii, escape, fixed, HALF_LENGTH,
+                                  CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT, goal, 0.3, psi_pred,
+                                  reach[1], enough)
     notches = translational_notches(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
-                                    INFLUENCE, PROHIBIT, escape)
+                                    INFLUENCE, PROHIBIT, escape, fixed)
     ref = unwrap_near(translational_reference(goal[1:], notches.select(slice(1, None)), 0.3),
                       psi_pred[1:])
     table = allowed_table(notches)
@@ -553,3 +564,25 @@ def test_importing_fpmpc_stamps_its_cache_with_the_current_sources():
     if not os.access(package, os.W_OK):
         pytest.skip("a read-only installation: numba caches elsewhere and nothing is stamped")
     assert (package / "__pycache__" / CACHE_STAMP).read_text() == sources_digest(package)
+
+
+def test_within_the_margin_a_capsule_may_slide_past_an_obstacle_beside_its_end():
+    """The half-plane within the margin is that of the directions in which the capsule gets closer:
+    across the normal of the closest points of its axis and the core. An obstacle just above the
+    front end of a capsule lying along x prohibits the upper half only, so the robot can slide on
+    forward and slightly down; read from the robot's centre, the obstacle lies up and ahead, and
+    that half-plane would also close the directions just below straight ahead (a gap between two
+    such obstacles, seen from inside it, had no direction left)."""
+    radius = 0.3
+    above = np.array([HALF_LENGTH, CAPSULE_RADIUS + radius + 0.5 * MARGIN])
+    pose = np.array([[0.0, 0.0, -0.5 * math.pi, 0.0]])  # axis (theta_r + pi/2) along +x
+    n = translational_notches(pose, above[None, None], above[None, None], np.array([radius]),
+                              HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT)
+    assert n.clearance[0, 0] < MARGIN
+    np.testing.assert_allclose([n.lo[0, 0], n.hi[0, 0]], [0.0, math.pi], atol=1e-12)
+    # the gap: a second obstacle as far below the rear end leaves the directions along the axis
+    below = np.array([-HALF_LENGTH, -(CAPSULE_RADIUS + radius + 0.5 * MARGIN)])
+    both = np.stack([above, below])[None]
+    n = translational_notches(pose, both, both, np.full(2, radius), HALF_LENGTH, CAPSULE_RADIUS,
+                              MARGIN, INFLUENCE, PROHIBIT)
+    np.testing.assert_allclose([n.lo[0, 1], n.hi[0, 1]], [-math.pi, 0.0], atol=1e-12)

@@ -161,22 +161,20 @@ def test_notch_inside_margin_is_the_approaching_half_plane(p, theta, obst, shape
     assert n.clearance[0, 0] < margin and n.prohibits[0, 0]
     lo, hi = n.lo[0, 0], n.hi[0, 0]
     assert hi - lo == pytest.approx(math.pi)
-    # centred on the direction from the robot's centre to the nearest point of the segment
-    seg = ends[0] - starts[0]
-    den = float(seg @ seg)
-    t_near = 0.0 if den == 0.0 else min(1.0, max(0.0, float((pose[:2] - starts[0]) @ seg) / den))
-    nearest = starts[0] + t_near * seg
-    b = math.atan2(nearest[1] - pose[1], nearest[0] - pose[0])
+    # centred on the normal between the closest points of the capsule's axis and the segment
+    dist, on_axis, on_core = segment_segment_closest(pose[:2] - e, pose[:2] + e, starts[0], ends[0])
+    assume(float(dist) > 1e-3)
+    b = math.atan2(on_core[1] - on_axis[1], on_core[0] - on_axis[0])
     off = abs((0.5 * (lo + hi) - b + math.pi) % TWO_PI - math.pi)
     assert off <= 1e-9
-    # directions strictly inside the half-plane approach the segment, the others do not
-    d_now = float(point_segment_distance(pose[:2], starts[0], ends[0]))
-    t = 1e-5
+    # directions strictly inside the half-plane bring the capsule closer, the others do not
+    def capsule_gap(x):
+        return float(segment_segment_closest(x - e, x + e, starts[0], ends[0])[0])
+    d_now, t = capsule_gap(pose[:2]), 1e-5
     for psi in np.linspace(lo + 0.02, hi - 0.02, 25):
-        assert float(point_segment_distance(pose[:2] + t * unit(psi), starts[0], ends[0])) < d_now
+        assert capsule_gap(pose[:2] + t * unit(psi)) < d_now
     for psi in np.linspace(hi + 0.02, lo + TWO_PI - 0.02, 25):
-        x = pose[:2] + t * unit(psi)
-        assert float(point_segment_distance(x, starts[0], ends[0])) >= d_now - 1e-12
+        assert capsule_gap(pose[:2] + t * unit(psi)) >= d_now - 1e-12
 
 
 @settings(max_examples=40, deadline=None)

@@ -336,7 +336,7 @@ class FPMPC:
         """
         p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
-        starts, ends, radii = self._notch_inputs(scene, pred)
+        starts, ends, radii, fixed = self._notch_inputs(scene, pred)
         escape = kernels.escape_angles(scene.movers.velocities, radii.shape[0], rb.speed,
                                        p.escape_angle)
         goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
@@ -348,7 +348,7 @@ class FPMPC:
         while True:
             (lo, hi, depth, clearance, prohibits, psi_ref, start, length, count, psi_bounds,
              widened) = kernels.direction_stage(
-                pred, starts, ends, radii, escape, rb.capsule_half_length, rb.capsule_radius,
+                pred, starts, ends, radii, escape, fixed, rb.capsule_half_length, rb.capsule_radius,
                 p.margin, p.trans_influence, distance, goal_bearing, p.trans_goal_opposite,
                 psi_pred, p.step_time * p.omega_t_max, cap)
             trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
@@ -371,17 +371,21 @@ class FPMPC:
         prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))
         return pred, psi_ref, psi_bounds, prohibited, ArcTable(start, length, count), trans
 
-    def _notch_inputs(self, scene: _Scene, poses: F) -> tuple[F, F, F]:
-        """``(starts, ends, radii)`` of the obstacle models of steps ``0..N`` as the notches at
-        ``poses`` see them, walls included (the part within ``wall_view_distance`` of each pose)."""
-        p, walls = self.params, scene.obs.walls
-        (starts, ends), radii = scene.segments, scene.movers.radii
+    def _notch_inputs(self, scene: _Scene, poses: F) -> tuple[F, F, F, NDArray[np.bool_]]:
+        """``(starts, ends, radii, fixed)`` of the obstacle models of steps ``0..N`` as the notches
+        at ``poses`` see them, walls included (the part within ``wall_view_distance`` of each
+        pose); ``fixed``: walls and the obstacles slower than ``static_speed``, whose half-plane
+        within the margin is across the capsule's closest-point normal (docs/method.md 3.6)."""
+        p, walls, movers = self.params, scene.obs.walls, scene.movers
+        (starts, ends), radii = scene.segments, movers.radii
+        fixed = np.hypot(movers.velocities[:, 0], movers.velocities[:, 1]) < p.static_speed
         if walls.count:
             w_starts, w_ends = clip_to_disc(walls.starts, walls.ends, poses[:, :2], p.wall_view_distance)
             starts = np.concatenate([starts, w_starts], axis=1)
             ends = np.concatenate([ends, w_ends], axis=1)
             radii = np.concatenate([radii, walls.radii])
-        return starts, ends, radii
+            fixed = np.concatenate([fixed, np.ones(walls.count, dtype=bool)])
+        return starts, ends, radii, fixed
 
     def _slim_attitude(self, scene: _Scene, goal_bearing: float, pmf_attitude: float) -> float | None:
         """The attitude that turns the robot's narrow profile into the goal direction, if that opens

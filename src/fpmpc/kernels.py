@@ -44,7 +44,7 @@ from fpmpc.arc_kernels import (
     nearest_index,
     unwrap,
 )
-from fpmpc.compiled import B2, R1, R2, R3, b1, compiled, f8, helper, i8
+from fpmpc.compiled import B1, B2, R1, R2, R3, b1, compiled, f8, helper, i8
 
 #: Segments shorter than this are treated as points when dividing by their squared length [m^2]
 #: (here and in :mod:`fpmpc.geometry`).
@@ -77,21 +77,37 @@ def _closest_on_segment(px: float, py: float, ax: float, ay: float, bx: float,
 
 
 @helper
-def _segment_distance(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float, q0y: float,
-                      q1x: float, q1y: float) -> float:
-    """Distance between segments ``[p0, p1]`` and ``[q0, q1]``: 0 when they cross, else the least
-    of the four endpoint-to-segment distances."""
+def _closest_pair(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float, q0y: float,
+                  q1x: float, q1y: float) -> tuple[float, float, float, float, float]:
+    """Distance between segments ``[p0, p1]`` and ``[q0, q1]``, and a closest point ``a`` of the
+    first and ``b`` of the second: ``(distance, ax, ay, bx, by)``. Crossing segments give distance
+    0 and ``a = b = p0`` (no closest pair is meaningful there); otherwise the least of the four
+    endpoint-to-segment distances."""
     ux, uy, vx, vy = p1x - p0x, p1y - p0y, q1x - q0x, q1y - q0y
     d1 = ux * (q0y - p0y) - uy * (q0x - p0x)
     d2 = ux * (q1y - p0y) - uy * (q1x - p0x)
     d3 = vx * (p0y - q0y) - vy * (p0x - q0x)
     d4 = vx * (p1y - q0y) - vy * (p1x - q0x)
     if d1 * d2 < 0.0 and d3 * d4 < 0.0:
-        return 0.0
-    return min(min(_closest_on_segment(p0x, p0y, q0x, q0y, q1x, q1y)[0],
-                   _closest_on_segment(p1x, p1y, q0x, q0y, q1x, q1y)[0]),
-               min(_closest_on_segment(q0x, q0y, p0x, p0y, p1x, p1y)[0],
-                   _closest_on_segment(q1x, q1y, p0x, p0y, p1x, p1y)[0]))
+        return 0.0, p0x, p0y, p0x, p0y
+    e0, c0x, c0y = _closest_on_segment(p0x, p0y, q0x, q0y, q1x, q1y)
+    e1, c1x, c1y = _closest_on_segment(p1x, p1y, q0x, q0y, q1x, q1y)
+    f0, g0x, g0y = _closest_on_segment(q0x, q0y, p0x, p0y, p1x, p1y)
+    f1, g1x, g1y = _closest_on_segment(q1x, q1y, p0x, p0y, p1x, p1y)
+    if e1 < e0:
+        e0, p0x, p0y, c0x, c0y = e1, p1x, p1y, c1x, c1y
+    if f1 < f0:
+        f0, q0x, q0y, g0x, g0y = f1, q1x, q1y, g1x, g1y
+    if f0 < e0:
+        return f0, g0x, g0y, q0x, q0y
+    return e0, p0x, p0y, c0x, c0y
+
+
+@helper
+def _segment_distance(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float, q0y: float,
+                      q1x: float, q1y: float) -> float:
+    """Distance between segments ``[p0, p1]`` and ``[q0, q1]`` (:func:`_closest_pair`)."""
+    return _closest_pair(p0x, p0y, p1x, p1y, q0x, q0y, q1x, q1y)[0]
 
 
 @helper
@@ -134,14 +150,17 @@ def swept_segments(positions: np.ndarray, velocities: np.ndarray,
     return start, end
 
 
-@compiled(R2, R3, R3, R1, R1, f8, f8, f8, f8, f8)
+@compiled(R2, R3, R3, R1, R1, B1, f8, f8, f8, f8, f8)
 def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
-            escape: np.ndarray, half_length: float, capsule_radius: float, margin: float,
-            influence: float, prohibit_distance: float) -> tuple[np.ndarray, ...]:
+            escape: np.ndarray, fixed: np.ndarray, half_length: float, capsule_radius: float,
+            margin: float, influence: float, prohibit_distance: float) -> tuple[np.ndarray, ...]:
     """``(lo, hi, depth, clearance, prohibits)``, each ``(K, J)``, of the translational notches.
 
     ``poses`` (K, >=3); ``starts``, ``ends`` (K, J, 2) the obstacle models' core segments; ``radii``
-    (J,); ``escape`` (J,) [rad] widens each side of the half-plane of a pose within the margin.
+    (J,); ``escape`` (J,) [rad] widens each side of the half-plane of a pose within the margin;
+    ``fixed`` (J,) marks the obstacles whose model stands still over the horizon, whose half-plane
+    is across the normal of the closest points of the capsule's axis and the core (for the others
+    it is read from the robot's centre).
     See :func:`fpmpc.pmf.translational_notches` for the meaning of each output.
     """
     n_k, n_j = starts.shape[0], starts.shape[1]
@@ -160,11 +179,19 @@ def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.n
             c -= capsule_radius + radii[j]
             clearance[k, j] = c
             if c < margin:
-                # no tangent cone within the margin: the half-plane towards the core segment
-                _, nx, ny = _closest_on_segment(px, py, sx, sy, tx, ty)
-                wx, wy = nx - px, ny - py
-                if math.hypot(wx, wy) < CORE_TIE:
-                    wx, wy = _towards_core(poses, starts, k, j, sx, sy, tx, ty)
+                # no tangent cone within the margin: a half-plane of the directions towards the
+                # core, across the normal of the closest points of the capsule's axis and a fixed
+                # core (the directions in which the capsule gets closer), else from the centre
+                wx, wy = 0.0, 0.0
+                if fixed[j]:
+                    _, ax, ay, bx, by = _closest_pair(px - ex, py - ey, px + ex, py + ey, sx, sy,
+                                                      tx, ty)
+                    wx, wy = bx - ax, by - ay
+                if math.hypot(wx, wy) < CORE_TIE:  # a moving core, or the axis reaches the core
+                    _, nx, ny = _closest_on_segment(px, py, sx, sy, tx, ty)
+                    wx, wy = nx - px, ny - py
+                    if math.hypot(wx, wy) < CORE_TIE:
+                        wx, wy = _towards_core(poses, starts, k, j, sx, sy, tx, ty)
                 b = math.atan2(wy, wx)
                 lo[k, j], hi[k, j] = b - _HALF_PI - escape[j], b + _HALF_PI + escape[j]
             else:
@@ -521,9 +548,9 @@ def clip_to_disc(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
     return lo, hi
 
 
-@compiled(R2, R3, R3, R1, R1, f8, f8, f8, f8, f8, R1, f8, R1, f8, i8)
+@compiled(R2, R3, R3, R1, R1, B1, f8, f8, f8, f8, f8, R1, f8, R1, f8, i8)
 def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
-                    escape: np.ndarray,
+                    escape: np.ndarray, fixed: np.ndarray,
                     half_length: float, capsule_radius: float, margin: float, influence: float,
                     prohibit_distance: float, goal_bearing: np.ndarray, eta: float,
                     psi_pred: np.ndarray, reach_half: float, cap: int
@@ -541,8 +568,8 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
     omega_t_max``; step 0 of the channel must hold a direction within that of ``psi_1``'s
     centre). The same functions, called one after the other from Python, give the same numbers.
     """
-    lo, hi, depth, clearance, prohibits = notches(poses, starts, ends, radii, escape, half_length,
-                                                  capsule_radius, margin, influence,
+    lo, hi, depth, clearance, prohibits = notches(poses, starts, ends, radii, escape, fixed,
+                                                  half_length, capsule_radius, margin, influence,
                                                   prohibit_distance)
     psi = translational_maximiser(goal_bearing[1:], lo[1:], hi[1:], depth[1:], eta)
     ref = np.empty(psi.shape[0])
@@ -630,7 +657,8 @@ def slim_attitude(state: np.ndarray, goal_bearing: float, pmf_attitude: float,
     if n_w:
         w_s, w_e = clip_to_disc(wall_starts, wall_ends, poses[:1, :2], wall_view)
         seg_s[:, n:], seg_e[:, n:], seg_r[n:] = w_s[0], w_e[0], wall_radii
-    lo, hi, _, _, prohibits = notches(poses, seg_s, seg_e, seg_r, np.zeros(n + n_w), half_length,
+    lo, hi, _, _, prohibits = notches(poses, seg_s, seg_e, seg_r, np.zeros(n + n_w),
+                                      np.ones(n + n_w, dtype=np.bool_), half_length,
                                       capsule_radius, margin, influence,
                                       prohibit_distance + lookahead)
     start, length, count = complement_rows(lo, hi, prohibits)

@@ -103,7 +103,7 @@ class ControllerParams:
     #                                 stands this much beyond prohibit_distance: a horizon's travel
     #                                 (1.75 m) and most of a quarter turn at attitude_ref_rate
     #                                 (3.5 s, 1.75 m), so the turn ends before the horizon arrives
-    static_speed: float = 0.1  # [m/s] obstacles slower than this count as standing (passages)
+    static_speed: float = 0.1  # [m/s] obstacles slower than this count as standing (passages, half-planes)
     channel_enough: int = 1  # [steps] while passing a passage, allowed-direction chains reaching this
     #                          many steps ahead count as equally long, so the one nearest the goal is
     #                          taken (elsewhere the longest chain is)

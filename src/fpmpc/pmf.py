@@ -67,6 +67,7 @@ def translational_notches(
     influence: float,
     prohibit_distance: float,
     escape: F | None = None,
+    fixed: NDArray[np.bool_] | None = None,
 ) -> Notches:
     """Obstacle notches of the translational PMF at each pose (``poses`` (K, >=3), obstacles (K, J)).
 
@@ -75,8 +76,12 @@ def translational_notches(
     the pose's attitude and by ``margin``, is seen from the pose
     (:func:`fpmpc.geometry.minkowski_with_capsule`, :func:`fpmpc.geometry.hull_of_circles_view`).
     Within the margin of the grown obstacle no tangent cone exists: the notch is then the
-    half-plane of directions from the robot's centre towards the nearest point of the obstacle's
-    segment; ``escape`` [rad] (J,), zero by default, widens that half-plane by as much on each
+    half-plane of directions towards the obstacle's segment: for an obstacle whose model stands
+    still over the horizon (``fixed`` (J,); by default, the obstacles whose segment is the same at
+    the first and the last pose), the directions in which the capsule gets closer to it, across the
+    normal between their closest points; for a moving one, the directions from the robot's centre
+    towards the segment's nearest point. ``escape`` [rad] (J,), zero by default, widens that
+    half-plane by as much on each
     side, so that only directions leading out at least that steeply remain. Compiled in
     :func:`fpmpc.kernels.notches`.
     """
@@ -87,10 +92,19 @@ def translational_notches(
         starts, ends = np.broadcast_to(starts, shape), np.broadcast_to(ends, shape)
     radii = np.asarray(radii, dtype=float)
     widen = np.zeros(radii.shape) if escape is None else np.asarray(escape, dtype=float)
+    if fixed is None:
+        fixed = standing_still(starts, ends)
     lo, hi, depth, clearance, prohibits = kernels.notches(
-        poses, starts, ends, radii, widen, float(half_length), float(capsule_radius),
+        poses, starts, ends, radii, widen, np.asarray(fixed, dtype=bool), float(half_length),
+        float(capsule_radius),
         float(margin), float(influence), float(prohibit_distance))
     return Notches(lo, hi, depth, clearance, prohibits)
+
+
+def standing_still(starts: F, ends: F) -> NDArray[np.bool_]:
+    """Whether each obstacle's model segment (``starts``, ``ends`` (K, J, 2)) is the same at every
+    step: a static obstacle, or any obstacle in the conventional model."""
+    return np.all((starts == starts[:1]) & (ends == ends[:1]), axis=(0, 2))
 
 
 def translational_goal_pmf(psi: F, goal_bearing: F, eta: float) -> F:
