@@ -35,7 +35,7 @@ from fpmpc.robot import RobotSpec, rollout, step
 HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT = 0.3, 0.2, 0.05, 1.5, 0.5
 
 
-def _numpy_notches(poses, starts, ends, radii):
+def _numpy_notches(poses, starts, ends, radii, fixed):
     """The notches written with fpmpc.geometry's vectorised functions."""
     P = poses[:, None, :2]
     axis = poses[:, None, 2] + 0.5 * math.pi
@@ -43,11 +43,10 @@ def _numpy_notches(poses, starts, ends, radii):
     clearance = segment_segment_distance(P - e, P + e, starts, ends) - CAPSULE_RADIUS - radii
     grown = np.broadcast_to(CAPSULE_RADIUS + radii + MARGIN, clearance.shape)
     lo, hi = hull_of_circles_view(P, minkowski_with_capsule(starts, ends, axis, HALF_LENGTH), grown)
-    # within the margin: for a model that stands still, across the normal of the closest points
-    # of the axis and the core; for a moving one, or where the axis reaches the core, from the
+    # within the margin: for a fixed obstacle, across the normal of the closest points of the
+    # axis and the core; for a mover, or where the axis reaches the core, from the
     # centre towards the core
     gap, on_axis, on_core = segment_segment_closest(P - e, P + e, starts, ends)
-    fixed = np.all((starts == starts[:1]) & (ends == ends[:1]), axis=(0, 2))
     towards = np.where(((gap < kernels.CORE_TIE) | ~fixed)[..., None],
                        closest_point_on_segment(P, starts, ends) - P, on_core - on_axis)
     b = np.arctan2(towards[..., 1], towards[..., 0])
@@ -64,12 +63,11 @@ def test_notches_agree_with_the_vectorised_geometry(seed, k, j):
     poses = np.column_stack([rng.uniform(-2, 2, (k, 2)), rng.uniform(-4, 4, k), np.zeros(k)])
     starts = rng.uniform(-3, 3, (k, j, 2))
     ends = starts + rng.uniform(-1.5, 1.5, (k, j, 2)) * rng.integers(0, 2, (k, j, 1))  # some points
-    still = rng.random(j) < 0.5  # models that stand still over the steps
-    starts[:, still], ends[:, still] = starts[:1, still], ends[:1, still]
+    still = rng.random(j) < 0.5  # walls and standing obstacles
     radii = rng.uniform(0.05, 0.6, j)
     got = translational_notches(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
-                                INFLUENCE, PROHIBIT)
-    want = _numpy_notches(poses, starts, ends, radii)
+                                INFLUENCE, PROHIBIT, fixed=still)
+    want = _numpy_notches(poses, starts, ends, radii, still)
     np.testing.assert_allclose(got.clearance, want[3], atol=1e-12)
     np.testing.assert_allclose(got.depth, want[2], atol=1e-12)
     assert np.array_equal(got.prohibits, want[4])
@@ -418,7 +416,7 @@ def _slim_attitude_from_pieces(state, goal_bearing, pmf_attitude, positions, sta
     e = np.concatenate([np.broadcast_to(ends[fixed], (2, int(fixed.sum()), 2)), w_e], axis=1)
     notches = translational_notches(poses, s, e, np.concatenate([radii[fixed], wall_radii]),
                                     HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE,
-                                    PROHIBIT + lookahead)
+                                    PROHIBIT + lookahead, fixed=np.ones(s.shape[1], dtype=bool))
     pmf_arc, slim_arc = (nearest_arc(arcs, goal_bearing) for arcs in allowed_arcs(notches))
     miss = [math.inf if a is None else a.distance_to(goal_bearing) for a in (pmf_arc, slim_arc)]
     if miss[1] + gain >= miss[0] or slim_arc is None or slim_arc.length > arc_max:
@@ -567,22 +565,29 @@ def test_importing_fpmpc_stamps_its_cache_with_the_current_sources():
 
 
 def test_within_the_margin_a_capsule_may_slide_past_an_obstacle_beside_its_end():
-    """The half-plane within the margin is that of the directions in which the capsule gets closer:
-    across the normal of the closest points of its axis and the core. An obstacle just above the
-    front end of a capsule lying along x prohibits the upper half only, so the robot can slide on
-    forward and slightly down; read from the robot's centre, the obstacle lies up and ahead, and
-    that half-plane would also close the directions just below straight ahead (a gap between two
-    such obstacles, seen from inside it, had no direction left)."""
+    """The half-plane within the margin of a standing obstacle is that of the directions in which
+    the capsule gets closer: across the normal of the closest points of its axis and the core.
+    An obstacle just above the front end of a capsule lying along x prohibits the upper half only,
+    so the robot can slide on forward and slightly down. Read from the robot's centre, the
+    obstacle lies up and ahead, and that half-plane also closes the directions just below straight
+    ahead (a gap between two such obstacles, seen from inside it, had no direction left)."""
     radius = 0.3
     above = np.array([HALF_LENGTH, CAPSULE_RADIUS + radius + 0.5 * MARGIN])
     pose = np.array([[0.0, 0.0, -0.5 * math.pi, 0.0]])  # axis (theta_r + pi/2) along +x
     n = translational_notches(pose, above[None, None], above[None, None], np.array([radius]),
-                              HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT)
+                              HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT,
+                              fixed=np.ones(1, dtype=bool))
     assert n.clearance[0, 0] < MARGIN
     np.testing.assert_allclose([n.lo[0, 0], n.hi[0, 0]], [0.0, math.pi], atol=1e-12)
+    # a mover there keeps the half-plane read from the centre, which closes straight ahead
+    mover = translational_notches(pose, above[None, None], above[None, None], np.array([radius]),
+                                  HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT)
+    centre = math.atan2(above[1], above[0])
+    np.testing.assert_allclose([mover.lo[0, 0], mover.hi[0, 0]],
+                               [centre - 0.5 * math.pi, centre + 0.5 * math.pi], atol=1e-12)
     # the gap: a second obstacle as far below the rear end leaves the directions along the axis
     below = np.array([-HALF_LENGTH, -(CAPSULE_RADIUS + radius + 0.5 * MARGIN)])
     both = np.stack([above, below])[None]
     n = translational_notches(pose, both, both, np.full(2, radius), HALF_LENGTH, CAPSULE_RADIUS,
-                              MARGIN, INFLUENCE, PROHIBIT)
+                              MARGIN, INFLUENCE, PROHIBIT, fixed=np.ones(2, dtype=bool))
     np.testing.assert_allclose([n.lo[0, 1], n.hi[0, 1]], [-math.pi, 0.0], atol=1e-12)

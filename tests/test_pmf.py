@@ -67,8 +67,10 @@ def robot_shapes(draw):
 
 
 def _notches(pose, starts, ends, radii, a, r, margin, influence=1.5, prohibit=1.5) -> Notches:
+    """The notches of standing obstacles (walls, say) at one pose."""
     return translational_notches(np.asarray(pose, dtype=float)[None], starts[None], ends[None], radii,
-                                 a, r, margin, influence, prohibit)
+                                 a, r, margin, influence, prohibit,
+                                 fixed=np.ones(len(radii), dtype=bool))
 
 
 def _ray_min_distance(pose, psi, start, end, a):

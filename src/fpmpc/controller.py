@@ -47,6 +47,7 @@ from fpmpc.pmf import (
     rotation_field,
     rotational_reference,
     slew_limited_reference,
+    standing,
 )
 from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
 from fpmpc.robot import RobotSpec, body_velocity, rollout
@@ -378,7 +379,7 @@ class FPMPC:
         within the margin is across the capsule's closest-point normal (docs/method.md 3.6)."""
         p, walls, movers = self.params, scene.obs.walls, scene.movers
         (starts, ends), radii = scene.segments, movers.radii
-        fixed = np.hypot(movers.velocities[:, 0], movers.velocities[:, 1]) < p.static_speed
+        fixed = standing(movers.velocities, p.static_speed)
         if walls.count:
             w_starts, w_ends = clip_to_disc(walls.starts, walls.ends, poses[:, :2], p.wall_view_distance)
             starts = np.concatenate([starts, w_starts], axis=1)

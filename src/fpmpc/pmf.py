@@ -76,13 +76,12 @@ def translational_notches(
     the pose's attitude and by ``margin``, is seen from the pose
     (:func:`fpmpc.geometry.minkowski_with_capsule`, :func:`fpmpc.geometry.hull_of_circles_view`).
     Within the margin of the grown obstacle no tangent cone exists: the notch is then the
-    half-plane of directions towards the obstacle's segment: for an obstacle whose model stands
-    still over the horizon (``fixed`` (J,); by default, the obstacles whose segment is the same at
-    the first and the last pose), the directions in which the capsule gets closer to it, across the
-    normal between their closest points; for a moving one, the directions from the robot's centre
-    towards the segment's nearest point. ``escape`` [rad] (J,), zero by default, widens that
-    half-plane by as much on each
-    side, so that only directions leading out at least that steeply remain. Compiled in
+    half-plane of directions towards the obstacle's segment: for a wall or a standing obstacle
+    (``fixed`` (J,), none by default; :func:`standing`), the directions in which the capsule gets
+    closer to it, across the normal between their closest points; for a mover, the directions from
+    the robot's centre towards the segment's nearest point. ``escape`` [rad] (J,), zero by
+    default, widens that half-plane by as much on each side, so that only directions leading out at
+    least that steeply remain. Compiled in
     :func:`fpmpc.kernels.notches`.
     """
     poses = np.asarray(poses, dtype=float)
@@ -93,7 +92,7 @@ def translational_notches(
     radii = np.asarray(radii, dtype=float)
     widen = np.zeros(radii.shape) if escape is None else np.asarray(escape, dtype=float)
     if fixed is None:
-        fixed = standing_still(starts, ends)
+        fixed = np.zeros(radii.shape, dtype=bool)
     lo, hi, depth, clearance, prohibits = kernels.notches(
         poses, starts, ends, radii, widen, np.asarray(fixed, dtype=bool), float(half_length),
         float(capsule_radius),
@@ -101,10 +100,11 @@ def translational_notches(
     return Notches(lo, hi, depth, clearance, prohibits)
 
 
-def standing_still(starts: F, ends: F) -> NDArray[np.bool_]:
-    """Whether each obstacle's model segment (``starts``, ``ends`` (K, J, 2)) is the same at every
-    step: a static obstacle, or any obstacle in the conventional model."""
-    return np.all((starts == starts[:1]) & (ends == ends[:1]), axis=(0, 2))
+def standing(velocities: F, static_speed: float) -> NDArray[np.bool_]:
+    """Which obstacles stand (slower than ``static_speed`` [m/s]): for them the half-plane within
+    the margin is across the capsule's closest-point normal (:func:`translational_notches`)."""
+    v = np.asarray(velocities, dtype=float).reshape(-1, 2)
+    return np.hypot(v[:, 0], v[:, 1]) < static_speed
 
 
 def translational_goal_pmf(psi: F, goal_bearing: F, eta: float) -> F:

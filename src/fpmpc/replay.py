@@ -55,6 +55,7 @@ from fpmpc.pmf import (
     goal_bearings,
     rotation_field,
     rotational_pmf,
+    standing,
     translational_notches,
     translational_pmf,
 )
@@ -149,10 +150,12 @@ def pose0_pmfs(traj: Trajectory, diag: Diagnostics, state: F) -> tuple[F, F]:
     radii = sc.obstacles.radii
     pose = np.asarray(state, dtype=float)[None, :4]
     starts, ends = diag.obstacle_segments
+    seen = sc.obstacles if diag.observed is None else diag.observed
     gb = goal_bearings(pose, sc.goal, rb.speed * p.step_time)
     notches = translational_notches(pose, starts[:1], ends[:1], radii, rb.capsule_half_length,
                                     rb.capsule_radius, p.margin, p.trans_influence,
-                                    p.prohibit_distance)
+                                    p.prohibit_distance,
+                                    fixed=standing(seen.velocities, p.static_speed))
     pmf_t = translational_pmf(_PSI_GRID[None, :], gb, notches, p.trans_goal_opposite)[0]
     rf = rotation_field(pose, starts[:1], radii, gb, rb.capsule_radius, p.rot_influence)
     pmf_r = rotational_pmf(_THETA_GRID[None, :], rf, p.rot_goal_grade, p.rot_dip_halfwidth)[0]

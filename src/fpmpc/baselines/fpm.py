@@ -34,6 +34,7 @@ from fpmpc.pmf import (
     goal_bearings,
     rotation_field,
     rotational_reference,
+    standing,
     translational_notches,
     translational_reference,
 )
@@ -86,7 +87,8 @@ class FPM:
         goal_bearing = goal_bearings(pose, obs.goal, rb.speed * p.control_period)
         notches = translational_notches(pose, centres, centres, ob.radii, rb.capsule_half_length,
                                         rb.capsule_radius, p.margin, p.trans_influence,
-                                        p.prohibit_distance)
+                                        p.prohibit_distance,
+                                        fixed=standing(ob.velocities, p.static_speed))
         psi_ref = float(translational_reference(goal_bearing, notches, p.trans_goal_opposite)[0])
         allowed = nearest_arc(allowed_arcs(notches)[0], float(goal_bearing[0]))
         psi_star = clamp_to_arc(psi_ref, allowed) if allowed is not None else float("nan")
