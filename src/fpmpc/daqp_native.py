@@ -1,8 +1,8 @@
 """DAQP through its C interface, so that compiled code solves a QP without a round trip to Python.
 
-``daqp.Model`` costs about 10 us per warm-started solve when called from Python, twice what DAQP
-itself spends on one of fpmpc's horizon QPs: the arrays are checked and copied on the way in and
-out, and a dictionary is built for every result. The daqp extension module also exports DAQP's C
+Through ``daqp.Model``, one warm-started solve of fpmpc's rotation QP costs about 12 us from Python,
+of which DAQP itself reports 2.5 us: the arrays are checked and copied on the way in and out, and a
+dictionary is built for every result. The daqp extension module also exports DAQP's C
 functions (``setup_daqp_main``, ``daqp_update_ldp``, ``daqp_solve``, ...). :class:`DaqpWorkspace`
 sets up a workspace through them with ``ctypes``, over vectors that its owner rewrites in place;
 :func:`solve_in_place`, compiled, re-solves it. It is the same solver on the same data with the
