@@ -19,6 +19,7 @@ warm-started from its previous active set.
 from __future__ import annotations
 
 import enum
+import math
 import time
 from dataclasses import dataclass
 from typing import Protocol
@@ -202,39 +203,42 @@ class HorizonQP:
         soft = self.soft_penalty is not None
         lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
         ref = np.asarray(ref, dtype=float)
+        t0 = time.perf_counter()
         if self._native is not None:
-            t0 = time.perf_counter()
             code, omega, theta, violation, relaxation, objective, solve_time, iters = _solve_native(
                 *self._native.handles, self._native.result_words, self._native.result_ints,
                 self._native.x, self._f, self._lower, self._upper, self.n, float(theta0), ref, lo,
                 hi, float(omega_last), self.dt, self.weights.P, soft, self.accel_max * self.period,
                 self.omega_max, self._H)
-            call = time.perf_counter() - t0
             status = _STATUS[code]
-            if status is SolveStatus.SOLVED and violation <= self.violation_limit:
-                return SolveResult(status, omega, theta, objective, solve_time, call, iters,
-                                   violation, relaxation)
-            if status is SolveStatus.SOLVED:  # see below
-                status = SolveStatus.NOT_CONVERGED
-            return self._failed(status, solve_time, iters, call)
-        assert self._backend is not None
-        if not _fill_vectors(self._f, self._lower, self._upper, self.n, float(theta0), ref, lo, hi,
-                             float(omega_last), 2.0 * self.dt * self.weights.P, soft,
-                             self.accel_max * self.period):
-            return self._failed(SolveStatus.INFEASIBLE)
-        t0 = time.perf_counter()
-        z, status, solve_time, iters = self._backend.solve(self._f, self._lower, self._upper)
+        else:
+            status, omega, theta, violation, relaxation, objective, solve_time, iters = (
+                self._solve_with_backend(float(theta0), ref, lo, hi, float(omega_last), soft))
         call = time.perf_counter() - t0
+        if status is SolveStatus.SOLVED and violation > self.violation_limit:
+            # The solver's tolerances are far tighter; a larger violation means a numerical failure.
+            status = SolveStatus.NOT_CONVERGED
         if status is not SolveStatus.SOLVED:
             return self._failed(status, solve_time, iters, call)
-        omega, theta, violation, relaxation, objective = _check_solution(
-            np.ascontiguousarray(z, dtype=float), self.n, float(theta0), self.dt, lo, hi,
-            self.omega_max, soft, self._f, self._H, self.dt * self.weights.P * omega_last**2)
-        if violation > self.violation_limit:
-            # The solver's tolerances are far tighter; a larger violation means a numerical failure.
-            return self._failed(SolveStatus.NOT_CONVERGED, solve_time, iters, call)
         return SolveResult(status, omega, theta, objective, solve_time, call, iters, violation,
                            relaxation)
+
+    def _solve_with_backend(self, theta0: float, ref: F, lo: F, hi: F, omega_last: float,
+                            soft: bool) -> tuple[SolveStatus, F, F, float, float, float, float, int]:
+        """What :func:`_solve_native` returns, through the backend given by the caller."""
+        assert self._backend is not None
+        unsolved = (np.zeros(self.n), np.full(self.n, np.nan), math.nan, 0.0, math.nan)
+        if not _fill_vectors(self._f, self._lower, self._upper, self.n, theta0, ref, lo, hi,
+                             omega_last, 2.0 * self.dt * self.weights.P, soft,
+                             self.accel_max * self.period):
+            return SolveStatus.INFEASIBLE, *unsolved, 0.0, 0
+        z, status, solve_time, iters = self._backend.solve(self._f, self._lower, self._upper)
+        if status is not SolveStatus.SOLVED:
+            return status, *unsolved, solve_time, iters
+        checked = _check_solution(np.ascontiguousarray(z, dtype=float), self.n, theta0, self.dt, lo,
+                                  hi, self.omega_max, soft, self._f, self._H,
+                                  self.dt * self.weights.P * omega_last**2)
+        return status, *checked, solve_time, iters
 
     def _failed(self, status: SolveStatus, solve_time: float = 0.0, iters: int = 0,
                 call: float = 0.0) -> SolveResult:
