@@ -298,3 +298,32 @@ def test_an_unsupported_daqp_release_is_refused_by_name(monkeypatch):
         daqp_native.check_layout()
     monkeypatch.undo()
     daqp_native.check_layout()  # the installed release passes
+
+
+def test_without_compilation_the_controller_runs_the_same_numbers(tmp_path):
+    """``NUMBA_DISABLE_JIT=1`` (for stepping through the kernels in a debugger) runs every compiled
+    function as Python and calls DAQP through ctypes: the first seconds of Case 1 give the same
+    trajectory as the compiled controller, in a fresh process without any cache."""
+    import dataclasses
+    import os
+    import subprocess
+    import sys
+
+    from fpmpc.scenario import load_scenario
+    from fpmpc.simulate import SimulationSettings, simulate
+
+    script = (
+        "import dataclasses, sys, numpy as np\n"
+        "from fpmpc.scenario import load_scenario\n"
+        "from fpmpc.simulate import SimulationSettings, simulate\n"
+        "sc = dataclasses.replace(load_scenario('case1'), duration=2.0)\n"
+        "t = simulate(sc, 'proposed', SimulationSettings(record_diagnostics=False))\n"
+        "np.save(sys.argv[1], np.column_stack([t.column(c) for c in ('X', 'Y', 'theta_r', 'theta_t')]))\n"
+    )
+    out = tmp_path / "nojit.npy"
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    subprocess.run([sys.executable, "-c", script, str(out)], check=True, env=env, timeout=600)
+    t = simulate(dataclasses.replace(load_scenario("case1"), duration=2.0), "proposed",
+                 SimulationSettings(record_diagnostics=False))
+    compiled = np.column_stack([t.column(c) for c in ("X", "Y", "theta_r", "theta_t")])
+    np.testing.assert_allclose(np.load(out), compiled, atol=1e-9)

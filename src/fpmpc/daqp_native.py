@@ -21,6 +21,7 @@ import weakref
 
 import daqp
 import llvmlite.binding
+import numba
 import numpy as np
 from numba import types
 from numpy.typing import NDArray
@@ -113,10 +114,15 @@ def check_layout() -> None:
 
 
 check_layout()
-# Compiled code calls DAQP by symbol name: make the extension's symbols visible to numba's linker.
-llvmlite.binding.load_library_permanently(daqp.__file__)
-_update_ldp = types.ExternalFunction("daqp_update_ldp", types.int32(types.int32, types.intp, types.intp))
-_solve = types.ExternalFunction("daqp_solve", types.void(types.intp, types.intp))
+if numba.config.DISABLE_JIT:  # NUMBA_DISABLE_JIT=1: the same C functions, through ctypes
+    _update_ldp, _solve = _LIB.daqp_update_ldp, _LIB.daqp_solve
+    _update_ldp.argtypes, _update_ldp.restype = [_int, _ptr, _ptr], _int
+    _solve.argtypes, _solve.restype = [_ptr, _ptr], None
+else:  # compiled code calls DAQP by symbol name, made visible to numba's linker
+    llvmlite.binding.load_library_permanently(daqp.__file__)
+    _update_ldp = types.ExternalFunction("daqp_update_ldp",
+                                         types.int32(types.int32, types.intp, types.intp))
+    _solve = types.ExternalFunction("daqp_solve", types.void(types.intp, types.intp))
 
 
 class DaqpWorkspace:

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import vectorize
 
@@ -332,9 +333,11 @@ def _blocked_halfwidth(distance: float, half_length: float, reach: float) -> flo
 
 
 blocked_halfwidth = helper(_blocked_halfwidth)
-#: :func:`blocked_halfwidth` as a numpy ufunc (broadcasts its arguments).
-blocked_halfwidth_ufunc = vectorize(["float64(float64, float64, float64)"], cache=True)(
-    _blocked_halfwidth)
+#: :func:`blocked_halfwidth` as a numpy ufunc (broadcasts its arguments); numba's ``vectorize``
+#: still compiles with ``NUMBA_DISABLE_JIT=1``, and fails there, so NumPy's then stands in.
+blocked_halfwidth_ufunc = (np.vectorize(_blocked_halfwidth, otypes=[float]) if numba.config.DISABLE_JIT
+                           else vectorize(["float64(float64, float64, float64)"], cache=True)(
+                               _blocked_halfwidth))
 
 
 @compiled(R2, R2, R1, f8, R2, R2, B2)
