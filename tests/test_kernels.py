@@ -385,16 +385,6 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
     centre = poses[1:, 2] + poses[0, 3]
     bounds = arc_kernels.consecutive_bounds(start, length, goal, psi_pred[1:], centre - reach,
                                             centre + reach)
-    # an allowed reference beyond movers only (no standing obstacle prohibits at poses k, k + 1)
-    # goes on the branch of its bound
-    finite = np.isfinite(bounds).all(axis=1)
-    mid = np.where(finite, 0.5 * np.where(finite[:, None], bounds, 0.0).sum(axis=1), 0.0)
-    moved = unwrap_near(ref, mid)
-    standing_prohibit = (notches.prohibits & fixed).any(axis=1)
-    move = (finite & (bounds[:, 0] <= bounds[:, 1]) & ~((bounds[:, 0] <= ref) & (ref <= bounds[:, 1]))
-            & (bounds[:, 0] <= moved) & (moved <= bounds[:, 1])
-            & ~standing_prohibit[:-1] & ~standing_prohibit[1:])
-    ref = np.where(move, moved, ref)
     widened = bool(np.any((notches.clearance < MARGIN) & (escape > 0.0)))
     want = (notches.lo, notches.hi, notches.depth, notches.clearance, notches.prohibits, ref,
             table.start, table.length, table.count, bounds, widened)

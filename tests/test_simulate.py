@@ -217,19 +217,6 @@ def test_a_reachable_way_ahead_is_kept_when_the_longer_way_back_is_out_of_reach(
         assert traj.min_clearance > 0.0
 
 
-
-def test_a_robot_beside_a_mover_turns_round_behind_it_to_a_goal_across_its_path():
-    """``crossing-s1-043``: the goal lies across the path of a mover heading south, the robot beside
-    it. The reference is the allowed edge behind the mover, the bounds are on the branch of the
-    predicted direction, and the QP held the direction at the bound on the mover's side: the robot
-    rode south beside the mover for 40 s and timed out. An allowed reference beyond movers only is
-    now placed on its bound's branch, and the robot turns round behind the mover and arrives, as
-    far from it as before."""
-    (mapping,) = [m for m in generate("crossing", 44, 1) if m["name"] == "crossing-s1-043"]
-    traj = simulate(scenario_from_dict(mapping), "proposed")
-    assert traj.outcome is Outcome.REACHED_GOAL
-    assert traj.min_clearance > 0.05
-
 def test_far_obstacles_give_way_when_the_horizon_has_no_direction_left():
     """``static-s1-023`` at 13.6 s: everything but a way back that the direction of motion cannot
     turn to in one step is prohibited, mostly by obstacles 0.5-1.5 m away. With the paper's hard

@@ -562,10 +562,8 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
 
     Returns ``(lo, hi, depth, clearance, prohibits)`` of :func:`notches`; the references for steps
     ``1..N`` (:func:`translational_maximiser`, on the branch nearest the goal bearing and then
-    nearest ``psi_pred``, or, where only movers prohibit directions at the step's two poses and
-    the reference lies within the step's bounds on another branch, on that one); the allowed arcs
-    ``(start, length, count)`` of every pose (:func:`fpmpc.arc_kernels.complement_rows` of the
-    prohibited notches); the bounds of
+    nearest ``psi_pred``); the allowed arcs ``(start, length, count)`` of every pose
+    (:func:`fpmpc.arc_kernels.complement_rows` of the prohibited notches); the bounds of
     ``psi_1..psi_N`` from the channel of allowed arcs (:func:`fpmpc.arc_kernels.channel`, chains of
     ``cap`` steps long enough) through :func:`fpmpc.arc_kernels.consecutive_bounds`, on a branch
     that ``psi_k`` can reach; and whether ``escape`` widened any notch. ``psi_k = theta_r,k +
@@ -590,16 +588,6 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
         centre = poses[k + 1, 2] + poses[0, 3]
         reach_lo[k], reach_hi[k] = centre - (k + 1) * reach_half, centre + (k + 1) * reach_half
     bounds = consecutive_bounds(s, ln, goal_bearing, psi_pred[1:], reach_lo, reach_hi)
-    for k in range(n):  # an allowed reference beyond movers only goes on the branch of its bound
-        lo_k, hi_k = bounds[k, 0], bounds[k, 1]
-        if lo_k <= hi_k and math.isfinite(lo_k) and not lo_k <= ref[k] <= hi_k:
-            movers_only = True
-            for j in range(fixed.shape[0]):
-                if fixed[j] and (prohibits[k, j] or prohibits[k + 1, j]):
-                    movers_only = False
-            moved = unwrap(ref[k], 0.5 * (lo_k + hi_k))
-            if movers_only and lo_k <= moved <= hi_k:
-                ref[k] = moved
     widened = False
     for j in range(escape.shape[0]):
         if escape[j] > 0.0:
