@@ -658,3 +658,16 @@ def test_scenario_name_cannot_steer_the_default_output_folder(
     assert main(["simulate", str(path), "--no-figures"]) == 0
     assert (tmp_path / "out" / "_.._escape_x-proposed" / "metrics.json").exists()
     assert not (tmp_path.parent / "escape").exists()
+
+
+def test_a_baseline_whose_optional_package_is_missing_is_refused_by_name(monkeypatch):
+    """Without the baselines' extra (pyrvo, CasADi), asking for such a method is a clear error that
+    names the package and the install command, not an ImportError from deep inside."""
+    from fpmpc import methods
+    from fpmpc.errors import ParameterError
+    from fpmpc.scenario import load_scenario
+
+    monkeypatch.setitem(methods.METHODS, "nmpc", "fpmpc_no_such_package.nmpc:make")
+    with pytest.raises(ParameterError, match=r"method: 'nmpc' needs fpmpc_no_such_package, which is "
+                                             r"not installed; install the baselines with: pip install "):
+        methods.make_controller(load_scenario("case1"), "nmpc")

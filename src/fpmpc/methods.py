@@ -50,5 +50,10 @@ def make_controller(scenario: Scenario, method: str) -> Controller:
         raise ParameterError(f"method: unknown method {method!r}; use one of {method_names()}") from None
     if isinstance(entry, str):
         module, _, name = entry.partition(":")
-        entry = getattr(importlib.import_module(module), name)
+        try:
+            entry = getattr(importlib.import_module(module), name)
+        except ImportError as err:
+            raise ParameterError(
+                f"method: {method!r} needs {err.name or 'an optional package'}, which is not "
+                "installed; install the baselines with: pip install 'fpmpc[baselines]'") from err
     return entry(scenario)
