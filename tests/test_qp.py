@@ -8,6 +8,7 @@ inputs by equality constraints, and splits each error as ``theta_k - ref_k = p_k
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import osqp
@@ -303,17 +304,23 @@ def test_an_unsupported_daqp_release_is_refused_by_name(monkeypatch):
 def test_without_compilation_the_controller_runs_the_same_numbers(tmp_path):
     """``NUMBA_DISABLE_JIT=1`` (for stepping through the kernels in a debugger) runs every compiled
     function as Python and calls DAQP through ctypes: the first seconds of Case 1 give the same
-    trajectory as the compiled controller, in a fresh process without any cache."""
+    trajectory as the compiled controller. The process imports a copy of the package that has no
+    cache at all, as after a fresh installation (numba would otherwise load cached code)."""
     import dataclasses
     import os
+    import shutil
     import subprocess
     import sys
 
+    import fpmpc
     from fpmpc.scenario import load_scenario
     from fpmpc.simulate import SimulationSettings, simulate
 
+    copy = tmp_path / "src" / "fpmpc"
+    shutil.copytree(Path(fpmpc.__file__).parent, copy, ignore=shutil.ignore_patterns("__pycache__"))
     script = (
-        "import dataclasses, sys, numpy as np\n"
+        "import dataclasses, sys, numpy as np, fpmpc\n"
+        "assert fpmpc.__file__.startswith(sys.argv[2]), fpmpc.__file__\n"
         "from fpmpc.scenario import load_scenario\n"
         "from fpmpc.simulate import SimulationSettings, simulate\n"
         "sc = dataclasses.replace(load_scenario('case1'), duration=2.0)\n"
@@ -321,8 +328,10 @@ def test_without_compilation_the_controller_runs_the_same_numbers(tmp_path):
         "np.save(sys.argv[1], np.column_stack([t.column(c) for c in ('X', 'Y', 'theta_r', 'theta_t')]))\n"
     )
     out = tmp_path / "nojit.npy"
-    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    subprocess.run([sys.executable, "-c", script, str(out)], check=True, env=env, timeout=600)
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+           "PYTHONPATH": os.pathsep.join([str(copy.parent), os.environ.get("PYTHONPATH", "")])}
+    subprocess.run([sys.executable, "-c", script, str(out), str(copy)], check=True, env=env,
+                   timeout=600)
     t = simulate(dataclasses.replace(load_scenario("case1"), duration=2.0), "proposed",
                  SimulationSettings(record_diagnostics=False))
     compiled = np.column_stack([t.column(c) for c in ("X", "Y", "theta_r", "theta_t")])

@@ -52,17 +52,26 @@ def distance_to(start: float, length: float, angle: float) -> float:
 
 
 @helper
+def _common_pieces(s1: float, l1: float, s2: float, l2: float) -> tuple[float, float]:
+    """Lengths of the (at most two) pieces common to two arcs shorter than a full turn: the one
+    starting at ``s2`` and the one starting at ``s1`` (they are two when together the arcs wrap
+    the circle); 0 for a piece that does not exist."""
+    off2 = (s2 - s1) % TWO_PI  # where the second starts, measured along the first
+    at_s2 = min(l2, l1 - off2) if off2 <= l1 else 0.0
+    off1 = (s1 - s2) % TWO_PI
+    at_s1 = min(l1, l2 - off1) if 0.0 < off1 <= l2 and off2 != 0.0 else 0.0
+    return at_s2, at_s1
+
+
+@helper
 def overlaps(s1: float, l1: float, s2: float, l2: float) -> bool:
     """Whether two arcs share more than ``ARC_EPS`` of directions, the pieces that
     :func:`intersect_pair_into` keeps: arcs that only touch end to end share none, so a chain
     cannot continue through them (their common bound would be empty)."""
     if l1 >= TWO_PI or l2 >= TWO_PI:
         return True
-    off2 = (s2 - s1) % TWO_PI  # where the second starts, measured along the first
-    if off2 <= l1 and min(l2, l1 - off2) > ARC_EPS:
-        return True
-    off1 = (s1 - s2) % TWO_PI
-    return 0.0 < off1 <= l2 and off2 != 0.0 and min(l1, l2 - off1) > ARC_EPS
+    at_s2, at_s1 = _common_pieces(s1, l1, s2, l2)
+    return at_s2 > ARC_EPS or at_s1 > ARC_EPS
 
 
 @helper
@@ -154,18 +163,13 @@ def intersect_pair_into(s1: float, l1: float, s2: float, l2: float, out_start: n
     if l2 >= TWO_PI:
         out_start[at], out_length[at] = s1, l1
         return at + 1
-    off2 = (s2 - s1) % TWO_PI  # where the second starts, measured along the first
-    if off2 <= l1:
-        ln = min(l2, l1 - off2)
-        if ln > ARC_EPS:
-            out_start[at], out_length[at] = s2, ln
-            at += 1
-    off1 = (s1 - s2) % TWO_PI
-    if 0.0 < off1 <= l2 and off2 != 0.0:
-        ln = min(l1, l2 - off1)
-        if ln > ARC_EPS:
-            out_start[at], out_length[at] = s1, ln
-            at += 1
+    at_s2, at_s1 = _common_pieces(s1, l1, s2, l2)
+    if at_s2 > ARC_EPS:
+        out_start[at], out_length[at] = s2, at_s2
+        at += 1
+    if at_s1 > ARC_EPS:
+        out_start[at], out_length[at] = s1, at_s1
+        at += 1
     return at
 
 

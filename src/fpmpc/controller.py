@@ -47,7 +47,6 @@ from fpmpc.pmf import (
     rotation_field,
     rotational_reference,
     slew_limited_reference,
-    standing,
 )
 from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
 from fpmpc.robot import RobotSpec, body_velocity, rollout
@@ -337,9 +336,9 @@ class FPMPC:
         """
         p, rb, obs = self.params, self.robot, scene.obs
         pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
-        starts, ends, radii, fixed = self._notch_inputs(scene, pred)
-        escape = kernels.escape_angles(scene.movers.velocities, radii.shape[0], rb.speed,
-                                       p.escape_angle)
+        starts, ends, radii = self._notch_inputs(scene, pred)
+        escape, fixed = kernels.half_plane_rules(scene.movers.velocities, radii.shape[0], rb.speed,
+                                                 p.escape_angle, p.static_speed)
         goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
         psi_pred = pred[:, 2] + pred[:, 3]
         cap = p.channel_enough if passing else pred.shape[0]
@@ -372,21 +371,17 @@ class FPMPC:
         prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))
         return pred, psi_ref, psi_bounds, prohibited, ArcTable(start, length, count), trans
 
-    def _notch_inputs(self, scene: _Scene, poses: F) -> tuple[F, F, F, NDArray[np.bool_]]:
-        """``(starts, ends, radii, fixed)`` of the obstacle models of steps ``0..N`` as the notches
-        at ``poses`` see them, walls included (the part within ``wall_view_distance`` of each
-        pose); ``fixed``: walls and the obstacles slower than ``static_speed``, whose half-plane
-        within the margin is across the capsule's closest-point normal (docs/method.md 3.6)."""
-        p, walls, movers = self.params, scene.obs.walls, scene.movers
-        (starts, ends), radii = scene.segments, movers.radii
-        fixed = standing(movers.velocities, p.static_speed)
+    def _notch_inputs(self, scene: _Scene, poses: F) -> tuple[F, F, F]:
+        """``(starts, ends, radii)`` of the obstacle models of steps ``0..N`` as the notches at
+        ``poses`` see them, walls included (the part within ``wall_view_distance`` of each pose)."""
+        p, walls = self.params, scene.obs.walls
+        (starts, ends), radii = scene.segments, scene.movers.radii
         if walls.count:
             w_starts, w_ends = clip_to_disc(walls.starts, walls.ends, poses[:, :2], p.wall_view_distance)
             starts = np.concatenate([starts, w_starts], axis=1)
             ends = np.concatenate([ends, w_ends], axis=1)
             radii = np.concatenate([radii, walls.radii])
-            fixed = np.concatenate([fixed, np.ones(walls.count, dtype=bool)])
-        return starts, ends, radii, fixed
+        return starts, ends, radii
 
     def _slim_attitude(self, scene: _Scene, goal_bearing: float, pmf_attitude: float) -> float | None:
         """The attitude that turns the robot's narrow profile into the goal direction, if that opens

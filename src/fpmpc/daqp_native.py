@@ -95,6 +95,11 @@ for _name in ("allocate_daqp_settings", "free_daqp_workspace", "free_daqp_ldp"):
     getattr(_LIB, _name).restype = None
 
 
+def _settings(work: _Workspace) -> _Settings:
+    """The settings that ``allocate_daqp_settings`` gave ``work``."""
+    return ctypes.cast(work.settings, ctypes.POINTER(_Settings)).contents
+
+
 def check_layout() -> None:
     """Raise ImportError unless the installed DAQP has the structures mirrored here."""
     version = importlib.metadata.version("daqp")
@@ -105,7 +110,7 @@ def check_layout() -> None:
     _LIB.allocate_daqp_settings(ctypes.byref(work))
     try:
         words = np.frombuffer(bytes(work), dtype=np.uint64)
-        settings = ctypes.cast(work.settings, ctypes.POINTER(_Settings)).contents if work.settings else None
+        settings = _settings(work) if work.settings else None
         if (np.flatnonzero(words).tolist() != [_Workspace.settings.offset // 8] or settings is None
                 or settings.iter_limit <= 0 or not 0 < settings.primal_tol < 1):
             raise ImportError(f"daqp {version}: its workspace does not have the layout fpmpc expects")
@@ -148,7 +153,7 @@ class DaqpWorkspace:
                                  lower.ctypes.data, self._sense.ctypes.data, None, 0, 0)
         self._work = _Workspace()
         _LIB.allocate_daqp_settings(ctypes.byref(self._work))
-        settings = ctypes.cast(self._work.settings, ctypes.POINTER(_Settings)).contents
+        settings = _settings(self._work)
         settings.primal_tol, settings.iter_limit, settings.eps_prox = tolerance, iter_limit, eps_prox
         setup_time = _dbl(0.0)
         flag = _LIB.setup_daqp_main(ctypes.byref(self._problem), ctypes.byref(self._work),
@@ -161,13 +166,14 @@ class DaqpWorkspace:
         #: [-] the solution vector that DAQP writes
         self.x = np.zeros(self._problem.n)
         self._lam = np.zeros(m)
-        self._result_words = np.zeros(RESULT_WORDS)
-        self._result = _Result.from_buffer(self._result_words)
+        #: the result's float64 words, and the same memory as int32 words
+        self.result_words = np.zeros(RESULT_WORDS)
+        self.result_ints = self.result_words.view(np.intc)
+        self._result = _Result.from_buffer(self.result_words)
         self._result.x, self._result.lam = self.x.ctypes.data, self._lam.ctypes.data
-        #: ``(workspace, problem, result)`` addresses, and the result's float64 and int32 words
+        #: ``(workspace, problem, result)`` addresses
         self.handles = (ctypes.addressof(self._work), ctypes.addressof(self._problem),
                         ctypes.addressof(self._result))
-        self.result_words, self.result_ints = self._result_words, self._result_words.view(np.intc)
 
 
 def _free(work: _Workspace) -> None:

@@ -11,7 +11,8 @@ ones documented where they are used:
 * :func:`direction_stage` - the translation stage of one control period before its QP (notches,
   reference, allowed arcs, channel and bounds), one call instead of six;
 * :func:`slim_attitude` - the passage check of :meth:`fpmpc.controller.FPMPC._slim_attitude`;
-* :func:`escape_angles` - which obstacles the escape rule widens (movers faster than the robot);
+* :func:`half_plane_rules` - which obstacles the escape rule widens (movers faster than the
+  robot) and which have the capsule's exact half-plane (walls and standing obstacles);
 * :func:`attitude_free` - :func:`fpmpc.pmf.attitude_free_table`, built on
   :func:`blocked_halfwidth` (also :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth`);
 * :func:`goal_bearings`, :func:`rotation_field`, :func:`rotational_reference` - the functions of
@@ -159,9 +160,9 @@ def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.n
 
     ``poses`` (K, >=3); ``starts``, ``ends`` (K, J, 2) the obstacle models' core segments; ``radii``
     (J,); ``escape`` (J,) [rad] widens each side of the half-plane of a pose within the margin;
-    ``fixed`` (J,) marks the obstacles whose model stands still over the horizon, whose half-plane
-    is across the normal of the closest points of the capsule's axis and the core (for the others
-    it is read from the robot's centre).
+    ``fixed`` (J,) marks walls and standing obstacles, whose half-plane is across the normal of the
+    closest points of the capsule's axis and the core (for movers it is read from the robot's
+    centre; :func:`half_plane_rules`).
     See :func:`fpmpc.pmf.translational_notches` for the meaning of each output.
     """
     n_k, n_j = starts.shape[0], starts.shape[1]
@@ -596,17 +597,25 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
     return lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds, widened
 
 
-@compiled(R2, i8, f8, f8)
-def escape_angles(velocities: np.ndarray, count: int, speed: float, angle: float) -> np.ndarray:
-    """Per obstacle of ``count`` (movers first, as ``velocities`` (J, 2), then walls), ``angle``
-    [rad] for a mover faster than ``speed`` [m/s] and 0 for the rest (the escape of
-    :func:`notches`)."""
-    out = np.zeros(count)
-    if angle > 0.0:
-        for j in range(velocities.shape[0]):
-            if math.hypot(velocities[j, 0], velocities[j, 1]) > speed:
-                out[j] = angle
-    return out
+@helper
+def _stands(vx: float, vy: float, static_speed: float) -> bool:
+    """Whether an obstacle moving at ``(vx, vy)`` [m/s] counts as standing (``static_speed``)."""
+    return math.hypot(vx, vy) <= static_speed
+
+
+@compiled(R2, i8, f8, f8, f8)
+def half_plane_rules(velocities: np.ndarray, count: int, speed: float, escape_angle: float,
+                     static_speed: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(escape, fixed)`` of :func:`notches` for ``count`` obstacles, movers first (their
+    ``velocities`` (J, 2) [m/s]) and then walls: ``escape_angle`` [rad] for a mover faster than
+    ``speed``, 0 for the rest; ``fixed`` for walls and standing obstacles (:func:`_stands`)."""
+    escape, fixed = np.zeros(count), np.ones(count, dtype=np.bool_)
+    for j in range(velocities.shape[0]):
+        vx, vy = velocities[j, 0], velocities[j, 1]
+        if escape_angle > 0.0 and math.hypot(vx, vy) > speed:
+            escape[j] = escape_angle
+        fixed[j] = _stands(vx, vy, static_speed)
+    return escape, fixed
 
 
 @compiled(R1, f8, f8, R2, R2, R2, R2, R1, R2, R2, R1, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8)
@@ -633,8 +642,8 @@ def slim_attitude(state: np.ndarray, goal_bearing: float, pmf_attitude: float,
     use = np.empty(radii.shape[0], dtype=np.bool_)
     n = 0
     for j in range(radii.shape[0]):
-        slow = math.hypot(velocities[j, 0], velocities[j, 1]) <= static_speed
-        use[j] = slow and math.hypot(positions[j, 0] - px, positions[j, 1] - py) - radii[j] < reach
+        near = math.hypot(positions[j, 0] - px, positions[j, 1] - py) - radii[j] < reach
+        use[j] = _stands(velocities[j, 0], velocities[j, 1], static_speed) and near
         n += use[j]
     n_w = wall_radii.shape[0]
     near_wall = False

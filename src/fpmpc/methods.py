@@ -42,8 +42,9 @@ def method_names() -> list[str]:
     return list(METHODS)
 
 
-def make_controller(scenario: Scenario, method: str) -> Controller:
-    """A fresh controller of ``method`` for ``scenario``."""
+def factory(method: str) -> Factory:
+    """The factory of ``method``, its module imported if it is a baseline; a clear error names an
+    unknown method or a baseline's missing package."""
     try:
         entry = METHODS[method]
     except KeyError:
@@ -56,4 +57,9 @@ def make_controller(scenario: Scenario, method: str) -> Controller:
             raise ParameterError(
                 f"method: {method!r} needs {err.name or 'an optional package'}, which is not "
                 "installed; install the baselines with: pip install 'fpmpc[baselines]'") from err
-    return entry(scenario)
+    return entry
+
+
+def make_controller(scenario: Scenario, method: str) -> Controller:
+    """A fresh controller of ``method`` for ``scenario``."""
+    return factory(method)(scenario)

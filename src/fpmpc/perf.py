@@ -77,11 +77,10 @@ def run_perf(
     reference: str | None = "nmpc", reference_samples: int = 60,
 ) -> dict[str, Any]:
     """Time the proposed controller over the grid, and ``reference`` at 10 obstacles, 10 steps."""
-    if reference:  # a reference that cannot be built is refused before anything is timed
-        from fpmpc.methods import make_controller
-        from fpmpc.scenario import scenario_from_dict
+    if reference:  # a reference that cannot be loaded is refused before anything is timed
+        from fpmpc.methods import factory
 
-        make_controller(scenario_from_dict(scene(10, 10)), reference)
+        factory(reference)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for n_obs in obstacles:

@@ -101,10 +101,11 @@ def translational_notches(
 
 
 def standing(velocities: F, static_speed: float) -> NDArray[np.bool_]:
-    """Which obstacles stand (slower than ``static_speed`` [m/s]): for them the half-plane within
-    the margin is across the capsule's closest-point normal (:func:`translational_notches`)."""
-    v = np.asarray(velocities, dtype=float).reshape(-1, 2)
-    return np.hypot(v[:, 0], v[:, 1]) < static_speed
+    """Which obstacles stand (no faster than ``static_speed`` [m/s]): for them the half-plane within
+    the margin is across the capsule's closest-point normal (:func:`translational_notches`;
+    :func:`fpmpc.kernels.half_plane_rules`)."""
+    v = np.ascontiguousarray(velocities, dtype=float).reshape(-1, 2)
+    return kernels.half_plane_rules(v, v.shape[0], math.inf, 0.0, float(static_speed))[1]
 
 
 def translational_goal_pmf(psi: F, goal_bearing: F, eta: float) -> F:
