@@ -351,47 +351,6 @@ def test_relative_motion_samples_match_the_vectorised_formula(n_k, n_j, samples,
     assert np.all(dropped >= reach + radii[~keep])
 
 
-@settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1), n_obstacles=st.integers(0, 6), enough=st.sampled_from([1, 11]))
-def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacles, enough):
-    """The fused translation stage gives exactly the numbers of its pieces called from Python."""
-    from fpmpc import arc_kernels
-    from fpmpc.angles import channel_indices, unwrap_near
-    from fpmpc.pmf import allowed_table, translational_reference
-
-    rng = np.random.default_rng(seed)
-    k = 11
-    poses = np.column_stack([np.linspace(0.0, 1.7, k), rng.uniform(-0.2, 0.2, k),
-                             rng.uniform(-math.pi, math.pi, k), rng.uniform(-1.0, 1.0, k)])
-    starts = rng.uniform(-2.0, 4.0, (k, n_obstacles, 2))
-    ends = starts + rng.uniform(-1.0, 1.0, (1, n_obstacles, 2))
-    radii = rng.uniform(0.1, 0.5, n_obstacles)
-    goal = unwrap_near(rng.uniform(-0.5, 0.5, k), 0.0)
-    psi_pred = poses[:, 2] + poses[:, 3]
-    reach = (float(poses[1, 2] + poses[0, 3]), 0.35 * math.pi)
-    escape = rng.choice([0.0, 0.5], n_obstacles)
-    fixed = rng.random(n_obstacles) < 0.5
-    got = kernels.direction_stage(poses, starts, ends, radii, escape, fixed, HALF_LENGTH,
-                                  CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT, goal, 0.3, psi_pred,
-                                  reach[1], enough)
-    notches = translational_notches(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
-                                    INFLUENCE, PROHIBIT, escape, fixed)
-    ref = unwrap_near(translational_reference(goal[1:], notches.select(slice(1, None)), 0.3),
-                      psi_pred[1:])
-    table = allowed_table(notches)
-    chain = channel_indices(table, goal, reach, enough)
-    start, length = arc_kernels.chosen_arcs(table.start, table.length, chain)
-    reach = np.arange(1, k) * reach[1]
-    centre = poses[1:, 2] + poses[0, 3]
-    bounds = arc_kernels.consecutive_bounds(start, length, goal, psi_pred[1:], centre - reach,
-                                            centre + reach)
-    widened = bool(np.any((notches.clearance < MARGIN) & (escape > 0.0)))
-    want = (notches.lo, notches.hi, notches.depth, notches.clearance, notches.prohibits, ref,
-            table.start, table.length, table.count, bounds, widened)
-    for g, w in zip(got, want, strict=True):
-        np.testing.assert_array_equal(g, w)
-
-
 def _slim_attitude_from_pieces(state, goal_bearing, pmf_attitude, positions, starts, ends,
                                velocities, radii, wall_starts, wall_ends, wall_radii, static_speed,
                                lookahead, wall_view, gain, arc_max):

@@ -9,7 +9,7 @@ arrays; outputs that a caller passes in are writable. No fast-math: IEEE arithme
 
 numba checks a cached function against its own source file only, while fpmpc's kernels inline
 helpers from the other compiled modules: an edit of ``arc_kernels.py`` alone would leave
-``kernels.direction_stage`` running the old helpers from its cache. So the cache next to the
+``stages.direction_stage`` running the old helpers from its cache. So the cache next to the
 sources is dropped whenever the compiled modules change together (:func:`drop_stale_cache`, at
 import). An installation from a package gets fresh source files, which invalidate everything.
 """

@@ -31,8 +31,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc import arc_kernels, kernels
-from fpmpc.angles import ArcTable, channel_indices
+from fpmpc import kernels, stages
+from fpmpc.angles import ArcTable
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.fallback import escape_direction, safest_attitude, separation_speed
 from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
@@ -40,17 +40,12 @@ from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
     Notches,
     ProhibitedRanges,
-    RotationField,
-    attitude_free_table,
     goal_bearings,
     prohibited_ranges,
-    rotation_field,
-    rotational_reference,
-    slew_limited_reference,
 )
 from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
 from fpmpc.robot import RobotSpec, body_velocity, rollout
-from fpmpc.walls import blocked_attitude_table, clip_to_disc, nearest_points
+from fpmpc.walls import WALL_ATTITUDE_SAMPLES, clip_to_disc
 
 F = NDArray[np.float64]
 
@@ -246,74 +241,28 @@ class FPMPC:
                        relaxation)
 
     def _rotation(self, scene: _Scene) -> tuple[F, F, F, SolveResult, bool]:
-        """Rotational PMFs, attitude bounds (12) and the rotation QP (7)-(12); last, whether the
-        robot is turning its narrow profile into a passage (:meth:`_slim_attitude`)."""
-        p, rb, obs = self.params, self.robot, scene.obs
-        pred = rollout(obs.state, self._omega_r, self._omega_t, rb.speed, p.step_time)
-        goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
-        walls = obs.walls
-        positions, radii = scene.segments[0][1:], scene.movers.radii
-        blocked = None
-        if walls.count:
-            nearest = nearest_points(pred[1:], walls.starts, walls.ends)
-            positions = np.concatenate([positions, nearest], axis=1)
-            radii = np.concatenate([radii, walls.radii])
-        rf = rotation_field(pred[1:], positions, radii, goal_bearing[1:], rb.capsule_radius, p.rot_influence)
-        theta_pred = pred[1:, 2]
-        theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
-        slim = None
-        if p.passage_gain < math.inf and rf.depth.size:
-            slim = self._slim_attitude(scene, float(goal_bearing[0]), float(theta_ref[0]))
-            if slim is not None:
-                theta_ref = slim + math.pi * np.round((theta_pred - slim) / math.pi)
-        theta_ref = slew_limited_reference(theta_ref, float(obs.state[2]), p.attitude_ref_rate,
-                                           p.step_time)
-        # Walls block attitudes through their own exact check, not through the circle formula.
-        if walls.count:
-            blocked = blocked_attitude_table(pred[1:], walls.starts, walls.ends, walls.radii,
-                                                 rb.capsule_half_length, rb.capsule_radius, p.margin)
-        # A later pose at which every attitude touches an obstacle leaves that step's attitude
-        # unbounded: it was predicted with last period's inputs, and the translation constraints
-        # are what keep the robot away from it. At the first step it is imminent contact, and the
-        # empty bounds make the rotation QP report infeasible.
-        if p.attitude_motion_samples > 1 and scene.movers.count:
-            bound_rf, bound_radii = self._in_step_field(scene, pred, goal_bearing)
-        else:
-            bound_rf = rf.select(slice(0, scene.movers.count)) if walls.count else rf
-            bound_radii = scene.movers.radii
-        free = attitude_free_table(bound_rf, bound_radii, rb.capsule_half_length,
-                                   rb.capsule_radius, p.margin, blocked).full_where_empty(1)
-        start, length = arc_kernels.chosen_arcs(free.start, free.length, channel_indices(free, theta_pred))
-        bounds = arc_kernels.chain_bounds(start, length, theta_pred, obs.state[2] - self._turn_reach,
-                                          obs.state[2] + self._turn_reach)
+        """Rotational PMFs, attitude bounds (12) and the rotation QP (7)-(12) at the poses
+        predicted with last period's inputs; last, whether the robot is turning its narrow profile
+        into a passage. Everything before the QP is one compiled call
+        (:func:`fpmpc.stages.rotation_stage`, which documents the rules)."""
+        p, rb, obs, movers, walls = self.params, self.robot, scene.obs, scene.movers, scene.obs.walls
+        pred, theta_ref, bounds, passing = stages.rotation_stage(
+            obs.state, self._omega_r, self._omega_t, obs.goal, movers.positions, movers.velocities,
+            movers.radii, scene.segments[0], scene.segments[1], walls.starts, walls.ends,
+            walls.radii, self._turn_reach, rb.speed, p.step_time, rb.capsule_half_length,
+            rb.capsule_radius, p.margin, p.rot_influence, p.rot_goal_grade,
+            p.attitude_ref_rate * p.step_time, p.attitude_motion_samples, WALL_ATTITUDE_SAMPLES,
+            p.passage_gain, p.passage_arc_max, p.passage_lookahead, p.wall_view_distance,
+            p.static_speed, p.trans_influence, p.prohibit_distance)
         rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
-        return pred, theta_ref, bounds, rot, slim is not None
-
-    def _in_step_field(self, scene: _Scene, pred: F, goal_bearing: F) -> tuple[RotationField, F]:
-        """The obstacles as the attitude bounds of poses 1..N see them, and their radii.
-
-        The attitude is linear within a step, while the edge of the free attitudes, seen from a
-        pose that moves past a moving obstacle, is not: bounds that hold at the poses can be
-        broken between them. So pose k sees each obstacle at ``2 n - 1`` points (``n =
-        attitude_motion_samples``) of its position relative to the robot, evenly spread from step
-        k-1 to step k+1 (linear in between), each placed about pose k. The attitudes of poses k-1,
-        k and k+1 are then all free of these points, and so, within one free arc, is every attitude
-        between them. The last pose has no step after it. Obstacles that come nowhere near enough
-        to block an attitude are left out (:func:`fpmpc.kernels.relative_motion_samples`).
-        """
-        p, rb = self.params, self.robot
-        reach = rb.capsule_half_length + rb.capsule_radius + p.margin
-        points, radii = kernels.relative_motion_samples(pred, scene.segments[0], scene.movers.radii,
-                                                p.attitude_motion_samples, reach)
-        return rotation_field(pred[1:], points, radii, goal_bearing[1:], rb.capsule_radius,
-                              p.rot_influence), radii
+        return pred, theta_ref, bounds, rot, passing
 
     def _translation(
         self, scene: _Scene, omega_r: F, passing: bool
     ) -> tuple[F, F, F, ProhibitedRanges, ArcTable, SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18).
 
-        Everything before the QP is one compiled call (:func:`fpmpc.kernels.direction_stage`): the
+        Everything before the QP is one compiled call (:func:`fpmpc.stages.direction_stage`): the
         notches at the re-predicted poses, the references, the allowed arcs and the bounds. The
         allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`): at pose 0 an
         arc whose link with pose 1, which bounds ``psi_1``, ``psi_1`` can reach this step (within
@@ -347,7 +296,7 @@ class FPMPC:
         solve_time = call_time = 0.0  # over the attempts
         while True:
             (lo, hi, depth, clearance, prohibits, psi_ref, start, length, count, psi_bounds,
-             widened) = kernels.direction_stage(
+             widened) = stages.direction_stage(
                 pred, starts, ends, radii, escape, fixed, rb.capsule_half_length, rb.capsule_radius,
                 p.margin, p.trans_influence, distance, goal_bearing, p.trans_goal_opposite,
                 psi_pred, p.step_time * p.omega_t_max, cap)
@@ -382,26 +331,6 @@ class FPMPC:
             ends = np.concatenate([ends, w_ends], axis=1)
             radii = np.concatenate([radii, walls.radii])
         return starts, ends, radii
-
-    def _slim_attitude(self, scene: _Scene, goal_bearing: float, pmf_attitude: float) -> float | None:
-        """The attitude that turns the robot's narrow profile into the goal direction, if that opens
-        a way towards the goal that the rotational PMF's attitude closes (a passage narrower than
-        the robot's width); otherwise None.
-
-        At the current pose, the allowed direction nearest the goal bearing is found with the robot
-        at the PMF's attitude and at the slim one (capsule axis along the goal bearing); the slim
-        attitude wins when it brings the allowed directions ``passage_gain`` nearer the goal through
-        an opening of at most ``passage_arc_max`` (a passage, not just a slimmer way past one
-        obstacle). Only walls and obstacles slower than ``static_speed`` are considered.
-        """
-        p, rb, walls, movers = self.params, self.robot, scene.obs.walls, scene.movers
-        slim = kernels.slim_attitude(
-            scene.obs.state, goal_bearing, pmf_attitude, movers.positions, scene.segments[0][0],
-            scene.segments[1][0], movers.velocities, movers.radii, walls.starts, walls.ends,
-            walls.radii, p.static_speed, p.passage_lookahead, p.wall_view_distance,
-            rb.capsule_half_length, rb.capsule_radius, p.margin, p.trans_influence,
-            p.prohibit_distance, p.passage_gain, p.passage_arc_max)
-        return None if math.isnan(slim) else slim
 
     def _failure(self, scene: _Scene, status: SolveStatus, stage: str, solve_time: float,
                  diag: Diagnostics, qp_time: float, omega_r: float | None,

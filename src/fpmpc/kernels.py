@@ -8,9 +8,7 @@ ones documented where they are used:
 * :func:`notches` - :func:`fpmpc.pmf.translational_notches`, built on the exact segment-segment
   distance and the tangent view of a hull of circles of :mod:`fpmpc.geometry`;
 * :func:`translational_maximiser` - the candidate search of :func:`fpmpc.pmf.translational_reference`;
-* :func:`direction_stage` - the translation stage of one control period before its QP (notches,
-  reference, allowed arcs, channel and bounds), one call instead of six;
-* :func:`slim_attitude` - the passage check of :meth:`fpmpc.controller.FPMPC._slim_attitude`;
+* :func:`slim_attitude` - the passage check of the rotation stage (:mod:`fpmpc.stages`);
 * :func:`half_plane_rules` - which obstacles the escape rule widens (movers faster than the
   robot) and which have the capsule's exact half-plane (walls and standing obstacles);
 * :func:`attitude_free` - :func:`fpmpc.pmf.attitude_free_table`, built on
@@ -37,11 +35,8 @@ from numba import vectorize
 
 from fpmpc.arc_kernels import TWO_PI as _TWO_PI
 from fpmpc.arc_kernels import (
-    channel,
-    chosen_arcs,
     complement_rows,
     complement_using,
-    consecutive_bounds,
     distance_to,
     nearest_index,
     unwrap,
@@ -435,7 +430,7 @@ def relative_motion_samples(poses: np.ndarray, positions: np.ndarray, radii: np.
     each obstacle at ``2 samples - 1`` points of its position relative to the robot, evenly spread
     from step k-1 to step k+1 (the last pose: from k-1 to k), placed about pose k; obstacles no
     point of which comes within ``reach + radii[j]`` of its pose are left out (they block no
-    attitude). See ``fpmpc.controller.FPMPC._in_step_field``."""
+    attitude). See :func:`fpmpc.stages.rotation_stage`."""
     n_k, n_j = positions.shape[0], positions.shape[1]
     m = 2 * samples - 1
     rel = np.empty((n_k, n_j, 2))
@@ -552,51 +547,6 @@ def clip_to_disc(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
     return lo, hi
 
 
-@compiled(R2, R3, R3, R1, R1, B1, f8, f8, f8, f8, f8, R1, f8, R1, f8, i8)
-def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
-                    escape: np.ndarray, fixed: np.ndarray,
-                    half_length: float, capsule_radius: float, margin: float, influence: float,
-                    prohibit_distance: float, goal_bearing: np.ndarray, eta: float,
-                    psi_pred: np.ndarray, reach_half: float, cap: int
-                    ) -> tuple[np.ndarray, ...]:
-    """The translation stage at the poses ``0..N`` before its QP, in one call.
-
-    Returns ``(lo, hi, depth, clearance, prohibits)`` of :func:`notches`; the references for steps
-    ``1..N`` (:func:`translational_maximiser`, on the branch nearest the goal bearing and then
-    nearest ``psi_pred``); the allowed arcs ``(start, length, count)`` of every pose
-    (:func:`fpmpc.arc_kernels.complement_rows` of the prohibited notches); the bounds of
-    ``psi_1..psi_N`` from the channel of allowed arcs (:func:`fpmpc.arc_kernels.channel`, chains of
-    ``cap`` steps long enough) through :func:`fpmpc.arc_kernels.consecutive_bounds`, on a branch
-    that ``psi_k`` can reach; and whether ``escape`` widened any notch. ``psi_k = theta_r,k +
-    theta_t,k`` can reach ``theta_r,k + theta_t,0 +- k reach_half`` (``reach_half`` is ``Ts
-    omega_t_max``; step 0 of the channel must hold a direction within that of ``psi_1``'s
-    centre). The same functions, called one after the other from Python, give the same numbers.
-    """
-    lo, hi, depth, clearance, prohibits = notches(poses, starts, ends, radii, escape, fixed,
-                                                  half_length, capsule_radius, margin, influence,
-                                                  prohibit_distance)
-    psi = translational_maximiser(goal_bearing[1:], lo[1:], hi[1:], depth[1:], eta)
-    ref = np.empty(psi.shape[0])
-    for k in range(psi.shape[0]):
-        ref[k] = unwrap(unwrap(psi[k], goal_bearing[k + 1]), psi_pred[k + 1])
-    start, length, count = complement_rows(lo, hi, prohibits)
-    chosen = channel(start, length, count, goal_bearing, poses[1, 2] + poses[0, 3], reach_half,
-                     cap)
-    s, ln = chosen_arcs(start, length, chosen)
-    n = poses.shape[0] - 1
-    reach_lo, reach_hi = np.empty(n), np.empty(n)
-    for k in range(n):
-        centre = poses[k + 1, 2] + poses[0, 3]
-        reach_lo[k], reach_hi[k] = centre - (k + 1) * reach_half, centre + (k + 1) * reach_half
-    bounds = consecutive_bounds(s, ln, goal_bearing, psi_pred[1:], reach_lo, reach_hi)
-    widened = False
-    for j in range(escape.shape[0]):
-        if escape[j] > 0.0:
-            for k in range(clearance.shape[0]):
-                widened = widened or clearance[k, j] < margin
-    return lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds, widened
-
-
 @helper
 def _stands(vx: float, vy: float, static_speed: float) -> bool:
     """Whether an obstacle moving at ``(vx, vy)`` [m/s] counts as standing (``static_speed``)."""
@@ -626,8 +576,8 @@ def slim_attitude(state: np.ndarray, goal_bearing: float, pmf_attitude: float,
                   static_speed: float, lookahead: float, wall_view: float, half_length: float,
                   capsule_radius: float, margin: float, influence: float,
                   prohibit_distance: float, passage_gain: float, passage_arc_max: float) -> float:
-    """The passage check of :meth:`fpmpc.controller.FPMPC._slim_attitude` in one call: the slim
-    attitude [rad], or nan when it does not open a passage.
+    """The passage check of :func:`fpmpc.stages.rotation_stage` in one call: the slim attitude
+    [rad], or nan when it does not open a passage.
 
     The obstacles are at ``positions`` with ``velocities`` (J, 2) now, and ``starts``, ``ends``
     (J, 2) are their models' core segments at step 0; walls are

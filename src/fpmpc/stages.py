@@ -1,0 +1,200 @@
+"""The two stages of one control period before their QPs, each one compiled call (numba).
+
+:class:`fpmpc.controller.FPMPC` runs, per period, a rotation stage and a translation stage, each
+ending in a horizon QP (:mod:`fpmpc.qp`). Everything a stage computes before its QP is a chain of
+the small kernels of :mod:`fpmpc.kernels` and :mod:`fpmpc.arc_kernels`; called one by one from
+Python, the calls and the arrays passed between them cost more than the arithmetic. Here each
+chain is one compiled function, which calls the same kernels in the same order and so gives the
+same numbers (the tests check that against the chain of Python-level functions).
+
+* :func:`rotation_stage` - the roll-out with last period's inputs, the rotational PMFs, the
+  rotational reference (with the passage check and the reference's ramp), the free attitudes and
+  the attitude bounds (12);
+* :func:`direction_stage` - the translational notches at the re-predicted poses, the
+  translational reference, the allowed arcs, their channel and the direction bounds (18).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fpmpc.arc_kernels import (
+    TWO_PI,
+    chain_bounds,
+    channel,
+    chosen_arcs,
+    complement_rows,
+    consecutive_bounds,
+    unwrap,
+)
+from fpmpc.compiled import B1, R1, R2, R3, compiled, f8, i8
+from fpmpc.kernels import (
+    _closest_on_segment,
+    attitude_free,
+    blocked_attitudes,
+    goal_bearings,
+    notches,
+    relative_motion_samples,
+    rollout,
+    rotation_field,
+    rotational_reference,
+    slew_limited,
+    slim_attitude,
+    translational_maximiser,
+)
+
+
+@compiled(R1, R1, R1, R1, R2, R2, R1, R3, R3, R2, R2, R1, R1, f8, f8, f8, f8, f8, f8, f8, f8, i8,
+          i8, f8, f8, f8, f8, f8, f8, f8)
+def rotation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, goal: np.ndarray,
+                   positions: np.ndarray, velocities: np.ndarray, radii: np.ndarray,
+                   starts: np.ndarray, ends: np.ndarray, wall_starts: np.ndarray,
+                   wall_ends: np.ndarray, wall_radii: np.ndarray, turn_reach: np.ndarray,
+                   speed: float, step_time: float, half_length: float, capsule_radius: float,
+                   margin: float, rot_influence: float, goal_grade: float, ref_step: float,
+                   motion_samples: int, wall_samples: int, passage_gain: float,
+                   passage_arc_max: float, passage_lookahead: float, wall_view: float,
+                   static_speed: float, trans_influence: float, prohibit_distance: float
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """The rotation stage before its QP: ``(poses, theta_ref, bounds, passing)``.
+
+    ``poses`` (N+1, 4) are rolled out from ``state`` with last period's ``omega_r`` and
+    ``omega_t`` (N,) at ``speed``; ``theta_ref`` (N,) [rad] are the rotational references of steps
+    ``1..N`` and ``bounds`` (N, 2) [rad] the attitude bounds (12); ``passing`` tells whether the
+    passage check turned the reference to the slim attitude.
+
+    The obstacles are at ``positions`` with ``velocities`` (J, 2) now, with ``radii`` (J,) [m], and
+    their models' core segments are ``starts``, ``ends`` (N+1, J, 2); the walls are the capsules
+    ``wall_starts``, ``wall_ends`` (W, 2), ``wall_radii`` (W,). ``turn_reach`` (N,) [rad] is how far
+    the attitude can turn by each step.
+
+    1. Rotational PMFs at poses ``1..N``: each obstacle at its position of that step, each wall at
+       its point nearest the pose (:func:`fpmpc.kernels.rotation_field`); the reference is the
+       lowest part's centre (:func:`fpmpc.kernels.rotational_reference`).
+    2. The passage check (``passage_gain`` finite; :func:`fpmpc.kernels.slim_attitude`): the
+       attitude that turns the robot's narrow profile into the goal direction replaces the
+       reference when that brings the allowed directions at the current pose ``passage_gain``
+       nearer the goal through an opening of at most ``passage_arc_max``; only walls and
+       obstacles slower than ``static_speed`` within the look-ahead count.
+    3. The reference ramps away from the current attitude at most ``ref_step`` per step
+       (``attitude_ref_rate * Ts``; infinite: unchanged).
+    4. The free attitudes of each pose. With ``motion_samples > 1``, pose k sees each obstacle at
+       ``2 motion_samples - 1`` points of its position relative to the robot, spread from step k-1
+       to step k+1 (:func:`fpmpc.kernels.relative_motion_samples`): the attitude is linear within
+       a step, while the edge of the free attitudes seen from a pose moving past an obstacle is
+       not, and bounds that held only at the poses could be broken between them. Walls block the
+       attitudes of their own exact check on ``wall_samples`` cells of a half turn
+       (:func:`fpmpc.kernels.blocked_attitudes`). A later pose at which every attitude touches is
+       left unbounded (it was predicted with last period's inputs, and the translation
+       constraints keep the robot away from it); at the first step that is imminent contact, and
+       its empty bounds make the QP infeasible.
+    5. The bounds: the channel of free arcs nearest the predicted attitudes
+       (:func:`fpmpc.arc_kernels.channel`), placed on a branch the attitude can reach
+       (:func:`fpmpc.arc_kernels.chain_bounds`).
+    """
+    poses = rollout(state, omega_r, omega_t, speed, step_time)
+    n, n_j, n_w = omega_r.shape[0], radii.shape[0], wall_radii.shape[0]
+    later = poses[1:]
+    goal_bearing = goal_bearings(poses, goal, speed * step_time)
+    field_at = np.empty((n, n_j + n_w, 2))
+    field_radii = np.empty(n_j + n_w)
+    field_at[:, :n_j] = starts[1:]
+    field_radii[:n_j] = radii
+    field_radii[n_j:] = wall_radii
+    for k in range(n):
+        for w in range(n_w):
+            _, field_at[k, n_j + w, 0], field_at[k, n_j + w, 1] = _closest_on_segment(
+                later[k, 0], later[k, 1], wall_starts[w, 0], wall_starts[w, 1], wall_ends[w, 0],
+                wall_ends[w, 1])
+    bearings, distance, depth = rotation_field(later, field_at, field_radii, capsule_radius,
+                                               rot_influence)
+    theta_pred = later[:, 2]
+    theta_ref = rotational_reference(bearings, depth, goal_bearing[1:], goal_grade, theta_pred)
+    passing = False
+    if passage_gain < math.inf and n_j + n_w > 0:
+        slim = slim_attitude(state, goal_bearing[0], theta_ref[0], positions, starts[0], ends[0],
+                             velocities, radii, wall_starts, wall_ends, wall_radii, static_speed,
+                             passage_lookahead, wall_view, half_length, capsule_radius, margin,
+                             trans_influence, prohibit_distance, passage_gain, passage_arc_max)
+        if not math.isnan(slim):
+            passing = True
+            for k in range(n):
+                theta_ref[k] = slim + math.pi * np.round((theta_pred[k] - slim) / math.pi)
+    if ref_step < math.inf:
+        theta_ref = slew_limited(theta_ref, state[2], ref_step)
+    if n_w:
+        extra_lo, extra_hi, extra_on = blocked_attitudes(later, wall_starts, wall_ends, wall_radii,
+                                                         half_length, capsule_radius, margin,
+                                                         wall_samples)
+    else:
+        extra_lo, extra_hi = np.zeros((0, 0)), np.zeros((0, 0))
+        extra_on = np.zeros((0, 0), dtype=np.bool_)
+    if motion_samples > 1 and n_j:
+        reach = half_length + capsule_radius + margin
+        points, bound_radii = relative_motion_samples(poses, starts, radii, motion_samples, reach)
+        bearings, distance, _ = rotation_field(later, points, bound_radii, capsule_radius,
+                                               rot_influence)
+    else:
+        bearings, distance, bound_radii = bearings[:, :n_j], distance[:, :n_j], radii
+    free_reach = np.empty(bound_radii.shape[0])
+    for j in range(bound_radii.shape[0]):
+        free_reach[j] = capsule_radius + bound_radii[j] + margin
+    start, length, count = attitude_free(bearings, distance, free_reach, half_length, extra_lo,
+                                         extra_hi, extra_on)
+    for k in range(1, n):
+        if count[k] == 0:
+            start[k, 0], length[k, 0], count[k] = -math.pi, TWO_PI, 1
+    chosen = channel(start, length, count, theta_pred, 0.0, -1.0, n)
+    s, ln = chosen_arcs(start, length, chosen)
+    reach_lo, reach_hi = np.empty(n), np.empty(n)
+    for k in range(n):
+        reach_lo[k], reach_hi[k] = state[2] - turn_reach[k], state[2] + turn_reach[k]
+    bounds = chain_bounds(s, ln, theta_pred, reach_lo, reach_hi)
+    return poses, theta_ref, bounds, passing
+
+
+@compiled(R2, R3, R3, R1, R1, B1, f8, f8, f8, f8, f8, R1, f8, R1, f8, i8)
+def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
+                    escape: np.ndarray, fixed: np.ndarray,
+                    half_length: float, capsule_radius: float, margin: float, influence: float,
+                    prohibit_distance: float, goal_bearing: np.ndarray, eta: float,
+                    psi_pred: np.ndarray, reach_half: float, cap: int
+                    ) -> tuple[np.ndarray, ...]:
+    """The translation stage at the poses ``0..N`` before its QP, in one call.
+
+    Returns ``(lo, hi, depth, clearance, prohibits)`` of :func:`notches`; the references for steps
+    ``1..N`` (:func:`translational_maximiser`, on the branch nearest the goal bearing and then
+    nearest ``psi_pred``); the allowed arcs ``(start, length, count)`` of every pose
+    (:func:`fpmpc.arc_kernels.complement_rows` of the prohibited notches); the bounds of
+    ``psi_1..psi_N`` from the channel of allowed arcs (:func:`fpmpc.arc_kernels.channel`, chains of
+    ``cap`` steps long enough) through :func:`fpmpc.arc_kernels.consecutive_bounds`, on a branch
+    that ``psi_k`` can reach; and whether ``escape`` widened any notch. ``psi_k = theta_r,k +
+    theta_t,k`` can reach ``theta_r,k + theta_t,0 +- k reach_half`` (``reach_half`` is ``Ts
+    omega_t_max``; step 0 of the channel must hold a direction within that of ``psi_1``'s
+    centre). The same functions, called one after the other from Python, give the same numbers.
+    """
+    lo, hi, depth, clearance, prohibits = notches(poses, starts, ends, radii, escape, fixed,
+                                                  half_length, capsule_radius, margin, influence,
+                                                  prohibit_distance)
+    psi = translational_maximiser(goal_bearing[1:], lo[1:], hi[1:], depth[1:], eta)
+    ref = np.empty(psi.shape[0])
+    for k in range(psi.shape[0]):
+        ref[k] = unwrap(unwrap(psi[k], goal_bearing[k + 1]), psi_pred[k + 1])
+    start, length, count = complement_rows(lo, hi, prohibits)
+    chosen = channel(start, length, count, goal_bearing, poses[1, 2] + poses[0, 3], reach_half,
+                     cap)
+    s, ln = chosen_arcs(start, length, chosen)
+    n = poses.shape[0] - 1
+    reach_lo, reach_hi = np.empty(n), np.empty(n)
+    for k in range(n):
+        centre = poses[k + 1, 2] + poses[0, 3]
+        reach_lo[k], reach_hi[k] = centre - (k + 1) * reach_half, centre + (k + 1) * reach_half
+    bounds = consecutive_bounds(s, ln, goal_bearing, psi_pred[1:], reach_lo, reach_hi)
+    widened = False
+    for j in range(escape.shape[0]):
+        if escape[j] > 0.0:
+            for k in range(clearance.shape[0]):
+                widened = widened or clearance[k, j] < margin
+    return lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds, widened

@@ -1,0 +1,171 @@
+"""The fused stages of the control period against the chains of Python-level functions they fuse.
+
+Each stage must give exactly (bit for bit) the numbers of its pieces called one after the other.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fpmpc import arc_kernels, kernels, stages
+from fpmpc.angles import channel_indices
+from fpmpc.params import ControllerParams
+from fpmpc.pmf import (
+    attitude_free_table,
+    goal_bearings,
+    rotation_field,
+    rotational_reference,
+    slew_limited_reference,
+    translational_notches,
+)
+from fpmpc.robot import RobotSpec, rollout
+from fpmpc.walls import WALL_ATTITUDE_SAMPLES, blocked_attitude_table, nearest_points
+
+HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT = 0.3, 0.2, 0.05, 1.5, 0.5
+
+
+def _rotation_from_pieces(scene, p, rb, turn_reach):
+    """The rotation stage written with the Python-level functions of pmf, walls and angles."""
+    state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, walls = scene
+    w_starts, w_ends, w_radii = walls
+    pred = rollout(state, omega_r, omega_t, rb.speed, p.step_time)
+    goal_bearing = goal_bearings(pred, goal, rb.speed * p.step_time)
+    field_at, field_radii = starts[1:], radii
+    if w_radii.size:
+        field_at = np.concatenate([field_at, nearest_points(pred[1:], w_starts, w_ends)], axis=1)
+        field_radii = np.concatenate([field_radii, w_radii])
+    rf = rotation_field(pred[1:], field_at, field_radii, goal_bearing[1:], rb.capsule_radius,
+                        p.rot_influence)
+    theta_pred = pred[1:, 2]
+    theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
+    slim = math.nan
+    if p.passage_gain < math.inf and rf.depth.size:
+        slim = kernels.slim_attitude(
+            state, float(goal_bearing[0]), float(theta_ref[0]), positions, starts[0], ends[0],
+            velocities, radii, w_starts, w_ends, w_radii, p.static_speed, p.passage_lookahead,
+            p.wall_view_distance, rb.capsule_half_length, rb.capsule_radius, p.margin,
+            p.trans_influence, p.prohibit_distance, p.passage_gain, p.passage_arc_max)
+        if not math.isnan(slim):
+            theta_ref = slim + math.pi * np.round((theta_pred - slim) / math.pi)
+    theta_ref = slew_limited_reference(theta_ref, float(state[2]), p.attitude_ref_rate, p.step_time)
+    blocked = None
+    if w_radii.size:
+        blocked = blocked_attitude_table(pred[1:], w_starts, w_ends, w_radii, rb.capsule_half_length,
+                                         rb.capsule_radius, p.margin)
+    if p.attitude_motion_samples > 1 and radii.size:
+        reach = rb.capsule_half_length + rb.capsule_radius + p.margin
+        points, bound_radii = kernels.relative_motion_samples(pred, starts, radii,
+                                                              p.attitude_motion_samples, reach)
+        bound_rf = rotation_field(pred[1:], points, bound_radii, goal_bearing[1:], rb.capsule_radius,
+                                  p.rot_influence)
+    else:
+        bound_rf, bound_radii = rf.select(slice(0, radii.size)), radii
+    free = attitude_free_table(bound_rf, bound_radii, rb.capsule_half_length, rb.capsule_radius,
+                               p.margin, blocked).full_where_empty(1)
+    start, length = arc_kernels.chosen_arcs(free.start, free.length, channel_indices(free, theta_pred))
+    bounds = arc_kernels.chain_bounds(start, length, theta_pred, state[2] - turn_reach,
+                                      state[2] + turn_reach)
+    return pred, theta_ref, bounds, not math.isnan(slim)
+
+
+def _rotation_scene(seed, p, rb):
+    """A random period: last inputs, movers (some standing) about the way, walls (some periods)."""
+    rng = np.random.default_rng(seed)
+    n = p.steps
+    state = np.array([0.0, rng.uniform(-0.3, 0.3), rng.uniform(-math.pi, math.pi),
+                      rng.uniform(-1.0, 1.0)])
+    omega_r = rng.uniform(-p.omega_r_max, p.omega_r_max, n)
+    omega_t = rng.uniform(-p.omega_t_max, p.omega_t_max, n)
+    goal = np.array([rng.uniform(0.5, 6.0), rng.uniform(-1.0, 1.0)])
+    j = int(rng.integers(0, 7))
+    positions = np.column_stack([rng.uniform(0.3, 4.0, j), rng.uniform(-1.5, 1.5, j)])
+    velocities = rng.uniform(-1.0, 1.0, (j, 2)) * (rng.random((j, 1)) < 0.6)
+    radii = rng.uniform(0.1, 0.4, j)
+    starts, ends = kernels.swept_segments(positions, velocities, p.step_time * np.arange(n + 1))
+    w = int(rng.integers(0, 3)) * (rng.random() < 0.5)
+    half_gap = rng.uniform(0.2, 0.7)
+    w_starts = np.array([[rng.uniform(0.5, 2.0), s * half_gap] for s in (1.0, -1.0)])[:w]
+    w_ends = w_starts + np.array([[0.0, s * 2.0] for s in (1.0, -1.0)])[:w]
+    walls = (w_starts, w_ends, rng.uniform(0.02, 0.1, w))
+    return state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, walls
+
+
+def _rotation_stage(scene, p, rb, turn_reach):
+    state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, walls = scene
+    return stages.rotation_stage(
+        state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, *walls,
+        turn_reach, rb.speed, p.step_time, rb.capsule_half_length, rb.capsule_radius, p.margin,
+        p.rot_influence, p.rot_goal_grade, p.attitude_ref_rate * p.step_time,
+        p.attitude_motion_samples, WALL_ATTITUDE_SAMPLES, p.passage_gain, p.passage_arc_max,
+        p.passage_lookahead, p.wall_view_distance, p.static_speed, p.trans_influence,
+        p.prohibit_distance)
+
+
+def test_rotation_stage_is_the_rotation_pipeline_in_one_call():
+    """Over random periods, with and without walls, motion samples, the passage check and the
+    reference's ramp: the same numbers as the chain of pieces, and every branch taken."""
+    rb = RobotSpec()
+    variants = [ControllerParams(), ControllerParams(attitude_motion_samples=1),
+                ControllerParams(passage_gain=math.inf, attitude_ref_rate=math.inf),
+                ControllerParams(passage_gain=1e-3, passage_arc_max=math.pi)]
+    seen = {"walls": 0, "passing": 0, "movers": 0, "empty": 0}
+    for seed in range(240):
+        p = variants[seed % len(variants)]
+        turn_reach = np.arange(1, p.steps + 1) * (p.step_time * p.omega_r_max)
+        scene = _rotation_scene(seed, p, rb)
+        got = _rotation_stage(scene, p, rb, turn_reach)
+        want = _rotation_from_pieces(scene, p, rb, turn_reach)
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_array_equal(g, w)
+        seen["walls"] += scene[-1][2].size > 0
+        seen["passing"] += got[3]
+        seen["movers"] += scene[6].size > 0
+        seen["empty"] += scene[6].size == 0 and scene[-1][2].size == 0
+    assert all(v > 0 for v in seen.values()), seen
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n_obstacles=st.integers(0, 6), enough=st.sampled_from([1, 11]))
+def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacles, enough):
+    """The fused translation stage gives exactly the numbers of its pieces called from Python."""
+    from fpmpc import arc_kernels
+    from fpmpc.angles import channel_indices, unwrap_near
+    from fpmpc.pmf import allowed_table, translational_reference
+
+    rng = np.random.default_rng(seed)
+    k = 11
+    poses = np.column_stack([np.linspace(0.0, 1.7, k), rng.uniform(-0.2, 0.2, k),
+                             rng.uniform(-math.pi, math.pi, k), rng.uniform(-1.0, 1.0, k)])
+    starts = rng.uniform(-2.0, 4.0, (k, n_obstacles, 2))
+    ends = starts + rng.uniform(-1.0, 1.0, (1, n_obstacles, 2))
+    radii = rng.uniform(0.1, 0.5, n_obstacles)
+    goal = unwrap_near(rng.uniform(-0.5, 0.5, k), 0.0)
+    psi_pred = poses[:, 2] + poses[:, 3]
+    reach = (float(poses[1, 2] + poses[0, 3]), 0.35 * math.pi)
+    escape = rng.choice([0.0, 0.5], n_obstacles)
+    fixed = rng.random(n_obstacles) < 0.5
+    got = stages.direction_stage(poses, starts, ends, radii, escape, fixed, HALF_LENGTH,
+                                  CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT, goal, 0.3, psi_pred,
+                                  reach[1], enough)
+    notches = translational_notches(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
+                                    INFLUENCE, PROHIBIT, escape, fixed)
+    ref = unwrap_near(translational_reference(goal[1:], notches.select(slice(1, None)), 0.3),
+                      psi_pred[1:])
+    table = allowed_table(notches)
+    chain = channel_indices(table, goal, reach, enough)
+    start, length = arc_kernels.chosen_arcs(table.start, table.length, chain)
+    reach = np.arange(1, k) * reach[1]
+    centre = poses[1:, 2] + poses[0, 3]
+    bounds = arc_kernels.consecutive_bounds(start, length, goal, psi_pred[1:], centre - reach,
+                                            centre + reach)
+    widened = bool(np.any((notches.clearance < MARGIN) & (escape > 0.0)))
+    want = (notches.lo, notches.hi, notches.depth, notches.clearance, notches.prohibits, ref,
+            table.start, table.length, table.count, bounds, widened)
+    for g, w in zip(got, want, strict=True):
+        np.testing.assert_array_equal(g, w)
+
+
