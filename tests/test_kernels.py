@@ -77,6 +77,32 @@ def test_notches_agree_with_the_vectorised_geometry(seed, k, j):
     np.testing.assert_allclose(got.hi[clear], want[1][clear], atol=1e-9)
 
 
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), j=st.integers(1, 8))
+def test_notches_skip_only_the_edges_nothing_reads(seed, j):
+    """The controller's notches leave out (nan) exactly the edges of an obstacle without depth at
+    any pose where it prohibits nothing, and give every other output bit for bit."""
+    rng = np.random.default_rng(seed)
+    k = 6
+    poses = np.column_stack([np.linspace(0.0, 1.0, k), np.zeros(k), rng.uniform(-4, 4, k),
+                             np.zeros(k)])
+    starts = rng.uniform(-6, 6, (k, j, 2))
+    ends = starts + rng.uniform(-1.5, 1.5, (1, j, 2))
+    radii = rng.uniform(0.05, 0.6, j)
+    escape, still = rng.choice([0.0, 0.4], j), rng.random(j) < 0.5
+    prohibit = rng.choice([0.5 * INFLUENCE, INFLUENCE, 2.0 * INFLUENCE])
+    args = (poses, starts, ends, radii, escape, still, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
+            INFLUENCE, prohibit)
+    every, used = kernels.notches(*args, True), kernels.notches(*args, False)
+    for a, b in zip(every[2:], used[2:], strict=True):
+        np.testing.assert_array_equal(a, b)
+    depth, prohibits = every[2], every[4]
+    needed = np.any(depth > 0.0, axis=0)[None, :] | prohibits
+    for a, b in zip(every[:2], used[:2], strict=True):
+        np.testing.assert_array_equal(b[needed], a[needed])
+        assert np.all(np.isnan(b[~needed])) and not np.any(np.isnan(a))
+
+
 @settings(max_examples=150, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 12))
 def test_rollout_chains_the_exact_step(seed, n):

@@ -140,7 +140,7 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
     k = 11
     poses = np.column_stack([np.linspace(0.0, 1.7, k), rng.uniform(-0.2, 0.2, k),
                              rng.uniform(-math.pi, math.pi, k), rng.uniform(-1.0, 1.0, k)])
-    starts = rng.uniform(-2.0, 4.0, (k, n_obstacles, 2))
+    starts = rng.uniform(-2.0, 8.0, (k, n_obstacles, 2))  # some beyond the influence throughout
     ends = starts + rng.uniform(-1.0, 1.0, (1, n_obstacles, 2))
     radii = rng.uniform(0.1, 0.5, n_obstacles)
     goal = unwrap_near(rng.uniform(-0.5, 0.5, k), 0.0)
@@ -163,7 +163,10 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
     bounds = arc_kernels.consecutive_bounds(start, length, goal, psi_pred[1:], centre - reach,
                                             centre + reach)
     widened = bool(np.any((notches.clearance < MARGIN) & (escape > 0.0)))
-    want = (notches.lo, notches.hi, notches.depth, notches.clearance, notches.prohibits, ref,
+    # the stage leaves out the edges that nothing reads (kernels.notches)
+    needed = np.any(notches.depth > 0.0, axis=0)[None, :] | notches.prohibits
+    lo, hi = np.where(needed, notches.lo, np.nan), np.where(needed, notches.hi, np.nan)
+    want = (lo, hi, notches.depth, notches.clearance, notches.prohibits, ref,
             table.start, table.length, table.count, bounds, widened)
     for g, w in zip(got, want, strict=True):
         np.testing.assert_array_equal(g, w)

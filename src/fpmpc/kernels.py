@@ -147,10 +147,49 @@ def swept_segments(positions: np.ndarray, velocities: np.ndarray,
     return start, end
 
 
-@compiled(R2, R3, R3, R1, R1, B1, f8, f8, f8, f8, f8)
+@helper
+def _notch_edges(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, k: int, j: int,
+                 ex: float, ey: float, grown: float, c: float, margin: float, escape: float,
+                 fixed: bool, cx: np.ndarray, cy: np.ndarray) -> tuple[float, float]:
+    """``(lo, hi)`` of the notch of obstacle ``j`` at pose ``k`` (see :func:`notches`): the capsule's
+    axis runs from ``pose - e`` to ``pose + e``, ``grown`` is the grown hull's radius and ``c`` the
+    clearance; ``cx``, ``cy`` are scratch arrays of 4."""
+    px, py = poses[k, 0], poses[k, 1]
+    sx, sy, tx, ty = starts[k, j, 0], starts[k, j, 1], ends[k, j, 0], ends[k, j, 1]
+    if c < margin:
+        # no tangent cone within the margin: a half-plane of the directions towards the core,
+        # across the normal of the closest points of the capsule's axis and a fixed core (the
+        # directions in which the capsule gets closer), else from the centre
+        wx, wy = 0.0, 0.0
+        if fixed:
+            _, ax, ay, bx, by = _closest_pair(px - ex, py - ey, px + ex, py + ey, sx, sy, tx, ty)
+            wx, wy = bx - ax, by - ay
+        if math.hypot(wx, wy) < CORE_TIE:  # a moving core, or the axis reaches the core
+            _, nx, ny = _closest_on_segment(px, py, sx, sy, tx, ty)
+            wx, wy = nx - px, ny - py
+            if math.hypot(wx, wy) < CORE_TIE:
+                wx, wy = _towards_core(poses, starts, k, j, sx, sy, tx, ty)
+        b = math.atan2(wy, wx)
+        return b - _HALF_PI - escape, b + _HALF_PI + escape
+    # the four circles of the grown hull, seen from the pose through exact tangents
+    cx[0], cx[1], cx[2], cx[3] = sx - ex, sx + ex, tx + ex, tx - ex
+    cy[0], cy[1], cy[2], cy[3] = sy - ey, sy + ey, ty + ey, ty - ey
+    ref = math.atan2(0.25 * (cy[0] + cy[1] + cy[2] + cy[3]) - py,
+                     0.25 * (cx[0] + cx[1] + cx[2] + cx[3]) - px)
+    low, high = math.inf, -math.inf
+    for i in range(4):
+        rx, ry = cx[i] - px, cy[i] - py
+        delta = (math.atan2(ry, rx) - ref + math.pi) % _TWO_PI - math.pi
+        half = math.asin(min(max(grown / max(math.hypot(rx, ry), TINY), 0.0), 1.0))
+        low, high = min(low, delta - half), max(high, delta + half)
+    return ref + low, ref + high
+
+
+@compiled(R2, R3, R3, R1, R1, B1, f8, f8, f8, f8, f8, b1)
 def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
             escape: np.ndarray, fixed: np.ndarray, half_length: float, capsule_radius: float,
-            margin: float, influence: float, prohibit_distance: float) -> tuple[np.ndarray, ...]:
+            margin: float, influence: float, prohibit_distance: float,
+            every_edge: bool) -> tuple[np.ndarray, ...]:
     """``(lo, hi, depth, clearance, prohibits)``, each ``(K, J)``, of the translational notches.
 
     ``poses`` (K, >=3); ``starts``, ``ends`` (K, J, 2) the obstacle models' core segments; ``radii``
@@ -159,54 +198,40 @@ def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.n
     closest points of the capsule's axis and the core (for movers it is read from the robot's
     centre; :func:`half_plane_rules`).
     See :func:`fpmpc.pmf.translational_notches` for the meaning of each output.
+
+    Without ``every_edge``, the edges are computed only where the controller reads them: where
+    the notch prohibits, and at every pose for an obstacle with depth at some pose (the
+    reference's candidates, :func:`translational_maximiser`); elsewhere ``lo`` and ``hi`` are
+    nan. Most obstacles are that far most of the time, and their tangents are most of the cost.
     """
     n_k, n_j = starts.shape[0], starts.shape[1]
-    lo, hi = np.empty((n_k, n_j)), np.empty((n_k, n_j))
+    lo, hi = np.full((n_k, n_j), math.nan), np.full((n_k, n_j), math.nan)
     depth, clearance = np.empty((n_k, n_j)), np.empty((n_k, n_j))
     prohibits = np.empty((n_k, n_j), dtype=np.bool_)
     scale = max(influence - margin, 1e-9)
-    cx, cy = np.empty(4), np.empty(4)
+    ex, ey = np.empty(n_k), np.empty(n_k)
+    for k in range(n_k):
+        axis = poses[k, 2] + _HALF_PI
+        ex[k], ey[k] = math.cos(axis) * half_length, math.sin(axis) * half_length
+    active = np.full(n_j, every_edge)  # obstacles with depth at some pose
     for k in range(n_k):
         px, py = poses[k, 0], poses[k, 1]
-        axis = poses[k, 2] + _HALF_PI
-        ex, ey = math.cos(axis) * half_length, math.sin(axis) * half_length
         for j in range(n_j):
-            sx, sy, tx, ty = starts[k, j, 0], starts[k, j, 1], ends[k, j, 0], ends[k, j, 1]
-            c = _segment_distance(px - ex, py - ey, px + ex, py + ey, sx, sy, tx, ty)
+            c = _segment_distance(px - ex[k], py - ey[k], px + ex[k], py + ey[k], starts[k, j, 0],
+                                  starts[k, j, 1], ends[k, j, 0], ends[k, j, 1])
             c -= capsule_radius + radii[j]
             clearance[k, j] = c
-            if c < margin:
-                # no tangent cone within the margin: a half-plane of the directions towards the
-                # core, across the normal of the closest points of the capsule's axis and a fixed
-                # core (the directions in which the capsule gets closer), else from the centre
-                wx, wy = 0.0, 0.0
-                if fixed[j]:
-                    _, ax, ay, bx, by = _closest_pair(px - ex, py - ey, px + ex, py + ey, sx, sy,
-                                                      tx, ty)
-                    wx, wy = bx - ax, by - ay
-                if math.hypot(wx, wy) < CORE_TIE:  # a moving core, or the axis reaches the core
-                    _, nx, ny = _closest_on_segment(px, py, sx, sy, tx, ty)
-                    wx, wy = nx - px, ny - py
-                    if math.hypot(wx, wy) < CORE_TIE:
-                        wx, wy = _towards_core(poses, starts, k, j, sx, sy, tx, ty)
-                b = math.atan2(wy, wx)
-                lo[k, j], hi[k, j] = b - _HALF_PI - escape[j], b + _HALF_PI + escape[j]
-            else:
-                # the four circles of the grown hull, seen from the pose through exact tangents
-                grown = capsule_radius + radii[j] + margin
-                cx[0], cx[1], cx[2], cx[3] = sx - ex, sx + ex, tx + ex, tx - ex
-                cy[0], cy[1], cy[2], cy[3] = sy - ey, sy + ey, ty + ey, ty - ey
-                ref = math.atan2(0.25 * (cy[0] + cy[1] + cy[2] + cy[3]) - py,
-                                 0.25 * (cx[0] + cx[1] + cx[2] + cx[3]) - px)
-                low, high = math.inf, -math.inf
-                for i in range(4):
-                    rx, ry = cx[i] - px, cy[i] - py
-                    delta = (math.atan2(ry, rx) - ref + math.pi) % _TWO_PI - math.pi
-                    half = math.asin(min(max(grown / max(math.hypot(rx, ry), TINY), 0.0), 1.0))
-                    low, high = min(low, delta - half), max(high, delta + half)
-                lo[k, j], hi[k, j] = ref + low, ref + high
             depth[k, j] = min(max((influence - c) / scale, 0.0), 1.0)
             prohibits[k, j] = c < prohibit_distance
+            active[j] |= depth[k, j] > 0.0
+    cx, cy = np.empty(4), np.empty(4)
+    for k in range(n_k):
+        for j in range(n_j):
+            if active[j] or prohibits[k, j]:
+                lo[k, j], hi[k, j] = _notch_edges(poses, starts, ends, k, j, ex[k], ey[k],
+                                                  capsule_radius + radii[j] + margin,
+                                                  clearance[k, j], margin, escape[j], fixed[j],
+                                                  cx, cy)
     return lo, hi, depth, clearance, prohibits
 
 
@@ -622,7 +647,7 @@ def slim_attitude(state: np.ndarray, goal_bearing: float, pmf_attitude: float,
     lo, hi, _, _, prohibits = notches(poses, seg_s, seg_e, seg_r, np.zeros(n + n_w),
                                       np.ones(n + n_w, dtype=np.bool_), half_length,
                                       capsule_radius, margin, influence,
-                                      prohibit_distance + lookahead)
+                                      prohibit_distance + lookahead, False)
     start, length, count = complement_rows(lo, hi, prohibits)
     miss, arc = np.full(2, math.inf), np.zeros(2, dtype=np.int64)
     for k in range(2):

@@ -96,7 +96,7 @@ def translational_notches(
     lo, hi, depth, clearance, prohibits = kernels.notches(
         poses, starts, ends, radii, widen, np.asarray(fixed, dtype=bool), float(half_length),
         float(capsule_radius),
-        float(margin), float(influence), float(prohibit_distance))
+        float(margin), float(influence), float(prohibit_distance), True)
     return Notches(lo, hi, depth, clearance, prohibits)
 
 

@@ -177,7 +177,7 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
     """
     lo, hi, depth, clearance, prohibits = notches(poses, starts, ends, radii, escape, fixed,
                                                   half_length, capsule_radius, margin, influence,
-                                                  prohibit_distance)
+                                                  prohibit_distance, False)
     psi = translational_maximiser(goal_bearing[1:], lo[1:], hi[1:], depth[1:], eta)
     ref = np.empty(psi.shape[0])
     for k in range(psi.shape[0]):
