@@ -239,29 +239,34 @@ def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.n
 def translational_maximiser(goal_bearing: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                             depth: np.ndarray, eta: float) -> np.ndarray:
     """Maximiser of ``min(goal PMF, notch PMFs)`` at each pose, among the goal bearing and the
-    notch edges taken from either side; ties go to the first candidate (the goal bearing). Notches
-    without depth at any pose are skipped."""
+    notch edges taken from either side; ties go to the first candidate: the goal bearing, then
+    every edge ``- EDGE_EPS`` (the lower edges, then the upper ones, in obstacle order), then every
+    edge ``+ EDGE_EPS``. Notches without depth at any pose are skipped."""
     n_k, n_j = lo.shape
-    active = np.zeros(n_j, dtype=np.bool_)  # notches with no depth at any pose change nothing
+    active = np.empty(n_j, dtype=np.int64)  # notches with no depth at any pose change nothing
+    n_a = 0
     for j in range(n_j):
         for k in range(n_k):
-            active[j] |= depth[k, j] > 0.0
+            if depth[k, j] > 0.0:
+                active[n_a] = j
+                n_a += 1
+                break
     out = np.empty(n_k)
     for k in range(n_k):
         g = goal_bearing[k]
         best, best_value = g, -math.inf
-        for c in range(1 + 4 * n_j):
+        for c in range(1 + 4 * n_a):
             if c == 0:
                 psi = g
             else:
-                i = (c - 1) % (2 * n_j)
-                if not active[i % n_j]:
-                    continue
-                edge = lo[k, i] if i < n_j else hi[k, i - n_j]
-                psi = edge - EDGE_EPS if c <= 2 * n_j else edge + EDGE_EPS
+                i = (c - 1) % (2 * n_a)
+                j = active[i % n_a]
+                edge = lo[k, j] if i < n_a else hi[k, j]
+                psi = edge - EDGE_EPS if c <= 2 * n_a else edge + EDGE_EPS
             value = 1.0 - (1.0 - eta) * abs((psi - g + math.pi) % _TWO_PI - math.pi) / math.pi
-            for j in range(n_j):
-                if active[j] and (psi - lo[k, j]) % _TWO_PI <= hi[k, j] - lo[k, j]:
+            for a in range(n_a):
+                j = active[a]
+                if (psi - lo[k, j]) % _TWO_PI <= hi[k, j] - lo[k, j]:
                     value = min(value, 1.0 - depth[k, j])
             if value > best_value:
                 best, best_value = psi, value
