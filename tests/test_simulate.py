@@ -258,13 +258,13 @@ def test_escape_is_dropped_in_a_period_whose_qp_it_would_leave_without_solution(
     (mapping,) = [m for m in generate("corridor", 19, 2) if m["name"] == "corridor-s2-018"]
     sc = scenario_from_dict(mapping)
     calls = []
-    stage = controller.stages.direction_stage
+    stage = controller.stages.translation_stage
 
     def counted(*args):
-        calls.append(bool(np.any(args[4])))  # whether this call widens
+        calls.append(args[14] > 0.0)  # whether this call may widen (its escape_angle)
         return stage(*args)
 
-    monkeypatch.setattr(controller.stages, "direction_stage", counted)
+    monkeypatch.setattr(controller.stages, "translation_stage", counted)
     traj = simulate(sc, "proposed")
     assert traj.outcome is Outcome.REACHED_GOAL and traj.min_clearance > 0.0
     assert len(calls) > metrics(traj)["steps"]  # some periods ran the stage a second time

@@ -172,3 +172,41 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
         np.testing.assert_array_equal(g, w)
 
 
+
+
+def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
+    """Roll-out, walls clipped and joined to the obstacles, half-plane rules, goal bearings, the
+    direction stage and the QP's data: the numbers of the pieces, with and without walls."""
+    from fpmpc.walls import clip_to_disc
+
+    rb, p = RobotSpec(), ControllerParams()
+    seen_walls = 0
+    for seed in range(60):
+        state, _, omega_t, goal, _, velocities, radii, starts, ends, walls = _rotation_scene(seed, p, rb)
+        omega_r = np.random.default_rng(seed + 1).uniform(-p.omega_r_max, p.omega_r_max, p.steps)
+        w_starts, w_ends, w_radii = walls
+        seen_walls += w_radii.size > 0
+        escape, cap = (0.0, p.steps + 1) if seed % 3 else (p.escape_angle, p.channel_enough)
+        got = stages.translation_stage(
+            state, omega_r, omega_t, goal, starts, ends, velocities, radii, w_starts, w_ends,
+            w_radii, p.wall_view_distance, rb.speed, p.step_time, escape, p.static_speed,
+            rb.capsule_half_length, rb.capsule_radius, p.margin, p.trans_influence,
+            p.prohibit_distance, p.trans_goal_opposite, p.step_time * p.omega_t_max, cap)
+        pred = rollout(state, omega_r, omega_t, rb.speed, p.step_time)
+        s, e, r = starts, ends, radii
+        if w_radii.size:
+            c_s, c_e = clip_to_disc(w_starts, w_ends, pred[:, :2], p.wall_view_distance)
+            s, e = np.concatenate([s, c_s], axis=1), np.concatenate([e, c_e], axis=1)
+            r = np.concatenate([r, w_radii])
+        widen, fixed = kernels.half_plane_rules(velocities, r.size, rb.speed, escape, p.static_speed)
+        direction = stages.direction_stage(
+            pred, s, e, r, widen, fixed, rb.capsule_half_length, rb.capsule_radius, p.margin,
+            p.trans_influence, p.prohibit_distance, goal_bearings(pred, goal, rb.speed * p.step_time),
+            p.trans_goal_opposite, pred[:, 2] + pred[:, 3], p.step_time * p.omega_t_max, cap)
+        theta_r = pred[1:, 2]
+        bounds = direction[9]
+        relative = np.column_stack([direction[5] - theta_r, bounds[:, 0] - theta_r,
+                                    bounds[:, 1] - theta_r])
+        for g, w in zip(got, (pred, *direction, relative), strict=True):
+            np.testing.assert_array_equal(g, w)
+    assert seen_walls > 0

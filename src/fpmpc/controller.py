@@ -31,7 +31,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc import kernels, stages
+from fpmpc import stages
 from fpmpc.angles import ArcTable
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.fallback import escape_direction, safest_attitude, separation_speed
@@ -40,12 +40,11 @@ from fpmpc.params import ControllerParams
 from fpmpc.pmf import (
     Notches,
     ProhibitedRanges,
-    goal_bearings,
     prohibited_ranges,
 )
 from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
 from fpmpc.robot import RobotSpec, body_velocity, rollout
-from fpmpc.walls import WALL_ATTITUDE_SAMPLES, clip_to_disc
+from fpmpc.walls import WALL_ATTITUDE_SAMPLES
 
 F = NDArray[np.float64]
 
@@ -262,8 +261,8 @@ class FPMPC:
     ) -> tuple[F, F, F, ProhibitedRanges, ArcTable, SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18).
 
-        Everything before the QP is one compiled call (:func:`fpmpc.stages.direction_stage`): the
-        notches at the re-predicted poses, the references, the allowed arcs and the bounds. The
+        Everything before the QP is one compiled call (:func:`fpmpc.stages.translation_stage`):
+        the notches at the re-predicted poses, the references, the allowed arcs and the bounds. The
         allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`): at pose 0 an
         arc whose link with pose 1, which bounds ``psi_1``, ``psi_1`` can reach this step (within
         ``Ts omega_t_max`` of ``theta_r,1 + theta_t,0``; ``theta_r,1`` is fixed by now), then the
@@ -284,30 +283,26 @@ class FPMPC:
         so the argument above still holds interval by interval (docs/method.md 3.6).
         """
         p, rb, obs = self.params, self.robot, scene.obs
-        pred = rollout(obs.state, omega_r, self._omega_t, rb.speed, p.step_time)
-        starts, ends, radii = self._notch_inputs(scene, pred)
-        escape, fixed = kernels.half_plane_rules(scene.movers.velocities, radii.shape[0], rb.speed,
-                                                 p.escape_angle, p.static_speed)
-        goal_bearing = goal_bearings(pred, obs.goal, rb.speed * p.step_time)
-        psi_pred = pred[:, 2] + pred[:, 3]
-        cap = p.channel_enough if passing else pred.shape[0]
-        theta_r = pred[1:, 2]
-        distance, attempts = p.prohibit_distance, 0
+        movers, walls = scene.movers, obs.walls
+        cap = p.channel_enough if passing else p.steps + 1
+        escape, distance, attempts = p.escape_angle, p.prohibit_distance, 0
         solve_time = call_time = 0.0  # over the attempts
         while True:
-            (lo, hi, depth, clearance, prohibits, psi_ref, start, length, count, psi_bounds,
-             widened) = stages.direction_stage(
-                pred, starts, ends, radii, escape, fixed, rb.capsule_half_length, rb.capsule_radius,
-                p.margin, p.trans_influence, distance, goal_bearing, p.trans_goal_opposite,
-                psi_pred, p.step_time * p.omega_t_max, cap)
-            trans = self._trans_qp.solve(obs.state[3], psi_ref - theta_r, psi_bounds[:, 0] - theta_r,
-                                         psi_bounds[:, 1] - theta_r, self._last[1])
+            (pred, lo, hi, depth, clearance, prohibits, psi_ref, start, length, count, psi_bounds,
+             widened, relative) = stages.translation_stage(
+                obs.state, omega_r, self._omega_t, obs.goal, *scene.segments, movers.velocities,
+                movers.radii, walls.starts, walls.ends, walls.radii, p.wall_view_distance,
+                rb.speed, p.step_time, escape, p.static_speed, rb.capsule_half_length,
+                rb.capsule_radius, p.margin, p.trans_influence, distance, p.trans_goal_opposite,
+                p.step_time * p.omega_t_max, cap)
+            trans = self._trans_qp.solve(obs.state[3], relative[:, 0], relative[:, 1],
+                                         relative[:, 2], self._last[1])
             attempts, solve_time, call_time = (attempts + 1, solve_time + trans.solve_time,
                                                call_time + trans.call_time)
             if trans.ok:
                 break
             if widened:  # the escape is a preference: the plain half-planes once more
-                escape = np.zeros_like(escape)
+                escape = 0.0
             elif (p.far_prohibitions == "soft" and distance > self._one_step_reach
                   and np.any(prohibits & (clearance >= self._one_step_reach))):
                 distance = self._one_step_reach  # so is staying clear of the far obstacles
@@ -319,18 +314,6 @@ class FPMPC:
             pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
         prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))
         return pred, psi_ref, psi_bounds, prohibited, ArcTable(start, length, count), trans
-
-    def _notch_inputs(self, scene: _Scene, poses: F) -> tuple[F, F, F]:
-        """``(starts, ends, radii)`` of the obstacle models of steps ``0..N`` as the notches at
-        ``poses`` see them, walls included (the part within ``wall_view_distance`` of each pose)."""
-        p, walls = self.params, scene.obs.walls
-        (starts, ends), radii = scene.segments, scene.movers.radii
-        if walls.count:
-            w_starts, w_ends = clip_to_disc(walls.starts, walls.ends, poses[:, :2], p.wall_view_distance)
-            starts = np.concatenate([starts, w_starts], axis=1)
-            ends = np.concatenate([ends, w_ends], axis=1)
-            radii = np.concatenate([radii, walls.radii])
-        return starts, ends, radii
 
     def _failure(self, scene: _Scene, status: SolveStatus, stage: str, solve_time: float,
                  diag: Diagnostics, qp_time: float, omega_r: float | None,

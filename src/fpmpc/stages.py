@@ -10,7 +10,8 @@ same numbers (the tests check that against the chain of Python-level functions).
 * :func:`rotation_stage` - the roll-out with last period's inputs, the rotational PMFs, the
   rotational reference (with the passage check and the reference's ramp), the free attitudes and
   the attitude bounds (12);
-* :func:`direction_stage` - the translational notches at the re-predicted poses, the
+* :func:`translation_stage` - the roll-out with the new attitude inputs, the obstacles and the
+  walls as the notches see them, then :func:`direction_stage`: the translational notches, the
   translational reference, the allowed arcs, their channel and the direction bounds (18).
 """
 
@@ -34,7 +35,9 @@ from fpmpc.kernels import (
     _closest_on_segment,
     attitude_free,
     blocked_attitudes,
+    clip_to_disc,
     goal_bearings,
+    half_plane_rules,
     notches,
     relative_motion_samples,
     rollout,
@@ -198,3 +201,53 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
             for k in range(clearance.shape[0]):
                 widened = widened or clearance[k, j] < margin
     return lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds, widened
+
+
+@compiled(R1, R1, R1, R1, R3, R3, R2, R1, R2, R2, R1, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8,
+          f8, i8)
+def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray,
+                      goal: np.ndarray, starts: np.ndarray, ends: np.ndarray,
+                      velocities: np.ndarray, radii: np.ndarray, wall_starts: np.ndarray,
+                      wall_ends: np.ndarray, wall_radii: np.ndarray, wall_view: float,
+                      speed: float, step_time: float, escape_angle: float, static_speed: float,
+                      half_length: float, capsule_radius: float, margin: float, influence: float,
+                      prohibit_distance: float, eta: float, reach_half: float, cap: int
+                      ) -> tuple[np.ndarray, ...]:
+    """The translation stage before its QP: the poses, what :func:`direction_stage` returns, and
+    the QP's data.
+
+    The poses ``0..N`` are rolled out from ``state`` with the new attitude inputs ``omega_r`` and
+    last period's ``omega_t`` (N,). The obstacles' models are the core segments ``starts``,
+    ``ends`` (N+1, J, 2) with ``radii`` (J,), moving at ``velocities`` (J, 2) now; the walls
+    (``wall_starts``, ``wall_ends`` (W, 2), ``wall_radii``) join them, each clipped to the part
+    within ``wall_view`` of the pose (:func:`fpmpc.kernels.clip_to_disc`). Which half-planes the
+    escape rule widens by ``escape_angle`` and which are the capsule's exact ones:
+    :func:`fpmpc.kernels.half_plane_rules`. Returns ``(poses, lo, hi, depth, clearance, prohibits,
+    ref, start, length, count, bounds, widened, relative)``: ``relative`` (N, 3) holds the QP's
+    data for ``theta_t`` (the direction of motion less the attitude ``theta_r,k``): the reference,
+    the lower and the upper bound.
+    """
+    poses = rollout(state, omega_r, omega_t, speed, step_time)
+    n_k, n_j, n_w = poses.shape[0], radii.shape[0], wall_radii.shape[0]
+    seg_s, seg_e = np.empty((n_k, n_j + n_w, 2)), np.empty((n_k, n_j + n_w, 2))
+    seg_r = np.empty(n_j + n_w)
+    seg_s[:, :n_j], seg_e[:, :n_j], seg_r[:n_j] = starts, ends, radii
+    if n_w:
+        w_s, w_e = clip_to_disc(wall_starts, wall_ends, poses[:, :2], wall_view)
+        seg_s[:, n_j:], seg_e[:, n_j:], seg_r[n_j:] = w_s, w_e, wall_radii
+    escape, fixed = half_plane_rules(velocities, n_j + n_w, speed, escape_angle, static_speed)
+    goal_bearing = goal_bearings(poses, goal, speed * step_time)
+    psi_pred = np.empty(n_k)
+    for k in range(n_k):
+        psi_pred[k] = poses[k, 2] + poses[k, 3]
+    (lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds,
+     widened) = direction_stage(poses, seg_s, seg_e, seg_r, escape, fixed, half_length,
+                                capsule_radius, margin, influence, prohibit_distance,
+                                goal_bearing, eta, psi_pred, reach_half, cap)
+    relative = np.empty((n_k - 1, 3))
+    for k in range(n_k - 1):
+        theta_r = poses[k + 1, 2]
+        relative[k, 0] = ref[k] - theta_r
+        relative[k, 1], relative[k, 2] = bounds[k, 0] - theta_r, bounds[k, 1] - theta_r
+    return (poses, lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds,
+            widened, relative)
