@@ -31,7 +31,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc import stages
+from fpmpc import kernels, stages
 from fpmpc.angles import ArcTable
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.fallback import escape_direction, safest_attitude, separation_speed
@@ -43,7 +43,7 @@ from fpmpc.pmf import (
     prohibited_ranges,
 )
 from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
-from fpmpc.robot import RobotSpec, body_velocity, rollout
+from fpmpc.robot import RobotSpec, body_velocity
 from fpmpc.walls import WALL_ATTITUDE_SAMPLES
 
 F = NDArray[np.float64]
@@ -215,7 +215,7 @@ class FPMPC:
             solve_time, qp_time = solve_time + trans.solve_time, qp_time + trans.call_time
             relaxation, fallback = max(relaxation, trans.relaxation), "relax"
             if trans.ok:
-                pred = rollout(x0, rot.omega, trans.omega, self.robot.speed, p.step_time)
+                pred = kernels.rollout(x0, rot.omega, trans.omega, self.robot.speed, p.step_time)
         diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds, prohibited, segments,
                            rot, trans, obs.obstacles, fallback)
         if not trans.ok:
@@ -258,7 +258,7 @@ class FPMPC:
 
     def _translation(
         self, scene: _Scene, omega_r: F, passing: bool
-    ) -> tuple[F, F, F, ProhibitedRanges, ArcTable, SolveResult]:
+    ) -> tuple[F, F, F, ProhibitedRanges, ArcTable | None, SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18).
 
         Everything before the QP is one compiled call (:func:`fpmpc.stages.translation_stage`):
@@ -311,9 +311,10 @@ class FPMPC:
         if attempts > 1:
             trans = dataclasses.replace(trans, solve_time=solve_time, call_time=call_time)
         if trans.ok:
-            pred = rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
+            pred = kernels.rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
         prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))
-        return pred, psi_ref, psi_bounds, prohibited, ArcTable(start, length, count), trans
+        allowed = None if trans.ok else ArcTable(start, length, count)  # for the fallback
+        return pred, psi_ref, psi_bounds, prohibited, allowed, trans
 
     def _failure(self, scene: _Scene, status: SolveStatus, stage: str, solve_time: float,
                  diag: Diagnostics, qp_time: float, omega_r: float | None,

@@ -195,6 +195,12 @@ class HorizonQP:
         if backend is None:
             self._native = DaqpWorkspace(self._H, self._f, self._A, self._lower, self._upper,
                                          tolerance, iter_limit, DAQP_EPS_PROX)
+            w = self._native
+            #: the arguments of :func:`_solve_native` that stay the same from period to period,
+            #: before and after the period's own
+            self._native_head = (*w.handles, w.result_words, w.result_ints, w.x, self._f,
+                                 self._lower, self._upper, n)
+            self._native_tail = (dt, weights.P, soft, accel_max * self.period, omega_max, self._H)
         else:
             backend.setup(self._H, self._f, self._A, self._lower, self._upper)
 
@@ -206,10 +212,8 @@ class HorizonQP:
         t0 = time.perf_counter()
         if self._native is not None:
             code, omega, theta, violation, relaxation, objective, solve_time, iters = _solve_native(
-                *self._native.handles, self._native.result_words, self._native.result_ints,
-                self._native.x, self._f, self._lower, self._upper, self.n, float(theta0), ref, lo,
-                hi, float(omega_last), self.dt, self.weights.P, soft, self.accel_max * self.period,
-                self.omega_max, self._H)
+                *self._native_head, float(theta0), ref, lo, hi, float(omega_last),
+                *self._native_tail)
             status = _STATUS[code]
         else:
             status, omega, theta, violation, relaxation, objective, solve_time, iters = (
