@@ -43,7 +43,7 @@ from fpmpc.pmf import (
     prohibited_ranges,
 )
 from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
-from fpmpc.robot import RobotSpec, body_velocity
+from fpmpc.robot import RobotSpec, command_velocity
 from fpmpc.walls import WALL_ATTITUDE_SAMPLES
 
 F = NDArray[np.float64]
@@ -177,7 +177,7 @@ class FPMPC:
         n = self.params.steps
         self._omega_r = np.zeros(n)
         self._omega_t = np.zeros(n)
-        self._last = np.zeros(2)
+        self._last = (0.0, 0.0)  # [rad/s] the inputs applied last, omega_r and omega_t
         self._speed = self.robot.speed
 
     def step(self, obs: Observation) -> Command:
@@ -224,7 +224,7 @@ class FPMPC:
 
         # 5. keep the sequences for the next period and apply the first inputs
         self._omega_r, self._omega_t = rot.omega, trans.omega
-        self._last = np.array([rot.omega[0], trans.omega[0]])
+        self._last = (float(rot.omega[0]), float(trans.omega[0]))
         speed = min(self.robot.speed, self._speed + p.resume_accel * p.control_period)
         if p.separation == "monitor" and p.fallback != "none":  # speed and separation monitoring
             limit = separation_speed(self.robot, x0, self._speed, scene.movers, p.brake_decel,
@@ -234,8 +234,8 @@ class FPMPC:
                 fallback = "brake"
                 diag = _with_fallback(diag, "brake")
         self._speed = _stop_tiny(speed)
-        ux, uy = body_velocity(x0[3], self._speed)
-        return Command(float(rot.omega[0]), float(trans.omega[0]), float(ux), float(uy),
+        ux, uy = command_velocity(float(x0[3]), self._speed)
+        return Command(*self._last, ux, uy,
                        SolveStatus.SOLVED, None, solve_time, qp_time, diag, self._speed, fallback,
                        relaxation)
 
@@ -323,8 +323,8 @@ class FPMPC:
         ``allowed``: the allowed directions along the horizon, if the translation stage ran."""
         p, rb, x0 = self.params, self.robot, scene.obs.state
         if p.fallback == "none":
-            ux, uy = body_velocity(x0[3], self._speed)
-            return Command(0.0, 0.0, float(ux), float(uy), status, stage, solve_time, qp_time, diag,
+            ux, uy = command_velocity(float(x0[3]), self._speed)
+            return Command(0.0, 0.0, ux, uy, status, stage, solve_time, qp_time, diag,
                            self._speed)
         # brake (also the last resort of relax): slow down, turn to safety, keep computing
         dt = p.control_period
@@ -336,12 +336,12 @@ class FPMPC:
                                       None if allowed is None else allowed.arcs(0))
         turn = (psi_target - (x0[2] + x0[3])) / dt - omega_r
         omega_t = float(np.clip(turn, -p.omega_t_max, p.omega_t_max))
-        self._last = np.array([omega_r, omega_t])
+        self._last = (omega_r, omega_t)
         self._omega_r = np.r_[self._omega_r[1:], 0.0]
         self._omega_t = np.r_[self._omega_t[1:], 0.0]
-        ux, uy = body_velocity(x0[3], self._speed)
+        ux, uy = command_velocity(float(x0[3]), self._speed)
         diag = _with_fallback(diag, "brake")
-        return Command(omega_r, omega_t, float(ux), float(uy), status, stage, solve_time, qp_time, diag,
+        return Command(omega_r, omega_t, ux, uy, status, stage, solve_time, qp_time, diag,
                        self._speed, "brake")
 
 

@@ -156,9 +156,15 @@ def rollout(state: ArrayLike, omega_r: ArrayLike, omega_t: ArrayLike, speed: flo
     return kernels.rollout(x0, wr, wt, float(speed), float(dt))
 
 
+def command_velocity(theta_t: float, speed: float) -> tuple[float, float]:
+    """Body-frame velocity ``(u_x, u_y)`` [m/s] of one command: ``speed`` along the direction of
+    motion ``theta_t`` [rad] (:func:`body_velocity` for one angle, as plain floats)."""
+    return speed * math.cos(theta_t), speed * math.sin(theta_t)
+
+
 def body_velocity(theta_t: ArrayLike, speed: float) -> F:
     """Body-frame velocity ``(u_x, u_y)`` [m/s] for direction of motion ``theta_t`` (Fig. 8)."""
     if isinstance(theta_t, float | int | np.floating):  # one command: no array round trip
-        return np.array([speed * math.cos(theta_t), speed * math.sin(theta_t)])
+        return np.array(command_velocity(float(theta_t), speed))
     t = np.asarray(theta_t, dtype=float)
     return np.stack([speed * np.cos(t), speed * np.sin(t)], axis=-1)

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from fpmpc.angles import wrap
 from fpmpc.controller import Command
 from fpmpc.qp import SolveStatus
-from fpmpc.robot import body_velocity
+from fpmpc.robot import command_velocity
 
 F = NDArray[np.float64]
 
@@ -64,14 +64,14 @@ def half_turn_near(angle: float, reference: float) -> float:
 
 def solved(state: F, omega_r: float, omega_t: float, speed: float, solve_time: float) -> Command:
     """A SOLVED command; ``(u_x, u_y)`` is the body-frame velocity ``v_c (cos theta_t, sin theta_t)``."""
-    ux, uy = body_velocity(float(state[3]), speed)
-    return Command(float(omega_r), float(omega_t), float(ux), float(uy), SolveStatus.SOLVED, None,
+    ux, uy = command_velocity(float(state[3]), speed)
+    return Command(float(omega_r), float(omega_t), ux, uy, SolveStatus.SOLVED, None,
                    solve_time=float(solve_time), qp_time=float(solve_time))
 
 
 def failed(state: F, stage: str, speed: float, solve_time: float,
            status: SolveStatus = SolveStatus.INFEASIBLE) -> Command:
     """A failed command (zero inputs, like FPMPC's); the closed loop stops the run as infeasible."""
-    ux, uy = body_velocity(float(state[3]), speed)
-    return Command(0.0, 0.0, float(ux), float(uy), status, stage, solve_time=float(solve_time),
+    ux, uy = command_velocity(float(state[3]), speed)
+    return Command(0.0, 0.0, ux, uy, status, stage, solve_time=float(solve_time),
                    qp_time=float(solve_time))
