@@ -261,7 +261,7 @@ def test_escape_is_dropped_in_a_period_whose_qp_it_would_leave_without_solution(
     stage = controller.stages.translation_stage
 
     def counted(*args):
-        calls.append(args[14] > 0.0)  # whether this call may widen (its escape_angle)
+        calls.append(args[-3] > 0.0)  # whether this call may widen (its escape_angle)
         return stage(*args)
 
     monkeypatch.setattr(controller.stages, "translation_stage", counted)

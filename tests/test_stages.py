@@ -189,9 +189,9 @@ def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
         escape, cap = (0.0, p.steps + 1) if seed % 3 else (p.escape_angle, p.channel_enough)
         got = stages.translation_stage(
             state, omega_r, omega_t, goal, starts, ends, velocities, radii, w_starts, w_ends,
-            w_radii, p.wall_view_distance, rb.speed, p.step_time, escape, p.static_speed,
+            w_radii, p.wall_view_distance, rb.speed, p.step_time, p.static_speed,
             rb.capsule_half_length, rb.capsule_radius, p.margin, p.trans_influence,
-            p.prohibit_distance, p.trans_goal_opposite, p.step_time * p.omega_t_max, cap)
+            p.trans_goal_opposite, p.step_time * p.omega_t_max, escape, p.prohibit_distance, cap)
         pred = rollout(state, omega_r, omega_t, rb.speed, p.step_time)
         s, e, r = starts, ends, radii
         if w_radii.size:

@@ -155,6 +155,17 @@ class FPMPC:
         #: its centre travels v_c Ts and the capsule's ends turn by at most omega_r_max Ts
         self._one_step_reach = p.margin + ts * (self.robot.speed
                                                 + self.robot.capsule_half_length * p.omega_r_max)
+        rb = self.robot
+        #: the arguments of the stages that stay the same from period to period
+        self._rotation_settings = (
+            self._turn_reach, rb.speed, ts, rb.capsule_half_length, rb.capsule_radius, p.margin,
+            p.rot_influence, p.rot_goal_grade, p.attitude_ref_rate * ts, p.attitude_motion_samples,
+            WALL_ATTITUDE_SAMPLES, p.passage_gain, p.passage_arc_max, p.passage_lookahead,
+            p.wall_view_distance, p.static_speed, p.trans_influence, p.prohibit_distance)
+        self._translation_settings = (
+            p.wall_view_distance, rb.speed, ts, p.static_speed, rb.capsule_half_length,
+            rb.capsule_radius, p.margin, p.trans_influence, p.trans_goal_opposite,
+            ts * p.omega_t_max)
         self._rot_qp = self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max)
         self._trans_qp = self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max)
         self._soft_qp: tuple[HorizonQP, HorizonQP] | None = None
@@ -244,15 +255,11 @@ class FPMPC:
         predicted with last period's inputs; last, whether the robot is turning its narrow profile
         into a passage. Everything before the QP is one compiled call
         (:func:`fpmpc.stages.rotation_stage`, which documents the rules)."""
-        p, rb, obs, movers, walls = self.params, self.robot, scene.obs, scene.movers, scene.obs.walls
+        obs, movers, walls = scene.obs, scene.movers, scene.obs.walls
         pred, theta_ref, bounds, passing = stages.rotation_stage(
             obs.state, self._omega_r, self._omega_t, obs.goal, movers.positions, movers.velocities,
-            movers.radii, scene.segments[0], scene.segments[1], walls.starts, walls.ends,
-            walls.radii, self._turn_reach, rb.speed, p.step_time, rb.capsule_half_length,
-            rb.capsule_radius, p.margin, p.rot_influence, p.rot_goal_grade,
-            p.attitude_ref_rate * p.step_time, p.attitude_motion_samples, WALL_ATTITUDE_SAMPLES,
-            p.passage_gain, p.passage_arc_max, p.passage_lookahead, p.wall_view_distance,
-            p.static_speed, p.trans_influence, p.prohibit_distance)
+            movers.radii, *scene.segments, walls.starts, walls.ends, walls.radii,
+            *self._rotation_settings)
         rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
         return pred, theta_ref, bounds, rot, passing
 
@@ -291,10 +298,8 @@ class FPMPC:
             (pred, lo, hi, depth, clearance, prohibits, psi_ref, start, length, count, psi_bounds,
              widened, relative) = stages.translation_stage(
                 obs.state, omega_r, self._omega_t, obs.goal, *scene.segments, movers.velocities,
-                movers.radii, walls.starts, walls.ends, walls.radii, p.wall_view_distance,
-                rb.speed, p.step_time, escape, p.static_speed, rb.capsule_half_length,
-                rb.capsule_radius, p.margin, p.trans_influence, distance, p.trans_goal_opposite,
-                p.step_time * p.omega_t_max, cap)
+                movers.radii, walls.starts, walls.ends, walls.radii, *self._translation_settings,
+                escape, distance, cap)
             trans = self._trans_qp.solve(obs.state[3], relative[:, 0], relative[:, 1],
                                          relative[:, 2], self._last[1])
             attempts, solve_time, call_time = (attempts + 1, solve_time + trans.solve_time,

@@ -209,9 +209,9 @@ def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarra
                       goal: np.ndarray, starts: np.ndarray, ends: np.ndarray,
                       velocities: np.ndarray, radii: np.ndarray, wall_starts: np.ndarray,
                       wall_ends: np.ndarray, wall_radii: np.ndarray, wall_view: float,
-                      speed: float, step_time: float, escape_angle: float, static_speed: float,
-                      half_length: float, capsule_radius: float, margin: float, influence: float,
-                      prohibit_distance: float, eta: float, reach_half: float, cap: int
+                      speed: float, step_time: float, static_speed: float, half_length: float,
+                      capsule_radius: float, margin: float, influence: float, eta: float,
+                      reach_half: float, escape_angle: float, prohibit_distance: float, cap: int
                       ) -> tuple[np.ndarray, ...]:
     """The translation stage before its QP: the poses, what :func:`direction_stage` returns, and
     the QP's data.
