@@ -79,9 +79,11 @@ def test_notches_agree_with_the_vectorised_geometry(seed, k, j):
 
 @settings(max_examples=100, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), j=st.integers(1, 8))
-def test_notches_skip_only_the_edges_nothing_reads(seed, j):
-    """The controller's notches leave out (nan) exactly the edges of an obstacle without depth at
-    any pose where it prohibits nothing, and give every other output bit for bit."""
+def test_notches_skip_only_what_nothing_reads(seed, j):
+    """The controller's notches (not ``complete``) give depth and prohibitions bit for bit; the
+    exact clearance wherever it is below the notches' reach, and a lower bound beyond it; and leave
+    out (nan) exactly the edges of an obstacle without depth at any pose where it prohibits
+    nothing."""
     rng = np.random.default_rng(seed)
     k = 6
     poses = np.column_stack([np.linspace(0.0, 1.0, k), np.zeros(k), rng.uniform(-4, 4, k),
@@ -94,9 +96,13 @@ def test_notches_skip_only_the_edges_nothing_reads(seed, j):
     args = (poses, starts, ends, radii, escape, still, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
             INFLUENCE, prohibit)
     every, used = kernels.notches(*args, True), kernels.notches(*args, False)
-    for a, b in zip(every[2:], used[2:], strict=True):
-        np.testing.assert_array_equal(a, b)
-    depth, prohibits = every[2], every[4]
+    depth, clearance, prohibits = every[2], every[3], every[4]
+    np.testing.assert_array_equal(used[2], depth)
+    np.testing.assert_array_equal(used[4], prohibits)
+    reach = max(INFLUENCE, prohibit)
+    near = clearance < reach
+    np.testing.assert_array_equal(used[3][near], clearance[near])
+    assert np.all(used[3][~near] <= clearance[~near] + 1e-12) and np.all(used[3][~near] >= reach)
     needed = np.any(depth > 0.0, axis=0)[None, :] | prohibits
     for a, b in zip(every[:2], used[:2], strict=True):
         np.testing.assert_array_equal(b[needed], a[needed])

@@ -163,10 +163,14 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
     bounds = arc_kernels.consecutive_bounds(start, length, goal, psi_pred[1:], centre - reach,
                                             centre + reach)
     widened = bool(np.any((notches.clearance < MARGIN) & (escape > 0.0)))
-    # the stage leaves out the edges that nothing reads (kernels.notches)
+    # the stage leaves out what nothing reads (kernels.notches): the edges of obstacles without
+    # depth where they prohibit nothing, and the exact clearance beyond the notches' reach
     needed = np.any(notches.depth > 0.0, axis=0)[None, :] | notches.prohibits
     lo, hi = np.where(needed, notches.lo, np.nan), np.where(needed, notches.hi, np.nan)
-    want = (lo, hi, notches.depth, notches.clearance, notches.prohibits, ref,
+    far = notches.clearance >= max(INFLUENCE, PROHIBIT)
+    assert np.all(got[3][far] <= notches.clearance[far] + 1e-12)
+    clearance = np.where(far, got[3], notches.clearance)
+    want = (lo, hi, notches.depth, clearance, notches.prohibits, ref,
             table.start, table.length, table.count, bounds, widened)
     for g, w in zip(got, want, strict=True):
         np.testing.assert_array_equal(g, w)

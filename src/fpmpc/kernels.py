@@ -54,6 +54,9 @@ ON_CORE = 1e-9
 #: translational notch takes the half-plane towards the core: the side is then decided once for
 #: the whole horizon (:func:`_towards_core`), not by rounding noise in the predicted poses [m].
 CORE_TIE = 1e-6
+#: How far beyond the reach of the notches the cheap lower bound of a clearance must lie before
+#: the exact distance is skipped (:func:`notches`), against its rounding [m].
+FAR_SLACK = 1e-9
 #: Offset used to evaluate the translational PMF just inside / outside a notch edge [rad].
 EDGE_EPS = 1e-9
 
@@ -189,7 +192,7 @@ def _notch_edges(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, k: int
 def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.ndarray,
             escape: np.ndarray, fixed: np.ndarray, half_length: float, capsule_radius: float,
             margin: float, influence: float, prohibit_distance: float,
-            every_edge: bool) -> tuple[np.ndarray, ...]:
+            complete: bool) -> tuple[np.ndarray, ...]:
     """``(lo, hi, depth, clearance, prohibits)``, each ``(K, J)``, of the translational notches.
 
     ``poses`` (K, >=3); ``starts``, ``ends`` (K, J, 2) the obstacle models' core segments; ``radii``
@@ -199,27 +202,39 @@ def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.n
     centre; :func:`half_plane_rules`).
     See :func:`fpmpc.pmf.translational_notches` for the meaning of each output.
 
-    Without ``every_edge``, the edges are computed only where the controller reads them: where
-    the notch prohibits, and at every pose for an obstacle with depth at some pose (the
-    reference's candidates, :func:`translational_maximiser`); elsewhere ``lo`` and ``hi`` are
-    nan. Most obstacles are that far most of the time, and their tangents are most of the cost.
+    ``complete`` computes everything. Otherwise only what the controller reads is: an obstacle
+    whose capsule is certainly at least ``max(influence, prohibit_distance)`` from the robot's
+    (centre distance less both half-lengths and radii) gets that lower bound as its clearance,
+    without the exact distance (it has no depth and prohibits nothing either way); and the edges
+    are computed only where the notch prohibits, and at every pose for an obstacle with depth at
+    some pose (the reference's candidates, :func:`translational_maximiser`), ``lo`` and ``hi``
+    being nan elsewhere. Most obstacles are that far most of the time, and their distances and
+    tangents are most of the cost.
     """
     n_k, n_j = starts.shape[0], starts.shape[1]
     lo, hi = np.full((n_k, n_j), math.nan), np.full((n_k, n_j), math.nan)
     depth, clearance = np.empty((n_k, n_j)), np.empty((n_k, n_j))
     prohibits = np.empty((n_k, n_j), dtype=np.bool_)
     scale = max(influence - margin, 1e-9)
+    far = math.inf if complete else max(influence, prohibit_distance)
     ex, ey = np.empty(n_k), np.empty(n_k)
     for k in range(n_k):
         axis = poses[k, 2] + _HALF_PI
         ex[k], ey[k] = math.cos(axis) * half_length, math.sin(axis) * half_length
-    active = np.full(n_j, every_edge)  # obstacles with depth at some pose
+    active = np.full(n_j, complete)  # obstacles with depth at some pose
     for k in range(n_k):
         px, py = poses[k, 0], poses[k, 1]
         for j in range(n_j):
-            c = _segment_distance(px - ex[k], py - ey[k], px + ex[k], py + ey[k], starts[k, j, 0],
-                                  starts[k, j, 1], ends[k, j, 0], ends[k, j, 1])
-            c -= capsule_radius + radii[j]
+            sx, sy, tx, ty = starts[k, j, 0], starts[k, j, 1], ends[k, j, 0], ends[k, j, 1]
+            grown = capsule_radius + radii[j]
+            if far < math.inf:
+                bound = (math.hypot(0.5 * (sx + tx) - px, 0.5 * (sy + ty) - py) - half_length
+                         - 0.5 * math.hypot(tx - sx, ty - sy) - grown)
+                if bound >= far + FAR_SLACK:
+                    clearance[k, j], depth[k, j], prohibits[k, j] = bound, 0.0, False
+                    continue
+            c = _segment_distance(px - ex[k], py - ey[k], px + ex[k], py + ey[k], sx, sy, tx, ty)
+            c -= grown
             clearance[k, j] = c
             depth[k, j] = min(max((influence - c) / scale, 0.0), 1.0)
             prohibits[k, j] = c < prohibit_distance

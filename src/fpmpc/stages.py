@@ -167,7 +167,9 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
                     ) -> tuple[np.ndarray, ...]:
     """The translation stage at the poses ``0..N`` before its QP, in one call.
 
-    Returns ``(lo, hi, depth, clearance, prohibits)`` of :func:`notches`; the references for steps
+    Returns ``(lo, hi, depth, clearance, prohibits)`` of :func:`notches` (only what the controller
+    reads: a lower bound for the clearance of a far obstacle, nan edges where nothing reads them);
+    the references for steps
     ``1..N`` (:func:`translational_maximiser`, on the branch nearest the goal bearing and then
     nearest ``psi_pred``); the allowed arcs ``(start, length, count)`` of every pose
     (:func:`fpmpc.arc_kernels.complement_rows` of the prohibited notches); the bounds of
