@@ -208,9 +208,12 @@ def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
             p.trans_influence, p.prohibit_distance, goal_bearings(pred, goal, rb.speed * p.step_time),
             p.trans_goal_opposite, pred[:, 2] + pred[:, 3], p.step_time * p.omega_t_max, cap)
         theta_r = pred[1:, 2]
-        bounds = direction[9]
-        relative = np.column_stack([direction[5] - theta_r, bounds[:, 0] - theta_r,
-                                    bounds[:, 1] - theta_r])
-        for g, w in zip(got, (pred, *direction, relative), strict=True):
+        lo, hi, _, clearance, prohibits, ref, _, _, _, bounds, widened = direction
+        relative = np.column_stack([ref - theta_r, bounds[:, 0] - theta_r, bounds[:, 1] - theta_r])
+        want = (pred, lo, hi, clearance, prohibits, ref, bounds, widened, relative)
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_array_equal(g, w)
+        # the allowed arcs, left to the caller, are the complement of what is returned
+        for g, w in zip(arc_kernels.complement_rows(lo, hi, prohibits), direction[6:9], strict=True):
             np.testing.assert_array_equal(g, w)
     assert seen_walls > 0

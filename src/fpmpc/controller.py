@@ -33,15 +33,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from fpmpc import kernels, stages
 from fpmpc.angles import ArcTable
+from fpmpc.arc_kernels import complement_rows
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.fallback import escape_direction, safest_attitude, separation_speed
 from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
 from fpmpc.params import ControllerParams
-from fpmpc.pmf import (
-    Notches,
-    ProhibitedRanges,
-    prohibited_ranges,
-)
+from fpmpc.pmf import ProhibitedRanges
 from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
 from fpmpc.robot import RobotSpec, command_velocity
 from fpmpc.walls import WALL_ATTITUDE_SAMPLES
@@ -295,8 +292,8 @@ class FPMPC:
         escape, distance, attempts = p.escape_angle, p.prohibit_distance, 0
         solve_time = call_time = 0.0  # over the attempts
         while True:
-            (pred, lo, hi, depth, clearance, prohibits, psi_ref, start, length, count, psi_bounds,
-             widened, relative) = stages.translation_stage(
+            (pred, lo, hi, clearance, prohibits, psi_ref, psi_bounds, widened,
+             relative) = stages.translation_stage(
                 obs.state, omega_r, self._omega_t, obs.goal, *scene.segments, movers.velocities,
                 movers.radii, walls.starts, walls.ends, walls.radii, *self._translation_settings,
                 escape, distance, cap)
@@ -317,8 +314,8 @@ class FPMPC:
             trans = dataclasses.replace(trans, solve_time=solve_time, call_time=call_time)
         if trans.ok:
             pred = kernels.rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
-        prohibited = prohibited_ranges(Notches(lo, hi, depth, clearance, prohibits))
-        allowed = None if trans.ok else ArcTable(start, length, count)  # for the fallback
+        prohibited = ProhibitedRanges.of(lo, hi, prohibits)
+        allowed = None if trans.ok else ArcTable(*complement_rows(lo, hi, prohibits))  # fallback
         return pred, psi_ref, psi_bounds, prohibited, allowed, trans
 
     def _failure(self, scene: _Scene, status: SolveStatus, stage: str, solve_time: float,

@@ -152,6 +152,13 @@ class ProhibitedRanges(Sequence[list[tuple[float, float]]]):
     def __init__(self, notches: Notches) -> None:
         self._lo, self._hi, self._on = notches.lo, notches.hi, notches.prohibits
 
+    @classmethod
+    def of(cls, lo: F, hi: F, prohibits: NDArray[np.bool_]) -> ProhibitedRanges:
+        """The ranges ``lo[k, j] .. hi[k, j]`` [rad] where ``prohibits[k, j]``, (K, J) arrays."""
+        ranges = cls.__new__(cls)
+        ranges._lo, ranges._hi, ranges._on = lo, hi, prohibits
+        return ranges
+
     def __len__(self) -> int:
         return self._lo.shape[0]
 

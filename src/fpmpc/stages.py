@@ -224,10 +224,12 @@ def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarra
     (``wall_starts``, ``wall_ends`` (W, 2), ``wall_radii``) join them, each clipped to the part
     within ``wall_view`` of the pose (:func:`fpmpc.kernels.clip_to_disc`). Which half-planes the
     escape rule widens by ``escape_angle`` and which are the capsule's exact ones:
-    :func:`fpmpc.kernels.half_plane_rules`. Returns ``(poses, lo, hi, depth, clearance, prohibits,
-    ref, start, length, count, bounds, widened, relative)``: ``relative`` (N, 3) holds the QP's
-    data for ``theta_t`` (the direction of motion less the attitude ``theta_r,k``): the reference,
-    the lower and the upper bound.
+    :func:`fpmpc.kernels.half_plane_rules`. Returns ``(poses, lo, hi, clearance, prohibits, ref,
+    bounds, widened, relative)``, of :func:`direction_stage` what the controller reads in every
+    period (each array returned to Python costs about half a microsecond; the allowed arcs are the
+    complement of ``lo .. hi`` where ``prohibits``, if a fallback needs them). ``relative`` (N, 3)
+    holds the QP's data for ``theta_t`` (the direction of motion less the attitude
+    ``theta_r,k``): the reference, the lower and the upper bound.
     """
     poses = rollout(state, omega_r, omega_t, speed, step_time)
     n_k, n_j, n_w = poses.shape[0], radii.shape[0], wall_radii.shape[0]
@@ -242,14 +244,12 @@ def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarra
     psi_pred = np.empty(n_k)
     for k in range(n_k):
         psi_pred[k] = poses[k, 2] + poses[k, 3]
-    (lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds,
-     widened) = direction_stage(poses, seg_s, seg_e, seg_r, escape, fixed, half_length,
-                                capsule_radius, margin, influence, prohibit_distance,
-                                goal_bearing, eta, psi_pred, reach_half, cap)
+    lo, hi, _, clearance, prohibits, ref, _, _, _, bounds, widened = direction_stage(
+        poses, seg_s, seg_e, seg_r, escape, fixed, half_length, capsule_radius, margin, influence,
+        prohibit_distance, goal_bearing, eta, psi_pred, reach_half, cap)
     relative = np.empty((n_k - 1, 3))
     for k in range(n_k - 1):
         theta_r = poses[k + 1, 2]
         relative[k, 0] = ref[k] - theta_r
         relative[k, 1], relative[k, 2] = bounds[k, 0] - theta_r, bounds[k, 1] - theta_r
-    return (poses, lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds,
-            widened, relative)
+    return poses, lo, hi, clearance, prohibits, ref, bounds, widened, relative
