@@ -17,7 +17,7 @@ def test_scene_is_reproducible_and_valid():
 
 def test_perf_writes_every_configuration_and_the_reference(tmp_path):
     result = run_perf([0, 2], [10, 20], tmp_path, samples=15, reference="fpm",
-                      reference_samples=10)
+                      reference_rounds=2)
     saved = json.loads((tmp_path / "perf.json").read_text())
     assert saved == json.loads(json.dumps(result))
     configs = {(r["obstacles"], r["steps"]) for r in saved["proposed"]}
@@ -27,6 +27,10 @@ def test_perf_writes_every_configuration_and_the_reference(tmp_path):
         assert 0 < r["step_ms"]["median"] <= r["step_ms"]["p95"] <= r["step_ms"]["p99"]
         assert 0 < r["qp_call_ms"]["median"] < r["step_ms"]["median"]
     ref = saved["reference"]
-    assert ref["method"] == "fpm" and ref["samples"] == 10
+    assert ref["method"] == "fpm" and ref["proposed"]["method"] == "proposed"
+    assert ref["rounds"] == 2 and ref["restarts"] == 1 and ref["proposed"]["restarts"] == 1
+    # every step of two whole runs of each: the scene's runs last hundreds of periods
+    assert ref["samples"] > 100 and ref["proposed"]["samples"] > 100
+    assert ref["proposed_step_ms_median"] == ref["proposed"]["step_ms"]["median"]
     assert ref["speedup"] == ref["step_ms"]["median"] / ref["proposed_step_ms_median"]
     assert (tmp_path / "perf.png").stat().st_size > 0

@@ -289,14 +289,14 @@ class FPMPC:
         p, rb, obs = self.params, self.robot, scene.obs
         movers, walls = scene.movers, obs.walls
         cap = p.channel_enough if passing else p.steps + 1
-        escape, distance, attempts = p.escape_angle, p.prohibit_distance, 0
+        escape_angle, distance, attempts = p.escape_angle, p.prohibit_distance, 0
         solve_time = call_time = 0.0  # over the attempts
         while True:
             (pred, lo, hi, clearance, prohibits, psi_ref, psi_bounds, widened,
              relative) = stages.translation_stage(
                 obs.state, omega_r, self._omega_t, obs.goal, *scene.segments, movers.velocities,
                 movers.radii, walls.starts, walls.ends, walls.radii, *self._translation_settings,
-                escape, distance, cap)
+                escape_angle, distance, cap)
             trans = self._trans_qp.solve(obs.state[3], relative[:, 0], relative[:, 1],
                                          relative[:, 2], self._last[1])
             attempts, solve_time, call_time = (attempts + 1, solve_time + trans.solve_time,
@@ -304,7 +304,7 @@ class FPMPC:
             if trans.ok:
                 break
             if widened:  # the escape is a preference: the plain half-planes once more
-                escape = 0.0
+                escape_angle = 0.0
             elif (p.far_prohibitions == "soft" and distance > self._one_step_reach
                   and np.any(prohibits & (clearance >= self._one_step_reach))):
                 distance = self._one_step_reach  # so is staying clear of the far obstacles

@@ -2,11 +2,12 @@
 
 The scene: the robot starts at the origin heading for a goal 12 m away along +x; ``J`` obstacles of
 radius 0.3 m are placed from a fixed seed in the band 1.5-6 m around the straight path, moving
-slowly (at most 0.2 m/s), so that most of them are within the PMFs' influence. The closed loop is
-run and every step is timed (wall clock, this process, one thread); a run that ends early (goal,
-collision, infeasible) is restarted, until ``samples`` steps are timed. Beside the step time the QP
-solver's own time is recorded and their ratio reported. Medians and percentiles are of one run of
-this command.
+slowly (at most 0.2 m/s), so that the robot passes the near ones within the PMFs' influence. The
+closed loop is run and every step is timed (wall clock, this process, one thread); a run that ends
+early (goal, collision, infeasible) is restarted, until ``samples`` steps are timed. Beside the step
+time the QP solver's own time is recorded and their ratio reported. The reference method is timed
+against the proposed one over whole runs of both, alternating, so that the ratio is of the same
+span of the scene under the same load. Medians and percentiles are of one run of this command.
 """
 
 from __future__ import annotations
@@ -39,33 +40,62 @@ def scene(obstacles: int, steps: int) -> dict[str, Any]:
             "controller": {"steps": steps}}
 
 
+_COLUMNS = ("step_time_ms", "solve_time_ms", "qp_time_ms")
+
+
 def time_method(mapping: dict[str, Any], method: str, samples: int) -> dict[str, Any]:
     """Time ``samples`` steps of ``method`` on the scene; step and solver times in ms.
 
     The closed loop is :func:`fpmpc.simulate.simulate`; a run that ends before ``samples`` steps
     are timed is followed by another one from the start.
     """
-    from fpmpc.scenario import scenario_from_dict
-    from fpmpc.simulate import SimulationSettings, simulate
-
-    sc = scenario_from_dict(mapping)
-    settings = SimulationSettings(record_diagnostics=False)
-    cols: dict[str, list[np.ndarray]] = {"step_time_ms": [], "solve_time_ms": [], "qp_time_ms": []}
+    sc, settings = _closed_loop(mapping)
+    cols: list[list[np.ndarray]] = [[] for _ in _COLUMNS]
     runs = 0
-    while sum(c.size for c in cols["step_time_ms"]) < samples:
-        traj = simulate(sc, method, settings)
+    while sum(c.size for c in cols[0]) < samples:
+        _append_run(cols, sc, method, settings)
         runs += 1
-        for name, parts in cols.items():
-            parts.append(traj.column(name))
-    w, s, c = (np.concatenate(cols[k])[:samples] for k in ("step_time_ms", "solve_time_ms",
-                                                            "qp_time_ms"))
+    return _timing(method, [np.concatenate(c)[:samples] for c in cols], runs - 1)
+
+
+def time_against(mapping: dict[str, Any], method: str, reference: str,
+                 rounds: int) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Time every step of ``rounds`` whole runs of ``method`` and of ``reference`` on the scene,
+    alternating one run of each, so that both meet the same load of a shared machine; the
+    timings of both over the same span of the scene, as :func:`time_method` gives them."""
+    sc, settings = _closed_loop(mapping)
+    cols: dict[str, list[list[np.ndarray]]] = {m: [[] for _ in _COLUMNS] for m in (method, reference)}
+    for _ in range(rounds):
+        for m in (method, reference):
+            _append_run(cols[m], sc, m, settings)
+    ours, ref = ([np.concatenate(c) for c in cols[m]] for m in (method, reference))
+    return _timing(method, ours, rounds - 1), _timing(reference, ref, rounds - 1)
+
+
+def _closed_loop(mapping: dict[str, Any]) -> tuple[Any, Any]:
+    from fpmpc.scenario import scenario_from_dict
+    from fpmpc.simulate import SimulationSettings
+
+    return scenario_from_dict(mapping), SimulationSettings(record_diagnostics=False)
+
+
+def _append_run(cols: list[list[np.ndarray]], sc: Any, method: str, settings: Any) -> None:
+    from fpmpc.simulate import simulate
+
+    traj = simulate(sc, method, settings)
+    for part, name in zip(cols, _COLUMNS, strict=True):
+        part.append(traj.column(name))
+
+
+def _timing(method: str, columns: list[np.ndarray], restarts: int) -> dict[str, Any]:
+    w, s, c = columns
 
     def stats(v: np.ndarray) -> dict[str, float]:
         return {"median": float(np.median(v)), "p95": float(np.percentile(v, 95)),
                 "p99": float(np.percentile(v, 99))}
 
     return {
-        "method": method, "samples": int(w.size), "restarts": runs - 1,
+        "method": method, "samples": int(w.size), "restarts": restarts,
         "step_ms": stats(w), "solver_ms": stats(s), "qp_call_ms": stats(c),
         "step_over_solver": float(np.median(w) / np.median(s)) if np.median(s) > 0 else None,
         "step_over_qp_call": float(np.median(w) / np.median(c)) if np.median(c) > 0 else None,
@@ -74,9 +104,10 @@ def time_method(mapping: dict[str, Any], method: str, samples: int) -> dict[str,
 
 def run_perf(
     obstacles: Sequence[int], steps: Sequence[int], out: Path, samples: int = 400,
-    reference: str | None = "nmpc", reference_samples: int = 60,
+    reference: str | None = "nmpc", reference_rounds: int = 5,
 ) -> dict[str, Any]:
-    """Time the proposed controller over the grid, and ``reference`` at 10 obstacles, 10 steps."""
+    """Time the proposed controller over the grid; and, at 10 obstacles and 10 steps, it against
+    ``reference`` (:func:`time_against`, ``reference_rounds`` whole runs of each)."""
     if reference:  # a reference that cannot be loaded is refused before anything is timed
         from fpmpc.methods import factory
 
@@ -94,14 +125,15 @@ def run_perf(
                   f"(x{r['step_over_qp_call']:.1f})", flush=True)
     result: dict[str, Any] = {"proposed": rows}
     if reference:
-        base = next((r for r in rows if r["obstacles"] == 10 and r["steps"] == 10), None)
-        ours = base or time_method(scene(10, 10), "proposed", samples)
-        ref = time_method(scene(10, 10), reference, reference_samples)
-        result["reference"] = {"scene": {"obstacles": 10, "steps": 10}, **ref,
+        ours, ref = time_against(scene(10, 10), "proposed", reference, reference_rounds)
+        result["reference"] = {"scene": {"obstacles": 10, "steps": 10}, "rounds": reference_rounds,
+                               **ref, "proposed": ours,
                                "proposed_step_ms_median": ours["step_ms"]["median"],
                                "speedup": ref["step_ms"]["median"] / ours["step_ms"]["median"]}
-        print(f"{reference}  obstacles=10 steps=10  step median {ref['step_ms']['median']:.2f} ms;"
-              f" proposed is {result['reference']['speedup']:.1f}x faster (same run)", flush=True)
+        print(f"{reference}  obstacles=10 steps=10  step median {ref['step_ms']['median']:.2f} ms, "
+              f"proposed {ours['step_ms']['median']:.3f} ms over the same {reference_rounds} "
+              f"alternating runs each: proposed is {result['reference']['speedup']:.1f}x faster",
+              flush=True)
     (out / "perf.json").write_text(json.dumps(result, indent=2) + "\n")
     plot_perf(rows, out / "perf.png")
     return result
