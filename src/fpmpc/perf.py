@@ -64,11 +64,12 @@ def time_against(mapping: dict[str, Any], method: str, reference: str,
     alternating one run of each, so that both meet the same load of a shared machine; the
     timings of both over the same span of the scene, as :func:`time_method` gives them."""
     sc, settings = _closed_loop(mapping)
-    cols: dict[str, list[list[np.ndarray]]] = {m: [[] for _ in _COLUMNS] for m in (method, reference)}
+    methods = (method, reference)
+    cols: list[list[list[np.ndarray]]] = [[[] for _ in _COLUMNS] for _ in methods]
     for _ in range(rounds):
-        for m in (method, reference):
-            _append_run(cols[m], sc, m, settings)
-    ours, ref = ([np.concatenate(c) for c in cols[m]] for m in (method, reference))
+        for part, m in zip(cols, methods, strict=True):
+            _append_run(part, sc, m, settings)
+    ours, ref = ([np.concatenate(c) for c in part] for part in cols)
     return _timing(method, ours, rounds - 1), _timing(reference, ref, rounds - 1)
 
 
