@@ -2,7 +2,8 @@
 
 The scene: the robot starts at the origin heading for a goal 12 m away along +x; ``J`` obstacles of
 radius 0.3 m are placed from a fixed seed in the band 1.5-6 m around the straight path, moving
-slowly (at most 0.2 m/s), so that the robot passes the near ones within the PMFs' influence. The
+slowly (at most 0.2 m/s), so that the robot passes the near ones within the PMFs' influence
+(``benchmarks/perf_scene.py`` counts them: about 1.6 of 10 per period). The
 closed loop is run and every step is timed (wall clock, this process, one thread); a run that ends
 early (goal, collision, infeasible) is restarted, until ``samples`` steps are timed. Beside the step
 time the QP solver's own time is recorded and their ratio reported. The reference method is timed
