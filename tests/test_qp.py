@@ -336,3 +336,12 @@ def test_without_compilation_the_controller_runs_the_same_numbers(tmp_path):
                  SimulationSettings(record_diagnostics=False))
     compiled = np.column_stack([t.column(c) for c in ("X", "Y", "theta_r", "theta_t")])
     np.testing.assert_allclose(np.load(out), compiled, atol=1e-9)
+
+
+def test_only_a_qp_solved_by_compiled_code_hands_out_its_native_arguments():
+    w = HorizonWeights(1.0, 1.0, 0.1, 0.1)
+    native = HorizonQP(N, DT, w, 0.5)
+    head, tail = native.native_arguments
+    assert len(head) == 10 and len(tail) == 6 and head[-1] == N
+    with pytest.raises(ValueError, match="native_arguments: this QP solves through a backend"):
+        _ = HorizonQP(N, DT, w, 0.5, backend=DaqpBackend()).native_arguments

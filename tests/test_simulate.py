@@ -257,16 +257,25 @@ def test_escape_is_dropped_in_a_period_whose_qp_it_would_leave_without_solution(
 
     (mapping,) = [m for m in generate("corridor", 19, 2) if m["name"] == "corridor-s2-018"]
     sc = scenario_from_dict(mapping)
-    calls = []
-    stage = controller.stages.translation_stage
+    events = []  # ("first", widened, solved) per period, ("again", may widen) per further attempt
+    period, stage = controller.stages.period, controller.stages.translation_stage
 
-    def counted(*args):
-        calls.append(args[-3] > 0.0)  # whether this call may widen (its escape_angle)
+    def first(*args):
+        out = period(*args)
+        if out[2][0].shape[0]:  # the period's first translation attempt
+            events.append(("first", out[2][7], out[3][0] == 0))
+        return out
+
+    def again(*args):
+        events.append(("again", args[-3] > 0.0))  # its escape_angle
         return stage(*args)
 
-    monkeypatch.setattr(controller.stages, "translation_stage", counted)
+    monkeypatch.setattr(controller.stages, "period", first)
+    monkeypatch.setattr(controller.stages, "translation_stage", again)
     traj = simulate(sc, "proposed")
     assert traj.outcome is Outcome.REACHED_GOAL and traj.min_clearance > 0.0
-    assert len(calls) > metrics(traj)["steps"]  # some periods ran the stage a second time
-    assert not all(calls)  # ... without the widening
-    assert any(a and not b for a, b in itertools.pairwise(calls))  # right after a widened one
+    # some periods' widened first attempt had no solution, and the stage ran again without it
+    assert ("first", True, False) in events
+    assert all(e == ("again", False) for e in events if e[0] == "again")
+    assert any(a == ("first", True, False) and b == ("again", False)
+               for a, b in itertools.pairwise(events))

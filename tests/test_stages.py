@@ -217,3 +217,75 @@ def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
         for g, w in zip(arc_kernels.complement_rows(lo, hi, prohibits), direction[6:9], strict=True):
             np.testing.assert_array_equal(g, w)
     assert seen_walls > 0
+
+
+def test_period_is_both_stages_and_both_qps_in_one_call():
+    """Over random periods, some with a rotation QP without solution: the numbers of the stages
+    and of HorizonQP.solve called one after the other, on twin QPs with the same warm starts."""
+    from fpmpc.controller import FPMPC
+
+    rb, p = RobotSpec(), ControllerParams()
+    fused, chained = FPMPC(rb, p), FPMPC(rb, p)  # their QPs see the same sequence of problems
+    seen = {"rotation failed": 0, "translation failed": 0, "solved": 0}
+    for seed in range(80):
+        state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, walls = (
+            _rotation_scene(seed, p, rb))
+        last = tuple(np.random.default_rng(seed).uniform(-0.3, 0.3, 2))
+        args = (state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, *walls)
+        rot_out, rot_raw, trans_out, trans_raw = stages.period(*args, *last,
+                                                               *fused._period_settings)
+        want_rot = stages.rotation_stage(*args, *chained._rotation_settings)
+        for g, w in zip(rot_out, want_rot, strict=True):
+            np.testing.assert_array_equal(g, w)
+        _, theta_ref, bounds, passing = want_rot
+        rot = fused._rot_qp.finish(*rot_raw)
+        want = chained._rot_qp.solve(state[2], theta_ref, bounds[:, 0], bounds[:, 1], last[0])
+        _assert_same_solution(rot, want)
+        if not want.ok:
+            assert trans_out[0].shape == (0, 4)
+            seen["rotation failed"] += 1
+            continue
+        cap = p.channel_enough if passing else p.steps + 1
+        want_trans = stages.translation_stage(
+            state, want.omega, omega_t, goal, starts, ends, velocities, radii, *walls,
+            *chained._translation_settings, p.escape_angle, p.prohibit_distance, cap)
+        for g, w in zip(trans_out, want_trans[:-1], strict=True):
+            np.testing.assert_array_equal(g, w)
+        relative = want_trans[-1]
+        trans = fused._trans_qp.finish(*trans_raw)
+        want = chained._trans_qp.solve(state[3], relative[:, 0], relative[:, 1], relative[:, 2],
+                                       last[1])
+        _assert_same_solution(trans, want)
+        seen["solved" if want.ok else "translation failed"] += 1
+    assert seen["rotation failed"] > 0 and seen["solved"] > 0, seen
+
+
+def _assert_same_solution(got, want):
+    """Equal in everything but the two timings."""
+    assert got.status is want.status and got.iterations == want.iterations
+    for name in ("omega", "theta", "objective", "max_violation", "relaxation"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+
+
+def test_compiled_code_reads_the_clock_time_monotonic_ns_reads():
+    """The clock that times the QPs inside stages.period: the same monotonic clock as Python's
+    (readings within a second of each other: a check of which clock, not of speed), never going
+    back."""
+    import time
+
+    from numba import njit
+
+    from fpmpc.compiled import monotonic_ns
+
+    @njit
+    def readings(n):
+        out = np.empty(n, dtype=np.int64)
+        for i in range(n):
+            out[i] = monotonic_ns()
+        return out
+
+    before = time.monotonic_ns()
+    got = readings(1000)
+    after = time.monotonic_ns()
+    assert np.all(np.diff(got) >= 0)
+    assert before - 10**9 <= got[0] and got[-1] <= after + 10**9

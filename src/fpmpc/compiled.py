@@ -17,10 +17,13 @@ import). An installation from a package gets fresh source files, which invalidat
 from __future__ import annotations
 
 import hashlib
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
+import numba
+import numpy as np
 from numba import njit, types
 
 _F = TypeVar("_F", bound=Callable[..., Any])
@@ -90,3 +93,20 @@ def compiled(*arg_types: types.Type) -> Callable[[_F], _F]:
 def helper(func: _F) -> _F:
     """A small function inlined into the compiled functions that call it."""
     return njit(cache=True, inline="always")(func)  # type: ignore[no-any-return]
+
+
+if numba.config.DISABLE_JIT or not hasattr(time, "CLOCK_MONOTONIC"):
+    def monotonic_ns() -> int:
+        """A monotonic clock [ns] (plain Python: ``time.monotonic_ns``)."""
+        return time.monotonic_ns()
+else:  # compiled code reads the C library's clock_gettime (37 ns a call here)
+    _clock_gettime = types.ExternalFunction("clock_gettime", types.int32(types.int32, types.intp))
+    _MONOTONIC = time.CLOCK_MONOTONIC
+
+    @helper
+    def monotonic_ns() -> int:
+        """A monotonic clock [ns] readable from compiled code (``clock_gettime``), the one that
+        ``time.monotonic_ns`` reads."""
+        now = np.empty(2, dtype=np.int64)  # struct timespec: seconds, nanoseconds
+        _clock_gettime(_MONOTONIC, now.ctypes.data)
+        return now[0] * 1_000_000_000 + now[1]

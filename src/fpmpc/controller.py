@@ -102,7 +102,7 @@ class Command:
     status: SolveStatus  # SOLVED when both QPs were solved
     failed_stage: str | None  # "rotation" or "translation" when status is not SOLVED
     solve_time: float  # [s] both QP solvers' own time
-    qp_time: float = 0.0  # [s] wall time of both QP solver calls from Python
+    qp_time: float = 0.0  # [s] wall time of both QP solver calls (SolveResult.call_time)
     diagnostics: Diagnostics | None = field(default=None, repr=False)
     speed: float = math.nan  # [m/s] commanded speed v <= v_c for the period (nan: the robot's v_c)
     fallback: str | None = None  # "brake" or "relax" when the command comes from the fallback
@@ -155,14 +155,17 @@ class FPMPC:
         rb = self.robot
         #: the arguments of the stages that stay the same from period to period
         self._rotation_settings = (
-            self._turn_reach, rb.speed, ts, rb.capsule_half_length, rb.capsule_radius, p.margin,
-            p.rot_influence, p.rot_goal_grade, p.attitude_ref_rate * ts, p.attitude_motion_samples,
-            WALL_ATTITUDE_SAMPLES, p.passage_gain, p.passage_arc_max, p.passage_lookahead,
-            p.wall_view_distance, p.static_speed, p.trans_influence, p.prohibit_distance)
-        self._translation_settings = (
+            self._turn_reach, *map(float, (rb.speed, ts, rb.capsule_half_length, rb.capsule_radius,
+                                           p.margin, p.rot_influence, p.rot_goal_grade,
+                                           p.attitude_ref_rate * ts)),
+            int(p.attitude_motion_samples), WALL_ATTITUDE_SAMPLES,
+            *map(float, (p.passage_gain, p.passage_arc_max, p.passage_lookahead,
+                         p.wall_view_distance, p.static_speed, p.trans_influence,
+                         p.prohibit_distance)))
+        self._translation_settings = tuple(map(float, (
             p.wall_view_distance, rb.speed, ts, p.static_speed, rb.capsule_half_length,
             rb.capsule_radius, p.margin, p.trans_influence, p.trans_goal_opposite,
-            ts * p.omega_t_max)
+            ts * p.omega_t_max)))
         self._rot_qp = self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max)
         self._trans_qp = self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max)
         self._soft_qp: tuple[HorizonQP, HorizonQP] | None = None
@@ -171,6 +174,11 @@ class FPMPC:
                 self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max, p.relax_penalty),
                 self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max, p.relax_penalty),
             )
+        #: the arguments of stages.period after the observation's and the last inputs
+        self._period_settings = (
+            self._rotation_settings, self._translation_settings, float(p.escape_angle),
+            float(p.prohibit_distance), int(p.channel_enough), *self._rot_qp.native_arguments,
+            self._rot_qp.violation_limit, *self._trans_qp.native_arguments)
         self.reset()
 
     def _horizon_qp(self, S: float, Q: float, R: float, P: float, omega_max: float, accel_max: float,
@@ -197,8 +205,16 @@ class FPMPC:
         segments = self.model.segments(movers, self._times)
         scene = _Scene(obs, movers, segments)
 
-        # 1-2. rotation at the poses predicted with the previous inputs
-        pred, theta_ref, theta_bounds, rot, passing = self._rotation(scene)
+        # 1-4. in the usual case one compiled call: the rotation stage at the poses predicted with
+        # the previous inputs and its QP, then the translation stage at the poses re-predicted
+        # with the new attitude inputs and its QP (stages.period); from a failed QP on, Python
+        walls = obs.walls
+        rot_out, rot_raw, trans_out, trans_raw = stages.period(
+            x0, self._omega_r, self._omega_t, obs.goal, movers.positions, movers.velocities,
+            movers.radii, *segments, walls.starts, walls.ends, walls.radii, *self._last,
+            *self._period_settings)
+        pred, theta_ref, theta_bounds, passing = rot_out
+        rot = self._rot_qp.finish(*rot_raw)
         relaxation, fallback = 0.0, None
         if not rot.ok and self._soft_qp is not None:
             rot = self._soft_qp[0].solve(x0[2], theta_ref, theta_bounds[:, 0], theta_bounds[:, 1],
@@ -211,8 +227,9 @@ class FPMPC:
             return self._failure(scene, rot.status, "rotation", rot.solve_time, diag, rot.call_time,
                                  None, None)
 
-        # 3-4. translation at the poses re-predicted with the new attitude inputs
-        translation = self._translation(scene, rot.omega, passing)
+        # the compiled call's translation attempt, unless the rotation QP was relaxed
+        first = (trans_out, self._trans_qp.finish(*trans_raw)) if fallback is None else None
+        translation = self._translation(scene, rot.omega, passing, first)
         pred, psi_ref, psi_bounds, prohibited, allowed, trans = translation
         solve_time = rot.solve_time + trans.solve_time
         qp_time = rot.call_time + trans.call_time
@@ -247,26 +264,15 @@ class FPMPC:
                        SolveStatus.SOLVED, None, solve_time, qp_time, diag, self._speed, fallback,
                        relaxation)
 
-    def _rotation(self, scene: _Scene) -> tuple[F, F, F, SolveResult, bool]:
-        """Rotational PMFs, attitude bounds (12) and the rotation QP (7)-(12) at the poses
-        predicted with last period's inputs; last, whether the robot is turning its narrow profile
-        into a passage. Everything before the QP is one compiled call
-        (:func:`fpmpc.stages.rotation_stage`, which documents the rules)."""
-        obs, movers, walls = scene.obs, scene.movers, scene.obs.walls
-        pred, theta_ref, bounds, passing = stages.rotation_stage(
-            obs.state, self._omega_r, self._omega_t, obs.goal, movers.positions, movers.velocities,
-            movers.radii, *scene.segments, walls.starts, walls.ends, walls.radii,
-            *self._rotation_settings)
-        rot = self._rot_qp.solve(obs.state[2], theta_ref, bounds[:, 0], bounds[:, 1], self._last[0])
-        return pred, theta_ref, bounds, rot, passing
-
     def _translation(
-        self, scene: _Scene, omega_r: F, passing: bool
+        self, scene: _Scene, omega_r: F, passing: bool,
+        first: tuple[tuple[F, F, F, F, NDArray[np.bool_], F, F, bool], SolveResult] | None = None,
     ) -> tuple[F, F, F, ProhibitedRanges, ArcTable | None, SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18).
 
         Everything before the QP is one compiled call (:func:`fpmpc.stages.translation_stage`):
-        the notches at the re-predicted poses, the references, the allowed arcs and the bounds. The
+        the notches at the re-predicted poses, the references, the allowed arcs and the bounds;
+        ``first`` is the first attempt, stage and QP, if :func:`fpmpc.stages.period` made it. The
         allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`): at pose 0 an
         arc whose link with pose 1, which bounds ``psi_1``, ``psi_1`` can reach this step (within
         ``Ts omega_t_max`` of ``theta_r,1 + theta_t,0``; ``theta_r,1`` is fixed by now), then the
@@ -292,13 +298,17 @@ class FPMPC:
         escape_angle, distance, attempts = p.escape_angle, p.prohibit_distance, 0
         solve_time = call_time = 0.0  # over the attempts
         while True:
-            (pred, lo, hi, clearance, prohibits, psi_ref, psi_bounds, widened,
-             relative) = stages.translation_stage(
-                obs.state, omega_r, self._omega_t, obs.goal, *scene.segments, movers.velocities,
-                movers.radii, walls.starts, walls.ends, walls.radii, *self._translation_settings,
-                escape_angle, distance, cap)
-            trans = self._trans_qp.solve(obs.state[3], relative[:, 0], relative[:, 1],
-                                         relative[:, 2], self._last[1])
+            if first is not None:  # made by stages.period with these settings
+                (pred, lo, hi, clearance, prohibits, psi_ref, psi_bounds, widened), trans = first
+                first = None
+            else:
+                (pred, lo, hi, clearance, prohibits, psi_ref, psi_bounds, widened,
+                 relative) = stages.translation_stage(
+                    obs.state, omega_r, self._omega_t, obs.goal, *scene.segments,
+                    movers.velocities, movers.radii, walls.starts, walls.ends, walls.radii,
+                    *self._translation_settings, escape_angle, distance, cap)
+                trans = self._trans_qp.solve(obs.state[3], relative[:, 0], relative[:, 1],
+                                             relative[:, 2], self._last[1])
             attempts, solve_time, call_time = (attempts + 1, solve_time + trans.solve_time,
                                                call_time + trans.call_time)
             if trans.ok:

@@ -28,7 +28,7 @@ import numpy as np
 from numba import types
 from numpy.typing import NDArray
 
-from fpmpc.compiled import R1, R2, W1, b1, compiled, f8, i8
+from fpmpc.compiled import R1, R2, W1, b1, compiled, f8, i8, monotonic_ns
 from fpmpc.daqp_native import DaqpWorkspace, solve_in_place
 
 F = NDArray[np.float64]
@@ -55,7 +55,9 @@ class SolveResult:
     theta: F  # [rad] (N,) predicted angles theta_1..theta_N
     objective: float  # [-] optimal cost (nan unless solved)
     solve_time: float  # [s] time reported by the solver itself
-    call_time: float  # [s] wall time of the solver call from Python (data update included)
+    #: [s] wall time of the solver call, data update and check included: from Python for
+    #: :meth:`HorizonQP.solve`, inside compiled code for :func:`solve_native_timed`
+    call_time: float
     iterations: int
     max_violation: float  # [rad] largest violation of lo <= theta <= hi and of the input limits
     #: [rad] soft QPs only: how far the solution lies outside ``lo <= theta <= hi`` (0: inside)
@@ -219,6 +221,28 @@ class HorizonQP:
             status, omega, theta, violation, relaxation, objective, solve_time, iters = (
                 self._solve_with_backend(float(theta0), ref, lo, hi, float(omega_last), soft))
         call = time.perf_counter() - t0
+        return self._result(status, omega, theta, violation, relaxation, objective, solve_time,
+                            iters, call)
+
+    @property
+    def native_arguments(self) -> tuple[tuple[object, ...], tuple[object, ...]]:
+        """The arguments of :func:`solve_native_timed` that stay the same from period to period,
+        before and after the period's own ``(theta0, ref, lo, hi, omega_last)``, for compiled code
+        that solves this QP itself (:func:`fpmpc.stages.period`); only without a backend."""
+        if self._native is None:
+            raise ValueError("native_arguments: this QP solves through a backend from Python")
+        return self._native_head, self._native_tail
+
+    def finish(self, code: int, omega: F, theta: F, violation: float, relaxation: float,
+               objective: float, solve_time: float, iters: int, call: float) -> SolveResult:
+        """The result of a solve that compiled code made through :func:`solve_native_timed`, from
+        what it returned."""
+        return self._result(_STATUS[code], omega, theta, violation, relaxation, objective,
+                            solve_time, iters, call)
+
+    def _result(self, status: SolveStatus, omega: F, theta: F, violation: float,
+                relaxation: float, objective: float, solve_time: float, iters: int,
+                call: float) -> SolveResult:
         if status is SolveStatus.SOLVED and violation > self.violation_limit:
             # The solver's tolerances are far tighter; a larger violation means a numerical failure.
             status = SolveStatus.NOT_CONVERGED
@@ -347,3 +371,20 @@ def _solve_native(work: int, problem: int, result: int, words: F, ints: NDArray[
     omega, theta, violation, relaxation, objective = _check_solution(
         x, n, theta0, dt, lo, hi, omega_max, soft, f, H, dt * P * omega_last**2)
     return 0, omega, theta, violation, relaxation, objective, solve_time, iters
+
+
+@compiled(i8, i8, i8, W1, types.Array(types.int32, 1, "A"), R1, W1, W1, W1, i8, f8, R1, R1, R1,
+          f8, f8, f8, b1, f8, f8, R2)
+def solve_native_timed(work: int, problem: int, result: int, words: F, ints: NDArray[np.int32],
+                       x: F, f: F, lower: F, upper: F, n: int, theta0: float, ref: F, lo: F,
+                       hi: F, omega_last: float, dt: float, P: float, soft: bool, reach: float,
+                       omega_max: float, H: F) -> tuple[int, F, F, float, float, float, float,
+                                                        int, float]:
+    """:func:`_solve_native` for compiled callers, with its wall time [s] last (what
+    :meth:`HorizonQP.finish` takes; :func:`fpmpc.compiled.monotonic_ns`)."""
+    start = monotonic_ns()
+    code, omega, theta, violation, relaxation, objective, solve_time, iters = _solve_native(
+        work, problem, result, words, ints, x, f, lower, upper, n, theta0, ref, lo, hi,
+        omega_last, dt, P, soft, reach, omega_max, H)
+    call = 1e-9 * (monotonic_ns() - start)
+    return code, omega, theta, violation, relaxation, objective, solve_time, iters, call
