@@ -64,7 +64,7 @@ _HALF_PI = 0.5 * math.pi
 
 
 @helper
-def _closest_on_segment(px: float, py: float, ax: float, ay: float, bx: float,
+def closest_on_segment(px: float, py: float, ax: float, ay: float, bx: float,
                         by: float) -> tuple[float, float, float]:
     """Distance from ``p`` to segment ``[a, b]`` and the nearest point of the segment."""
     abx, aby = bx - ax, by - ay
@@ -90,10 +90,10 @@ def _closest_pair(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float, q0
     d4 = vx * (p1y - q0y) - vy * (p1x - q0x)
     if d1 * d2 < 0.0 and d3 * d4 < 0.0:
         return 0.0, p0x, p0y, p0x, p0y
-    e0, c0x, c0y = _closest_on_segment(p0x, p0y, q0x, q0y, q1x, q1y)
-    e1, c1x, c1y = _closest_on_segment(p1x, p1y, q0x, q0y, q1x, q1y)
-    f0, g0x, g0y = _closest_on_segment(q0x, q0y, p0x, p0y, p1x, p1y)
-    f1, g1x, g1y = _closest_on_segment(q1x, q1y, p0x, p0y, p1x, p1y)
+    e0, c0x, c0y = closest_on_segment(p0x, p0y, q0x, q0y, q1x, q1y)
+    e1, c1x, c1y = closest_on_segment(p1x, p1y, q0x, q0y, q1x, q1y)
+    f0, g0x, g0y = closest_on_segment(q0x, q0y, p0x, p0y, p1x, p1y)
+    f1, g1x, g1y = closest_on_segment(q1x, q1y, p0x, p0y, p1x, p1y)
     if e1 < e0:
         e0, p0x, p0y, c0x, c0y = e1, p1x, p1y, c1x, c1y
     if f1 < f0:
@@ -168,7 +168,7 @@ def _notch_edges(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, k: int
             _, ax, ay, bx, by = _closest_pair(px - ex, py - ey, px + ex, py + ey, sx, sy, tx, ty)
             wx, wy = bx - ax, by - ay
         if math.hypot(wx, wy) < CORE_TIE:  # a moving core, or the axis reaches the core
-            _, nx, ny = _closest_on_segment(px, py, sx, sy, tx, ty)
+            _, nx, ny = closest_on_segment(px, py, sx, sy, tx, ty)
             wx, wy = nx - px, ny - py
             if math.hypot(wx, wy) < CORE_TIE:
                 wx, wy = _towards_core(poses, starts, k, j, sx, sy, tx, ty)
@@ -545,7 +545,7 @@ def blocked_attitudes(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, r
         px, py = poses[k, 0], poses[k, 1]
         any_near = False
         for w in range(n_w):
-            d = _closest_on_segment(px, py, starts[w, 0], starts[w, 1], ends[w, 0], ends[w, 1])[0]
+            d = closest_on_segment(px, py, starts[w, 0], starts[w, 1], ends[w, 0], ends[w, 1])[0]
             near[w] = d <= half_length + capsule_radius + radii[w] + margin
             any_near |= near[w]
         if not any_near:
@@ -586,7 +586,7 @@ def clip_to_disc(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
                     lo[k, w, 0], lo[k, w, 1] = ax + t0 * dx, ay + t0 * dy
                     hi[k, w, 0], hi[k, w, 1] = ax + t1 * dx, ay + t1 * dy
                     continue
-            _, nx, ny = _closest_on_segment(centres[k, 0], centres[k, 1], ax, ay, ends[w, 0], ends[w, 1])
+            _, nx, ny = closest_on_segment(centres[k, 0], centres[k, 1], ax, ay, ends[w, 0], ends[w, 1])
             lo[k, w, 0], lo[k, w, 1] = nx, ny
             hi[k, w, 0], hi[k, w, 1] = nx, ny
     return lo, hi
@@ -643,7 +643,7 @@ def slim_attitude(state: np.ndarray, goal_bearing: float, pmf_attitude: float,
     n_w = wall_radii.shape[0]
     near_wall = False
     for w in range(n_w):
-        d = _closest_on_segment(px, py, wall_starts[w, 0], wall_starts[w, 1], wall_ends[w, 0],
+        d = closest_on_segment(px, py, wall_starts[w, 0], wall_starts[w, 1], wall_ends[w, 0],
                                 wall_ends[w, 1])[0]
         near_wall = near_wall or d - wall_radii[w] < reach
     if n == 0 and not near_wall:

@@ -35,10 +35,10 @@ from fpmpc.arc_kernels import (
 )
 from fpmpc.compiled import B1, R1, R2, R3, W1, b1, compiled, f8, i8
 from fpmpc.kernels import (
-    _closest_on_segment,
     attitude_free,
     blocked_attitudes,
     clip_to_disc,
+    closest_on_segment,
     goal_bearings,
     half_plane_rules,
     notches,
@@ -112,7 +112,7 @@ def rotation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, 
     field_radii[n_j:] = wall_radii
     for k in range(n):
         for w in range(n_w):
-            _, field_at[k, n_j + w, 0], field_at[k, n_j + w, 1] = _closest_on_segment(
+            _, field_at[k, n_j + w, 0], field_at[k, n_j + w, 1] = closest_on_segment(
                 later[k, 0], later[k, 1], wall_starts[w, 0], wall_starts[w, 1], wall_ends[w, 0],
                 wall_ends[w, 1])
     bearings, distance, depth = rotation_field(later, field_at, field_radii, capsule_radius,
