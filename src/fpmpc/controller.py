@@ -205,9 +205,9 @@ class FPMPC:
         segments = self.model.segments(movers, self._times)
         scene = _Scene(obs, movers, segments)
 
-        # 1-4. in the usual case one compiled call: the rotation stage at the poses predicted with
+        # 1-4. one compiled call (stages.period): the rotation stage at the poses predicted with
         # the previous inputs and its QP, then the translation stage at the poses re-predicted
-        # with the new attitude inputs and its QP (stages.period); from a failed QP on, Python
+        # with the new attitude inputs and its QP; where a QP failed, the code below goes on
         walls = obs.walls
         rot_out, rot_raw, trans_out, trans_raw = stages.period(
             x0, self._omega_r, self._omega_t, obs.goal, movers.positions, movers.velocities,
