@@ -342,6 +342,20 @@ def test_only_a_qp_solved_by_compiled_code_hands_out_its_native_arguments():
     w = HorizonWeights(1.0, 1.0, 0.1, 0.1)
     native = HorizonQP(N, DT, w, 0.5)
     head, tail = native.native_arguments
-    assert len(head) == 10 and len(tail) == 6 and head[-1] == N
+    assert len(head) == 10 and len(tail) == 7 and head[-1] == N
     with pytest.raises(ValueError, match="native_arguments: this QP solves through a backend"):
         _ = HorizonQP(N, DT, w, 0.5, backend=DaqpBackend()).native_arguments
+
+
+@pytest.mark.parametrize("backend", [None, DaqpBackend()], ids=["native", "backend"])
+def test_a_solution_beyond_the_violation_limit_is_not_converged(backend):
+    """The acceptance rule of both solve paths: with a limit no solution can meet (a negative
+    violation), a solved instance is reported NOT_CONVERGED, with zero inputs; with the default
+    limit the same instance is solved."""
+    w, omega_max, theta0, ref, lo, hi, omega_last = _random_instance(np.random.default_rng(3))
+    plain = HorizonQP(N, DT, w, omega_max).solve(theta0, ref, lo, hi, omega_last)
+    assert plain.status is SolveStatus.SOLVED
+    strict = HorizonQP(N, DT, w, omega_max, backend=backend, violation_limit=-1.0)
+    got = strict.solve(theta0, ref, lo, hi, omega_last)
+    assert got.status is SolveStatus.NOT_CONVERGED
+    assert np.all(got.omega == 0.0) and np.all(np.isnan(got.theta))

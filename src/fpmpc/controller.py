@@ -178,7 +178,7 @@ class FPMPC:
         self._period_settings = (
             self._rotation_settings, self._translation_settings, float(p.escape_angle),
             float(p.prohibit_distance), int(p.channel_enough), *self._rot_qp.native_arguments,
-            self._rot_qp.violation_limit, *self._trans_qp.native_arguments)
+            *self._trans_qp.native_arguments)
         self.reset()
 
     def _horizon_qp(self, S: float, Q: float, R: float, P: float, omega_max: float, accel_max: float,

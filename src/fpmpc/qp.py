@@ -55,8 +55,8 @@ class SolveResult:
     theta: F  # [rad] (N,) predicted angles theta_1..theta_N
     objective: float  # [-] optimal cost (nan unless solved)
     solve_time: float  # [s] time reported by the solver itself
-    #: [s] wall time of the solver call, data update and check included: from Python for
-    #: :meth:`HorizonQP.solve`, inside compiled code for :func:`solve_native_timed`
+    #: [s] wall time of the solver call, data update and check included: inside compiled code for
+    #: DAQP (:func:`solve_native`), from Python for a backend given by the caller
     call_time: float
     iterations: int
     max_violation: float  # [rad] largest violation of lo <= theta <= hi and of the input limits
@@ -198,63 +198,57 @@ class HorizonQP:
             self._native = DaqpWorkspace(self._H, self._f, self._A, self._lower, self._upper,
                                          tolerance, iter_limit, DAQP_EPS_PROX)
             w = self._native
-            #: the arguments of :func:`_solve_native` that stay the same from period to period,
+            #: the arguments of :func:`solve_native` that stay the same from period to period,
             #: before and after the period's own
             self._native_head = (*w.handles, w.result_words, w.result_ints, w.x, self._f,
                                  self._lower, self._upper, n)
-            self._native_tail = (dt, weights.P, soft, accel_max * self.period, omega_max, self._H)
+            self._native_tail = (dt, weights.P, soft, accel_max * self.period, omega_max,
+                                 violation_limit, self._H)
         else:
             backend.setup(self._H, self._f, self._A, self._lower, self._upper)
 
     def solve(self, theta0: float, ref: F, lo: F, hi: F, omega_last: float) -> SolveResult:
         """Solve for the inputs given ``theta_0``, references and bounds for ``theta_1..theta_N``."""
-        soft = self.soft_penalty is not None
         lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
         ref = np.asarray(ref, dtype=float)
-        t0 = time.perf_counter()
         if self._native is not None:
-            code, omega, theta, violation, relaxation, objective, solve_time, iters = _solve_native(
-                *self._native_head, float(theta0), ref, lo, hi, float(omega_last),
-                *self._native_tail)
-            status = _STATUS[code]
-        else:
-            status, omega, theta, violation, relaxation, objective, solve_time, iters = (
-                self._solve_with_backend(float(theta0), ref, lo, hi, float(omega_last), soft))
-        call = time.perf_counter() - t0
+            return self.finish(*solve_native(*self._native_head, float(theta0), ref, lo, hi,
+                                             float(omega_last), *self._native_tail))
+        t0 = time.perf_counter()
+        status, omega, theta, violation, relaxation, objective, solve_time, iters = (
+            self._solve_with_backend(float(theta0), ref, lo, hi, float(omega_last)))
         return self._result(status, omega, theta, violation, relaxation, objective, solve_time,
-                            iters, call)
+                            iters, time.perf_counter() - t0)
 
     @property
     def native_arguments(self) -> tuple[tuple[object, ...], tuple[object, ...]]:
-        """The arguments of :func:`solve_native_timed` that stay the same from period to period,
-        before and after the period's own ``(theta0, ref, lo, hi, omega_last)``, for compiled code
-        that solves this QP itself (:func:`fpmpc.stages.period`); only without a backend."""
+        """The arguments of :func:`solve_native` that stay the same from period to period, before
+        and after the period's own ``(theta0, ref, lo, hi, omega_last)``, for compiled code that
+        solves this QP itself (:func:`fpmpc.stages.period`); only without a backend."""
         if self._native is None:
             raise ValueError("native_arguments: this QP solves through a backend from Python")
         return self._native_head, self._native_tail
 
     def finish(self, code: int, omega: F, theta: F, violation: float, relaxation: float,
                objective: float, solve_time: float, iters: int, call: float) -> SolveResult:
-        """The result of a solve that compiled code made through :func:`solve_native_timed`, from
-        what it returned."""
+        """The result of a solve through :func:`solve_native`, from what it returned."""
         return self._result(_STATUS[code], omega, theta, violation, relaxation, objective,
                             solve_time, iters, call)
 
     def _result(self, status: SolveStatus, omega: F, theta: F, violation: float,
                 relaxation: float, objective: float, solve_time: float, iters: int,
                 call: float) -> SolveResult:
-        if status is SolveStatus.SOLVED and violation > self.violation_limit:
-            # The solver's tolerances are far tighter; a larger violation means a numerical failure.
-            status = SolveStatus.NOT_CONVERGED
         if status is not SolveStatus.SOLVED:
             return self._failed(status, solve_time, iters, call)
         return SolveResult(status, omega, theta, objective, solve_time, call, iters, violation,
                            relaxation)
 
-    def _solve_with_backend(self, theta0: float, ref: F, lo: F, hi: F, omega_last: float,
-                            soft: bool) -> tuple[SolveStatus, F, F, float, float, float, float, int]:
-        """What :func:`_solve_native` returns, through the backend given by the caller."""
+    def _solve_with_backend(self, theta0: float, ref: F, lo: F, hi: F, omega_last: float
+                            ) -> tuple[SolveStatus, F, F, float, float, float, float, int]:
+        """What :func:`solve_native` returns (but its wall time), through the backend given by
+        the caller."""
         assert self._backend is not None
+        soft = self.soft_penalty is not None
         unsolved = (np.zeros(self.n), np.full(self.n, np.nan), math.nan, 0.0, math.nan)
         if not _fill_vectors(self._f, self._lower, self._upper, self.n, theta0, ref, lo, hi,
                              omega_last, 2.0 * self.dt * self.weights.P, soft,
@@ -266,6 +260,9 @@ class HorizonQP:
         checked = _check_solution(np.ascontiguousarray(z, dtype=float), self.n, theta0, self.dt, lo,
                                   hi, self.omega_max, soft, self._f, self._H,
                                   self.dt * self.weights.P * omega_last**2)
+        if checked[2] > self.violation_limit:
+            # The solver's tolerances are far tighter; a larger violation means a numerical failure.
+            status = SolveStatus.NOT_CONVERGED
         return status, *checked, solve_time, iters
 
     def _failed(self, status: SolveStatus, solve_time: float = 0.0, iters: int = 0,
@@ -275,7 +272,7 @@ class HorizonQP:
                            iters, float("nan"))
 
 
-#: Status by the code :func:`_solve_native` returns.
+#: Status by the code :func:`solve_native` returns.
 _STATUS = (SolveStatus.SOLVED, SolveStatus.INFEASIBLE, SolveStatus.NOT_CONVERGED)
 
 
@@ -353,38 +350,30 @@ def _check_solution(z: F, n: int, theta0: float, dt: float, lo: F, hi: F, omega_
 
 
 @compiled(i8, i8, i8, W1, types.Array(types.int32, 1, "A"), R1, W1, W1, W1, i8, f8, R1, R1, R1,
-          f8, f8, f8, b1, f8, f8, R2)
-def _solve_native(work: int, problem: int, result: int, words: F, ints: NDArray[np.int32], x: F,
-                  f: F, lower: F, upper: F, n: int, theta0: float, ref: F, lo: F, hi: F,
-                  omega_last: float, dt: float, P: float, soft: bool, reach: float,
-                  omega_max: float, H: F) -> tuple[int, F, F, float, float, float, float, int]:
+          f8, f8, f8, b1, f8, f8, f8, R2)
+def solve_native(work: int, problem: int, result: int, words: F, ints: NDArray[np.int32], x: F,
+                 f: F, lower: F, upper: F, n: int, theta0: float, ref: F, lo: F, hi: F,
+                 omega_last: float, dt: float, P: float, soft: bool, reach: float,
+                 omega_max: float, violation_limit: float, H: F
+                 ) -> tuple[int, F, F, float, float, float, float, int, float]:
     """:meth:`HorizonQP.solve` on a :class:`~fpmpc.daqp_native.DaqpWorkspace` over ``f``,
-    ``lower`` and ``upper``, in one compiled call: ``(status code, omega, theta, violation,
-    relaxation, objective, solve time [s], iterations)``, the code indexing :data:`_STATUS`."""
-    omega, theta = np.zeros(n), np.full(n, np.nan)
-    if not _fill_vectors(f, lower, upper, n, theta0, ref, lo, hi, omega_last, 2.0 * dt * P, soft,
-                         reach):
-        return 1, omega, theta, np.nan, 0.0, np.nan, 0.0, 0
-    flag, iters, solve_time = solve_in_place(work, problem, result, words, ints)
-    if flag < 1:
-        return (1 if flag == -1 else 2), omega, theta, np.nan, 0.0, np.nan, solve_time, iters
-    omega, theta, violation, relaxation, objective = _check_solution(
-        x, n, theta0, dt, lo, hi, omega_max, soft, f, H, dt * P * omega_last**2)
-    return 0, omega, theta, violation, relaxation, objective, solve_time, iters
-
-
-@compiled(i8, i8, i8, W1, types.Array(types.int32, 1, "A"), R1, W1, W1, W1, i8, f8, R1, R1, R1,
-          f8, f8, f8, b1, f8, f8, R2)
-def solve_native_timed(work: int, problem: int, result: int, words: F, ints: NDArray[np.int32],
-                       x: F, f: F, lower: F, upper: F, n: int, theta0: float, ref: F, lo: F,
-                       hi: F, omega_last: float, dt: float, P: float, soft: bool, reach: float,
-                       omega_max: float, H: F) -> tuple[int, F, F, float, float, float, float,
-                                                        int, float]:
-    """:func:`_solve_native` for compiled callers, with its wall time [s] last (what
-    :meth:`HorizonQP.finish` takes; :func:`fpmpc.compiled.monotonic_ns`)."""
+    ``lower`` and ``upper``, in one compiled call (from Python or from compiled code):
+    ``(status code, omega, theta, violation, relaxation, objective, solve time [s], iterations,
+    wall time [s])``, the code indexing :data:`_STATUS`. A solution that violates the bounds or the
+    input limits by more than ``violation_limit`` [rad] is not converged: the solver's tolerances
+    are far tighter, so it is a numerical failure. The wall time covers writing the vectors,
+    solving and checking (:func:`fpmpc.compiled.monotonic_ns`)."""
     start = monotonic_ns()
-    code, omega, theta, violation, relaxation, objective, solve_time, iters = _solve_native(
-        work, problem, result, words, ints, x, f, lower, upper, n, theta0, ref, lo, hi,
-        omega_last, dt, P, soft, reach, omega_max, H)
+    omega, theta = np.zeros(n), np.full(n, np.nan)
+    code, violation, relaxation, objective, solve_time, iters = 1, np.nan, 0.0, np.nan, 0.0, 0
+    if _fill_vectors(f, lower, upper, n, theta0, ref, lo, hi, omega_last, 2.0 * dt * P, soft,
+                     reach):
+        flag, iters, solve_time = solve_in_place(work, problem, result, words, ints)
+        if flag < 1:
+            code = 1 if flag == -1 else 2
+        else:
+            omega, theta, violation, relaxation, objective = _check_solution(
+                x, n, theta0, dt, lo, hi, omega_max, soft, f, H, dt * P * omega_last**2)
+            code = 0 if violation <= violation_limit else 2
     call = 1e-9 * (monotonic_ns() - start)
     return code, omega, theta, violation, relaxation, objective, solve_time, iters, call

@@ -13,7 +13,7 @@ same numbers (the tests check that against the chain of Python-level functions).
 * :func:`translation_stage` - the roll-out with the new attitude inputs, the obstacles and the
   walls as the notches see them, then :func:`direction_stage`: the translational notches, the
   translational reference, the allowed arcs, their channel and the direction bounds (18);
-* :func:`period` - both stages and both QPs (:func:`fpmpc.qp.solve_native_timed`), the whole
+* :func:`period` - both stages and both QPs (:func:`fpmpc.qp.solve_native`), the whole
   period of the usual case in one call; the controller takes over from Python where a QP fails.
 """
 
@@ -50,7 +50,7 @@ from fpmpc.kernels import (
     slim_attitude,
     translational_maximiser,
 )
-from fpmpc.qp import solve_native_timed
+from fpmpc.qp import solve_native
 
 
 @compiled(R1, R1, R1, R1, R2, R2, R1, R3, R3, R2, R2, R1, R1, f8, f8, f8, f8, f8, f8, f8, f8, i8,
@@ -263,41 +263,40 @@ def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarra
 ROTATION_SETTINGS = types.Tuple((R1, *[f8] * 8, i8, i8, *[f8] * 7))
 #: The fixed arguments of :func:`translation_stage`, ``wall_view`` ... ``reach_half``.
 TRANSLATION_SETTINGS = types.UniTuple(f8, 10)
-#: A horizon QP's fixed arguments of :func:`fpmpc.qp.solve_native_timed`, before and after the
+#: A horizon QP's fixed arguments of :func:`fpmpc.qp.solve_native`, before and after the
 #: period's own (:attr:`fpmpc.qp.HorizonQP.native_arguments`).
 QP_HEAD = types.Tuple((i8, i8, i8, W1, types.Array(types.int32, 1, "A"), R1, W1, W1, W1, i8))
-QP_TAIL = types.Tuple((f8, f8, b1, f8, f8, R2))
+QP_TAIL = types.Tuple((f8, f8, b1, f8, f8, f8, R2))
 
 
 @compiled(R1, R1, R1, R1, R2, R2, R1, R3, R3, R2, R2, R1, f8, f8, ROTATION_SETTINGS,
-          TRANSLATION_SETTINGS, f8, f8, i8, QP_HEAD, QP_TAIL, f8, QP_HEAD, QP_TAIL)
+          TRANSLATION_SETTINGS, f8, f8, i8, QP_HEAD, QP_TAIL, QP_HEAD, QP_TAIL)
 def period(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, goal: np.ndarray,
            positions: np.ndarray, velocities: np.ndarray, radii: np.ndarray, starts: np.ndarray,
            ends: np.ndarray, wall_starts: np.ndarray, wall_ends: np.ndarray,
            wall_radii: np.ndarray, last_r: float, last_t: float, rotation: tuple,
            translation: tuple, escape_angle: float, prohibit_distance: float,
-           channel_enough: int, rot_head: tuple, rot_tail: tuple, rot_violation_limit: float,
-           trans_head: tuple, trans_tail: tuple) -> tuple:
+           channel_enough: int, rot_head: tuple, rot_tail: tuple, trans_head: tuple,
+           trans_tail: tuple) -> tuple:
     """One control period's two stages and their QPs, in the usual case in one call.
 
     :func:`rotation_stage` with the ``rotation`` settings, the rotation QP (``rot_head``,
-    ``rot_tail``; from ``theta_r,0``, the last input ``last_r``), then, if it was solved within
-    ``rot_violation_limit`` (what :meth:`fpmpc.qp.HorizonQP.finish` accepts),
+    ``rot_tail``; from ``theta_r,0``, the last input ``last_r``), then, if it was solved,
     :func:`translation_stage` with the ``translation`` settings, the escape rule's
     ``escape_angle``, ``prohibit_distance`` and chains of ``channel_enough`` steps while passing a
     narrow passage, and the translation QP. Returns ``(rotation_out, rotation_qp, translation_out,
     translation_qp)``: the stages' returns (the translation stage's without ``relative``, and
-    empty when the rotation QP failed) and the QPs' :func:`fpmpc.qp.solve_native_timed` returns.
+    empty when the rotation QP failed) and the QPs' :func:`fpmpc.qp.solve_native` returns.
     These are the controller's first attempt at each stage; where a QP failed, it goes on from
     there (relaxation, the escape rule's second attempt, the fallbacks).
     """
     poses, theta_ref, bounds, passing = rotation_stage(
         state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, wall_starts,
         wall_ends, wall_radii, *rotation)
-    rot = solve_native_timed(*rot_head, state[2], theta_ref, bounds[:, 0], bounds[:, 1], last_r,
+    rot = solve_native(*rot_head, state[2], theta_ref, bounds[:, 0], bounds[:, 1], last_r,
                              *rot_tail)
     n_k, n_j = starts.shape[0], radii.shape[0] + wall_radii.shape[0]
-    if rot[0] != 0 or rot[3] > rot_violation_limit:  # not solved: the controller goes on
+    if rot[0] != 0:  # not solved: the controller goes on
         trans_out = (np.empty((0, 4)), np.empty((0, n_j)), np.empty((0, n_j)),
                      np.empty((0, n_j)), np.empty((0, n_j), dtype=np.bool_), np.empty(0),
                      np.empty((0, 2)), False)
@@ -308,7 +307,7 @@ def period(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, goal: np
      relative) = translation_stage(state, rot[1], omega_t, goal, starts, ends, velocities, radii,
                                    wall_starts, wall_ends, wall_radii, *translation, escape_angle,
                                    prohibit_distance, cap)
-    trans = solve_native_timed(*trans_head, state[3], relative[:, 0], relative[:, 1],
+    trans = solve_native(*trans_head, state[3], relative[:, 0], relative[:, 1],
                                relative[:, 2], last_t, *trans_tail)
     return ((poses, theta_ref, bounds, passing), rot,
             (t_poses, lo, hi, clearance, prohibits, psi_ref, psi_bounds, widened), trans)
