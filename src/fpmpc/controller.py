@@ -324,7 +324,7 @@ class FPMPC:
             trans = dataclasses.replace(trans, solve_time=solve_time, call_time=call_time)
         if trans.ok:
             pred = kernels.rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
-        prohibited = ProhibitedRanges.of(lo, hi, prohibits)
+        prohibited = ProhibitedRanges(lo, hi, prohibits)
         allowed = None if trans.ok else ArcTable(*complement_rows(lo, hi, prohibits))  # fallback
         return pred, psi_ref, psi_bounds, prohibited, allowed, trans
 

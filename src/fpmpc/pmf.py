@@ -149,15 +149,9 @@ class ProhibitedRanges(Sequence[list[tuple[float, float]]]):
 
     __slots__ = ("_hi", "_lo", "_on")
 
-    def __init__(self, notches: Notches) -> None:
-        self._lo, self._hi, self._on = notches.lo, notches.hi, notches.prohibits
-
-    @classmethod
-    def of(cls, lo: F, hi: F, prohibits: NDArray[np.bool_]) -> ProhibitedRanges:
+    def __init__(self, lo: F, hi: F, prohibits: NDArray[np.bool_]) -> None:
         """The ranges ``lo[k, j] .. hi[k, j]`` [rad] where ``prohibits[k, j]``, (K, J) arrays."""
-        ranges = cls.__new__(cls)
-        ranges._lo, ranges._hi, ranges._on = lo, hi, prohibits
-        return ranges
+        self._lo, self._hi, self._on = lo, hi, prohibits
 
     def __len__(self) -> int:
         return self._lo.shape[0]
@@ -185,7 +179,7 @@ class ProhibitedRanges(Sequence[list[tuple[float, float]]]):
 
 def prohibited_ranges(notches: Notches) -> ProhibitedRanges:
     """Prohibited ranges ``(lo, hi)`` [rad] at every pose (for diagnostics and figures)."""
-    return ProhibitedRanges(notches)
+    return ProhibitedRanges(notches.lo, notches.hi, notches.prohibits)
 
 
 def allowed_table(notches: Notches) -> ArcTable:
