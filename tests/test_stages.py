@@ -190,12 +190,14 @@ def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
         omega_r = np.random.default_rng(seed + 1).uniform(-p.omega_r_max, p.omega_r_max, p.steps)
         w_starts, w_ends, w_radii = walls
         seen_walls += w_radii.size > 0
-        escape, cap = (0.0, p.steps + 1) if seed % 3 else (p.escape_angle, p.channel_enough)
+        escape, passing = (0.0, False) if seed % 3 else (p.escape_angle, True)
+        cap = p.channel_enough if passing else p.steps + 1
         got = stages.translation_stage(
             state, omega_r, omega_t, goal, starts, ends, velocities, radii, w_starts, w_ends,
             w_radii, p.wall_view_distance, rb.speed, p.step_time, p.static_speed,
             rb.capsule_half_length, rb.capsule_radius, p.margin, p.trans_influence,
-            p.trans_goal_opposite, p.step_time * p.omega_t_max, escape, p.prohibit_distance, cap)
+            p.trans_goal_opposite, p.step_time * p.omega_t_max, p.channel_enough, escape,
+            p.prohibit_distance, passing)
         pred = rollout(state, omega_r, omega_t, rb.speed, p.step_time)
         s, e, r = starts, ends, radii
         if w_radii.size:
@@ -245,10 +247,9 @@ def test_period_is_both_stages_and_both_qps_in_one_call():
             assert trans_out[0].shape == (0, 4)
             seen["rotation failed"] += 1
             continue
-        cap = p.channel_enough if passing else p.steps + 1
         want_trans = stages.translation_stage(
             state, want.omega, omega_t, goal, starts, ends, velocities, radii, *walls,
-            *chained._translation_settings, p.escape_angle, p.prohibit_distance, cap)
+            *chained._translation_settings, p.escape_angle, p.prohibit_distance, passing)
         for g, w in zip(trans_out, want_trans[:-1], strict=True):
             np.testing.assert_array_equal(g, w)
         relative = want_trans[-1]

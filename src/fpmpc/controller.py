@@ -162,10 +162,10 @@ class FPMPC:
             *map(float, (p.passage_gain, p.passage_arc_max, p.passage_lookahead,
                          p.wall_view_distance, p.static_speed, p.trans_influence,
                          p.prohibit_distance)))
-        self._translation_settings = tuple(map(float, (
+        self._translation_settings = (*map(float, (
             p.wall_view_distance, rb.speed, ts, p.static_speed, rb.capsule_half_length,
             rb.capsule_radius, p.margin, p.trans_influence, p.trans_goal_opposite,
-            ts * p.omega_t_max)))
+            ts * p.omega_t_max)), int(p.channel_enough))
         self._rot_qp = self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max)
         self._trans_qp = self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max)
         self._soft_qp: tuple[HorizonQP, HorizonQP] | None = None
@@ -177,7 +177,7 @@ class FPMPC:
         #: the arguments of stages.period after the observation's and the last inputs
         self._period_settings = (
             self._rotation_settings, self._translation_settings, float(p.escape_angle),
-            float(p.prohibit_distance), int(p.channel_enough), *self._rot_qp.native_arguments,
+            float(p.prohibit_distance), *self._rot_qp.native_arguments,
             *self._trans_qp.native_arguments)
         self.reset()
 
@@ -294,7 +294,6 @@ class FPMPC:
         """
         p, rb, obs = self.params, self.robot, scene.obs
         movers, walls = scene.movers, obs.walls
-        cap = p.channel_enough if passing else p.steps + 1
         escape_angle, distance, attempts = p.escape_angle, p.prohibit_distance, 0
         solve_time = call_time = 0.0  # over the attempts
         while True:
@@ -306,7 +305,7 @@ class FPMPC:
                  relative) = stages.translation_stage(
                     obs.state, omega_r, self._omega_t, obs.goal, *scene.segments,
                     movers.velocities, movers.radii, walls.starts, walls.ends, walls.radii,
-                    *self._translation_settings, escape_angle, distance, cap)
+                    *self._translation_settings, escape_angle, distance, passing)
                 trans = self._trans_qp.solve(obs.state[3], relative[:, 0], relative[:, 1],
                                              relative[:, 2], self._last[1])
             attempts, solve_time, call_time = (attempts + 1, solve_time + trans.solve_time,

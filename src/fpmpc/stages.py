@@ -209,16 +209,16 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
     return lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds, widened
 
 
-@compiled(R1, R1, R1, R1, R3, R3, R2, R1, R2, R2, R1, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8,
-          f8, i8)
+@compiled(R1, R1, R1, R1, R3, R3, R2, R1, R2, R2, R1, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8, i8,
+          f8, f8, b1)
 def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray,
                       goal: np.ndarray, starts: np.ndarray, ends: np.ndarray,
                       velocities: np.ndarray, radii: np.ndarray, wall_starts: np.ndarray,
                       wall_ends: np.ndarray, wall_radii: np.ndarray, wall_view: float,
                       speed: float, step_time: float, static_speed: float, half_length: float,
                       capsule_radius: float, margin: float, influence: float, eta: float,
-                      reach_half: float, escape_angle: float, prohibit_distance: float, cap: int
-                      ) -> tuple[np.ndarray, ...]:
+                      reach_half: float, channel_enough: int, escape_angle: float,
+                      prohibit_distance: float, passing: bool) -> tuple[np.ndarray, ...]:
     """The translation stage before its QP: the poses, what :func:`direction_stage` returns, and
     the QP's data.
 
@@ -228,8 +228,10 @@ def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarra
     (``wall_starts``, ``wall_ends`` (W, 2), ``wall_radii``) join them, each clipped to the part
     within ``wall_view`` of the pose (:func:`fpmpc.kernels.clip_to_disc`). Which half-planes the
     escape rule widens by ``escape_angle`` and which are the capsule's exact ones:
-    :func:`fpmpc.kernels.half_plane_rules`. Returns ``(poses, lo, hi, clearance, prohibits, ref,
-    bounds, widened, relative)``, of :func:`direction_stage` what the controller reads in every
+    :func:`fpmpc.kernels.half_plane_rules`. While ``passing`` a narrow passage, chains of
+    ``channel_enough`` steps count as long enough (:func:`direction_stage`). Returns ``(poses,
+    lo, hi, clearance, prohibits, ref, bounds, widened, relative)``, of :func:`direction_stage`
+    what the controller reads in every
     period (each array returned to Python costs about half a microsecond; the allowed arcs are the
     complement of ``lo .. hi`` where ``prohibits``, if a fallback needs them). ``relative`` (N, 3)
     holds the QP's data for ``theta_t`` (the direction of motion less the attitude
@@ -250,7 +252,8 @@ def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarra
         psi_pred[k] = poses[k, 2] + poses[k, 3]
     lo, hi, _, clearance, prohibits, ref, _, _, _, bounds, widened = direction_stage(
         poses, seg_s, seg_e, seg_r, escape, fixed, half_length, capsule_radius, margin, influence,
-        prohibit_distance, goal_bearing, eta, psi_pred, reach_half, cap)
+        prohibit_distance, goal_bearing, eta, psi_pred, reach_half,
+        channel_enough if passing else n_k)
     relative = np.empty((n_k - 1, 3))
     for k in range(n_k - 1):
         theta_r = poses[k + 1, 2]
@@ -261,8 +264,8 @@ def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarra
 
 #: The fixed arguments of :func:`rotation_stage` after ``turn_reach`` ... ``prohibit_distance``.
 ROTATION_SETTINGS = types.Tuple((R1, *[f8] * 8, i8, i8, *[f8] * 7))
-#: The fixed arguments of :func:`translation_stage`, ``wall_view`` ... ``reach_half``.
-TRANSLATION_SETTINGS = types.UniTuple(f8, 10)
+#: The fixed arguments of :func:`translation_stage`, ``wall_view`` ... ``channel_enough``.
+TRANSLATION_SETTINGS = types.Tuple((*[f8] * 10, i8))
 #: A horizon QP's fixed arguments of :func:`fpmpc.qp.solve_native`, before and after the
 #: period's own (:attr:`fpmpc.qp.HorizonQP.native_arguments`).
 QP_HEAD = types.Tuple((i8, i8, i8, W1, types.Array(types.int32, 1, "A"), R1, W1, W1, W1, i8))
@@ -270,23 +273,22 @@ QP_TAIL = types.Tuple((f8, f8, b1, f8, f8, f8, R2))
 
 
 @compiled(R1, R1, R1, R1, R2, R2, R1, R3, R3, R2, R2, R1, f8, f8, ROTATION_SETTINGS,
-          TRANSLATION_SETTINGS, f8, f8, i8, QP_HEAD, QP_TAIL, QP_HEAD, QP_TAIL)
+          TRANSLATION_SETTINGS, f8, f8, QP_HEAD, QP_TAIL, QP_HEAD, QP_TAIL)
 def period(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, goal: np.ndarray,
            positions: np.ndarray, velocities: np.ndarray, radii: np.ndarray, starts: np.ndarray,
            ends: np.ndarray, wall_starts: np.ndarray, wall_ends: np.ndarray,
            wall_radii: np.ndarray, last_r: float, last_t: float, rotation: tuple,
-           translation: tuple, escape_angle: float, prohibit_distance: float,
-           channel_enough: int, rot_head: tuple, rot_tail: tuple, trans_head: tuple,
-           trans_tail: tuple) -> tuple:
+           translation: tuple, escape_angle: float, prohibit_distance: float, rot_head: tuple,
+           rot_tail: tuple, trans_head: tuple, trans_tail: tuple) -> tuple:
     """One control period's two stages and their QPs, in the usual case in one call.
 
     :func:`rotation_stage` with the ``rotation`` settings, the rotation QP (``rot_head``,
     ``rot_tail``; from ``theta_r,0``, the last input ``last_r``), then, if it was solved,
     :func:`translation_stage` with the ``translation`` settings, the escape rule's
-    ``escape_angle``, ``prohibit_distance`` and chains of ``channel_enough`` steps while passing a
-    narrow passage, and the translation QP. Returns ``(rotation_out, rotation_qp, translation_out,
-    translation_qp)``: the stages' returns (the translation stage's without ``relative``, and
-    empty when the rotation QP failed) and the QPs' :func:`fpmpc.qp.solve_native` returns.
+    ``escape_angle`` and ``prohibit_distance``, and the translation QP. Returns
+    ``(rotation_out, rotation_qp, translation_out, translation_qp)``: the stages' returns (the
+    translation stage's without ``relative``, and empty when the rotation QP failed) and the QPs'
+    :func:`fpmpc.qp.solve_native` returns.
     These are the controller's first attempt at each stage; where a QP failed, it goes on from
     there (relaxation, the escape rule's second attempt, the fallbacks).
     """
@@ -295,18 +297,17 @@ def period(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, goal: np
         wall_ends, wall_radii, *rotation)
     rot = solve_native(*rot_head, state[2], theta_ref, bounds[:, 0], bounds[:, 1], last_r,
                              *rot_tail)
-    n_k, n_j = starts.shape[0], radii.shape[0] + wall_radii.shape[0]
+    n_j = radii.shape[0] + wall_radii.shape[0]
     if rot[0] != 0:  # not solved: the controller goes on
         trans_out = (np.empty((0, 4)), np.empty((0, n_j)), np.empty((0, n_j)),
                      np.empty((0, n_j)), np.empty((0, n_j), dtype=np.bool_), np.empty(0),
                      np.empty((0, 2)), False)
         trans = (1, np.empty(0), np.empty(0), math.nan, 0.0, math.nan, 0.0, 0, 0.0)
         return (poses, theta_ref, bounds, passing), rot, trans_out, trans
-    cap = channel_enough if passing else n_k
     (t_poses, lo, hi, clearance, prohibits, psi_ref, psi_bounds, widened,
      relative) = translation_stage(state, rot[1], omega_t, goal, starts, ends, velocities, radii,
                                    wall_starts, wall_ends, wall_radii, *translation, escape_angle,
-                                   prohibit_distance, cap)
+                                   prohibit_distance, passing)
     trans = solve_native(*trans_head, state[3], relative[:, 0], relative[:, 1],
                                relative[:, 2], last_t, *trans_tail)
     return ((poses, theta_ref, bounds, passing), rot,
