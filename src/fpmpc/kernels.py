@@ -216,7 +216,7 @@ def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.n
     depth, clearance = np.empty((n_k, n_j)), np.empty((n_k, n_j))
     prohibits = np.empty((n_k, n_j), dtype=np.bool_)
     scale = max(influence - margin, 1e-9)
-    far = math.inf if complete else max(influence, prohibit_distance)
+    far = max(influence, prohibit_distance)  # no depth and no prohibition from here on
     ex, ey = np.empty(n_k), np.empty(n_k)
     for k in range(n_k):
         axis = poses[k, 2] + _HALF_PI
@@ -226,15 +226,15 @@ def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.n
         px, py = poses[k, 0], poses[k, 1]
         for j in range(n_j):
             sx, sy, tx, ty = starts[k, j, 0], starts[k, j, 1], ends[k, j, 0], ends[k, j, 1]
-            grown = capsule_radius + radii[j]
-            if far < math.inf:
+            radius_sum = capsule_radius + radii[j]
+            if not complete:
                 bound = (math.hypot(0.5 * (sx + tx) - px, 0.5 * (sy + ty) - py) - half_length
-                         - 0.5 * math.hypot(tx - sx, ty - sy) - grown)
+                         - 0.5 * math.hypot(tx - sx, ty - sy) - radius_sum)
                 if bound >= far + FAR_SLACK:
                     clearance[k, j], depth[k, j], prohibits[k, j] = bound, 0.0, False
                     continue
             c = _segment_distance(px - ex[k], py - ey[k], px + ex[k], py + ey[k], sx, sy, tx, ty)
-            c -= grown
+            c -= radius_sum
             clearance[k, j] = c
             depth[k, j] = min(max((influence - c) / scale, 0.0), 1.0)
             prohibits[k, j] = c < prohibit_distance
