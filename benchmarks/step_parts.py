@@ -1,0 +1,154 @@
+"""Where the time of one control period goes, on the scene of ``fpmpc perf``.
+
+Run: ``python benchmarks/step_parts.py [--obstacles 10] [--steps 10] [--rounds 5]``.
+
+``fpmpc perf`` reports the step time beside the QP solvers' own time. This splits the difference.
+The perf scene (:func:`fpmpc.perf.scene`) is run once in closed loop with the proposed method,
+keeping the observations the controller saw and the arguments of each period's compiled call
+(:func:`fpmpc.stages.period`). Then, ``rounds`` times:
+
+* **the closed loop** once more, as ``fpmpc perf`` times it: the simulation runs between two
+  steps, and the same steps take longer than back to back;
+* **the step, replayed**: ``Controller.step`` of a fresh controller on the recorded observations,
+  back to back;
+* **the compiled call from Python**: ``stages.period`` on the recorded arguments, back to back;
+* **the compiled call from compiled code**: the same calls made from a compiled loop, which
+  leaves out the conversion of arguments and results between Python and machine code;
+* **the QP calls** and **the QP solvers' own time**, as the replayed steps report them (both QPs,
+  read inside compiled code).
+
+The differences are the Python around the call (the obstacles' models, the results, the
+diagnostics, the command), the conversion, and the stages before the QPs. Each figure is the
+median over the rounds of a median over the periods (or the difference of two such figures), in
+microseconds, with its ratio to the solvers' own time in the same setting; on a shared machine
+the rounds differ by tens of percent. Periods in which a QP failed are left out of the replay
+(the controller then goes on in Python).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from fpmpc import stages
+from fpmpc.compiled import monotonic_ns
+from fpmpc.controller import Command, Controller, Observation
+from fpmpc.methods import make_controller
+from fpmpc.perf import scene
+from fpmpc.scenario import scenario_from_dict
+from fpmpc.simulate import SimulationSettings, simulate
+
+
+class _Recorder:
+    """A controller that keeps the observations it was given."""
+
+    def __init__(self, inner: Controller) -> None:
+        self.inner, self.observations = inner, []
+
+    def step(self, obs: Observation) -> Command:
+        self.observations.append(obs)
+        return self.inner.step(obs)
+
+
+@njit
+def _from_compiled(arguments: Any) -> tuple[float, int]:
+    """The wall time [ns] of one :func:`fpmpc.stages.period` call made from compiled code, and its
+    rotation QP's status code."""
+    start = monotonic_ns()
+    out = stages.period(*arguments)
+    return float(monotonic_ns() - start), out[1][0]
+
+
+def record(obstacles: int, steps: int) -> tuple[list[Observation], list[tuple[Any, ...]], Any]:
+    """One closed-loop run: the observations, the arguments of every compiled call, and the
+    controller that made them (it owns the QP workspaces the arguments point to)."""
+    sc = scenario_from_dict(scene(obstacles, steps))
+    recorder = _Recorder(make_controller(sc, "proposed"))
+    calls: list[tuple[Any, ...]] = []
+    period = stages.period
+
+    def watched(*arguments: Any) -> Any:
+        calls.append(arguments)
+        return period(*arguments)
+
+    stages.period = watched
+    try:
+        simulate(sc, "proposed", SimulationSettings(record_diagnostics=False), recorder)
+    finally:
+        stages.period = period
+    return recorder.observations, calls, recorder.inner
+
+
+def one_round(obstacles: int, steps: int, observations: list[Observation],
+              calls: list[tuple[Any, ...]]) -> dict[str, np.ndarray]:
+    """The closed loop once more (its step and solver medians), then every recorded period timed
+    once in each way, back to back [us]."""
+    sc = scenario_from_dict(scene(obstacles, steps))
+    traj = simulate(sc, "proposed", SimulationSettings(record_diagnostics=False))
+    loop = {"loop_step": 1e3 * traj.column("step_time_ms"),
+            "loop_own": 1e3 * traj.column("solve_time_ms")}
+    ctrl = make_controller(sc, "proposed")
+    step, own, qp, solved = [], [], [], []
+    for obs in observations:
+        t0 = time.perf_counter_ns()
+        cmd = ctrl.step(obs)
+        step.append(1e-3 * (time.perf_counter_ns() - t0))
+        own.append(1e6 * cmd.solve_time)
+        qp.append(1e6 * cmd.qp_time)
+        solved.append(cmd.ok)
+    python_call, compiled_call = [], []
+    for arguments in calls:
+        t0 = time.perf_counter_ns()
+        stages.period(*arguments)
+        python_call.append(1e-3 * (time.perf_counter_ns() - t0))
+    for arguments in calls:
+        compiled_call.append(1e-3 * _from_compiled(arguments)[0])
+    keep = np.asarray(solved)
+    return {**loop, "step": np.asarray(step)[keep], "python_call": np.asarray(python_call)[keep],
+            "compiled_call": np.asarray(compiled_call)[keep], "qp": np.asarray(qp)[keep],
+            "own": np.asarray(own)[keep]}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--obstacles", type=int, default=10, help="obstacles in the perf scene")
+    ap.add_argument("--steps", type=int, default=10, help="predictive steps")
+    ap.add_argument("--rounds", type=int, default=5, help="rounds of back-to-back timing")
+    args = ap.parse_args()
+    observations, calls, owner = record(args.obstacles, args.steps)
+    if len(calls) != len(observations):
+        raise SystemExit("step_parts: the controller did not make one compiled call per period")
+    _from_compiled(calls[0])  # compile the loop before timing
+    rounds = [one_round(args.obstacles, args.steps, observations, calls)
+              for _ in range(args.rounds)]
+    del owner  # the recorded arguments point into its QP workspaces: kept alive until here
+    medians = [{k: float(np.median(v)) for k, v in r.items()} for r in rounds]
+    m = {k: float(np.median([r[k] for r in medians])) for k in medians[0]}
+    loop_own, own = m["loop_own"], m["own"]
+    rows = [
+        ("step, closed loop (the perf figure)", m["loop_step"], loop_own),
+        ("  QP solvers' own time (both), closed loop", loop_own, loop_own),
+        ("step, replayed back to back", m["step"], own),
+        ("  Python around the compiled call", m["step"] - m["python_call"], own),
+        ("  compiled call from Python", m["python_call"], own),
+        ("    conversion of arguments and results", m["python_call"] - m["compiled_call"], own),
+        ("    compiled call from compiled code", m["compiled_call"], own),
+        ("      stages before the QPs", m["compiled_call"] - m["qp"], own),
+        ("      QP calls (both)", m["qp"], own),
+        ("        QP solvers' own time (both)", own, own),
+    ]
+    print(f"perf scene, {args.obstacles} obstacles, {args.steps} steps: {rounds[0]['step'].size} "
+          f"of {len(observations)} periods solved; {args.rounds} rounds, replayed step medians "
+          + ", ".join(f"{r['step']:.1f}" for r in medians) + " us")
+    print("| part | median [us] | x solvers' own time |")
+    print("|---|---|---|")
+    for name, value, base in rows:
+        print(f"| {name} | {value:.1f} | {value / base:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
