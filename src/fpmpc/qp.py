@@ -224,7 +224,9 @@ class HorizonQP:
     def native_arguments(self) -> tuple[tuple[object, ...], tuple[object, ...]]:
         """The arguments of :func:`solve_native` that stay the same from period to period, before
         and after the period's own ``(theta0, ref, lo, hi, omega_last)``, for compiled code that
-        solves this QP itself (:func:`fpmpc.stages.period`); only without a backend."""
+        solves this QP itself (:func:`fpmpc.stages.period`); only without a backend. The first
+        three are the addresses of DAQP's workspace, which this object owns: they are valid only
+        as long as it is alive (a call through them after it is gone reads freed memory)."""
         if self._native is None:
             raise ValueError("native_arguments: this QP solves through a backend from Python")
         return self._native_head, self._native_tail
