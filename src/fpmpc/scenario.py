@@ -25,8 +25,9 @@ unknown keys, wrong types, non-finite numbers and out-of-range values all raise 
     controller: {}             # optional overrides of ControllerParams fields, by name
 
 Sizes are limited (``MAX_ROBOT_SIZE``, ``MAX_COORDINATE``, ``MAX_SPEED``, ``MAX_DURATION``,
-``MAX_OBSTACLES``, ``MAX_WALLS``, ``MAX_WAYPOINTS``, ``MAX_FILE_BYTES``), and the limits are checked
-before item-by-item validation, so an absurd file fails at once. A start whose rectangle touches an
+``MAX_OBSTACLES``, the same as an observation's, ``MAX_WALLS``, ``MAX_WAYPOINTS``,
+``MAX_FILE_BYTES``), and the limits are checked before item-by-item validation, so an absurd file
+fails at once. A start whose rectangle touches an
 obstacle or a wall, and a goal inside a wall, are errors too.
 """
 
@@ -49,7 +50,7 @@ from pydantic_core import PydanticCustomError
 from fpmpc.errors import ObservationError, ParameterError, ScenarioError
 from fpmpc.geometry import point_segment_distance
 from fpmpc.motion import ConstantMotion, ObstacleMotion, WaypointsMotion, WeaveMotion
-from fpmpc.obstacles import Obstacles, Walls
+from fpmpc.obstacles import MAX_OBSTACLES, Obstacles, Walls
 from fpmpc.params import ControllerParams, brief
 from fpmpc.robot import RobotSpec
 from fpmpc.sensing import MAX_LATENCY, SensingSpec
@@ -61,7 +62,6 @@ MAX_ROBOT_SIZE = 100.0  # [m] upper bound on robot width and depth, obstacle rad
 MAX_COORDINATE = 1.0e6  # [m] upper bound on |x| and |y| of every position
 MAX_SPEED = 100.0  # [m/s] upper bound on each component of a velocity, and on the robot's speed
 MAX_DURATION = 86_400.0  # [s] longest run (a day)
-MAX_OBSTACLES = 1000  # [-] most obstacles in one scenario
 MAX_WALLS = 1000  # [-] most walls in one scenario
 MAX_WAYPOINTS = 10_000  # [-] most points of one waypoint motion
 MAX_FILE_BYTES = 10_000_000  # [B] largest scenario file read
