@@ -66,7 +66,6 @@ GIF_WIDTH = 480  #: [px] default width of the GIF (downscaled from the MP4 frame
 GIF_COLORS = 128  #: size of the GIF's (single, shared) palette
 MP4_NAME = "animation.mp4"
 GIF_NAME = "animation.gif"
-_EPS = 1e-9
 
 
 def frame_times(traj: Trajectory, fps: int = 10) -> F:
@@ -178,7 +177,7 @@ class _Scene:
         self.traj = traj
         spec = traj.scenario.robot
         x0, x1, y0, y1 = _scene_limits(traj)
-        aspect = (y1 - y0) / max(x1 - x0, _EPS)
+        aspect = (y1 - y0) / max(x1 - x0, plots._EPS)
         width = FRAME_WIDTH
         height = _even(float(np.clip(0.8 * width * aspect + 125.0, 320.0, 1080.0)))
         self.size = (width, height)

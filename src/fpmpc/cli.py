@@ -22,7 +22,6 @@ from fpmpc.simulate import simulate
 
 #: Bounds of the numeric flags (a bad value fails before any work starts).
 MAX_WORKERS = 256  # [-] bench --workers
-MAX_SEED = 2**63 - 1  # [-] bench --seed, scenarios generate --seed
 DEFAULT_COUNT = 10  # [-] bench: generated scenarios per family unless --count says otherwise
 MAX_SAMPLES = 100_000  # [-] perf --samples
 STEPS_RANGE = (2, 200)  # [-] perf --steps (ControllerParams.steps)
@@ -139,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "perf":
             return _perf(args)
         if args.action == "generate":
-            from fpmpc.generator import write_scenarios
+            from fpmpc.generator import MAX_SEED, write_scenarios
 
             _check_range("seed", args.seed, 0, MAX_SEED)
             paths = write_scenarios(args.family, args.count, args.seed, args.out)
@@ -287,7 +286,7 @@ def _bench(args: argparse.Namespace) -> int:
         scenario_files,
         write_summary,
     )
-    from fpmpc.generator import FAMILIES, MAX_COUNT
+    from fpmpc.generator import FAMILIES, MAX_COUNT, MAX_SEED
     from fpmpc.methods import METHODS
 
     # Every flag is checked before the first scenario is generated or anything is written.
