@@ -3,7 +3,7 @@
 Every compiled function is given its signature, so it is compiled when its module is imported,
 never inside a timed control period; the machine code is cached on disk next to the sources, so
 only the first import after installation (or after a change of the source) pays for compilation
-(about 15 s on the development machine; loading the cache takes a fraction of a second). Input
+(about 35 s on the development machine; loading the cache takes about a second). Input
 arrays are typed read-only with any layout, which also accepts writable, strided and broadcast
 arrays; outputs that a caller passes in are writable. No fast-math: IEEE arithmetic throughout.
 
