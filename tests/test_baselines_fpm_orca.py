@@ -41,6 +41,15 @@ def same_run(a, b) -> bool:
             and np.array_equal(a.rows[:, keep], b.rows[:, keep]) and np.array_equal(a.path, b.path))
 
 
+def walled(duration: float = 60.0):
+    """A wall slanting across the straight path to the goal, its upper end 0.5 m beside the path: a
+    controller blind to walls drives into it (all three baselines did, at 11.6 s)."""
+    return scenario_from_dict({
+        "name": "slanted-wall", "start": {"position": [0.0, 0.0]}, "goal": {"position": [10.0, 0.0]},
+        "walls": [{"from": [3.0, -4.0], "to": [7.0, 0.5], "thickness": 0.2}], "duration": duration,
+    })
+
+
 STATIC_ON_PATH = [{"position": [5.0, 0.0], "radius": 0.4}]
 SLOW_CROSSER = [{"position": [5.0, 3.0], "velocity": [0.0, -0.3], "radius": 0.3}]
 
@@ -142,6 +151,13 @@ def test_fpm_avoids_a_static_obstacle_on_the_path():
     assert traj.min_clearance > 0.0
 
 
+def test_fpm_sees_walls():
+    sc = walled()
+    traj = simulate(sc, controller=fpm.make(sc))
+    assert traj.outcome is Outcome.REACHED_GOAL
+    assert traj.min_clearance > 0.0
+
+
 def test_fpm_is_deterministic():
     sc = scene(SLOW_CROSSER)
     assert same_run(simulate(sc, controller=fpm.make(sc)), simulate(sc, controller=fpm.make(sc)))
@@ -184,6 +200,31 @@ def test_orca_avoids_a_slow_crossing_mover(orca):
 def test_orca_is_deterministic(orca):
     sc = scene(SLOW_CROSSER)
     assert same_run(simulate(sc, controller=orca.make(sc)), simulate(sc, controller=orca.make(sc)))
+
+
+def test_orca_sees_walls(orca):
+    sc = walled()
+    traj = simulate(sc, controller=orca.make(sc))
+    assert traj.outcome is Outcome.REACHED_GOAL
+    assert traj.min_clearance > 0.0
+
+
+def test_orca_wall_polygon_is_a_counterclockwise_cover_of_the_capsule(orca):
+    from fpmpc.geometry import point_segment_distance
+
+    a, b, r, origin = np.array([1.0, 2.0]), np.array([4.0, -2.0]), 0.15, np.array([0.5, 0.5])
+    (poly,) = orca.wall_polygons(a[None], b[None], np.array([r]), origin)
+    v = np.array(poly) + origin
+    area = 0.5 * sum(v[i, 0] * v[(i + 1) % 4, 1] - v[(i + 1) % 4, 0] * v[i, 1] for i in range(4))
+    assert area == pytest.approx((5.0 + 2 * r) * 2 * r)  # positive: counterclockwise
+    # every point of the capsule lies in the rectangle (its four half-planes)
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(-1.0, 6.0, (4000, 2))
+    pts = pts[point_segment_distance(pts, a, b) <= r]
+    edges = np.roll(v, -1, axis=0) - v
+    for i in range(4):
+        rel = pts - v[i]
+        assert np.all(edges[i, 0] * rel[:, 1] - edges[i, 1] * rel[:, 0] >= -1e-12)
 
 
 def test_orca_radius_is_the_circumscribed_disc_plus_margin(orca):

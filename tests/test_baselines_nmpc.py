@@ -159,6 +159,32 @@ def test_constraints_hold_on_the_plan() -> None:
         assert np.all(axis_gap >= rb.capsule_radius + obstacles.radii[j] + p.margin - 1e-5)
 
 
+def test_walls_are_avoided() -> None:
+    """A wall slanting across the straight path: the plan keeps the capsule inside each wall's
+    half-plane, and the closed loop goes round the wall's end."""
+    sc = scenario_from_dict({
+        "name": "nmpc-wall", "start": {"position": [0.0, 0.0]}, "goal": {"position": [10.0, 0.0]},
+        "walls": [{"from": [3.0, -4.0], "to": [7.0, 0.5], "thickness": 0.2}], "duration": 40.0,
+    })
+    traj = _run(sc)
+    assert traj.outcome is Outcome.REACHED_GOAL
+    assert traj.min_clearance > 0.0
+    ctrl = make(sc)
+    obs = Observation.build([5.0, -0.2, 0.0, 0.0], sc.goal, sc.obstacles, sc.walls)
+    assert ctrl.step(obs).ok
+    res = ctrl.last_result
+    assert res is not None and res.wall_slots.tolist() == [0, -1, -1, -1]
+    p, rb = ctrl.params, ctrl.robot
+    nor, off, _ = ctrl.wall_half_planes(obs, res.wall_slots)
+    pred = res.predicted[1:]
+    axis = np.stack([-np.sin(pred[:, 2]), np.cos(pred[:, 2])], axis=1) * rb.capsule_half_length
+    for end in (pred[:, :2] + axis, pred[:, :2] - axis):
+        assert np.all(end @ nor[0] >= off[0] - 1e-6)
+    # the half-plane holds the whole wall: its offset is that of the wall's nearest point
+    gap = off[0] - rb.capsule_radius - p.margin - 0.1
+    assert np.all(np.array([[3.0, -4.0], [7.0, 0.5]]) @ nor[0] <= gap + 1e-9)
+
+
 def test_far_and_surplus_obstacles_get_no_slot() -> None:
     ctrl = NMPC(settings=NMPCSettings(max_obstacles=2))
     positions = [[2.0, 1.0], [30.0, 0.0], [1.5, -1.0], [2.5, 0.0]]
@@ -230,7 +256,8 @@ def test_ipopt_status_mapping() -> None:
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{"Q_goal": -1.0}, {"max_obstacles": 0}, {"capsule_model": "box"}, {"max_cpu_time": 0.0},
+    [{"Q_goal": -1.0}, {"max_obstacles": 0}, {"max_walls": 0}, {"capsule_model": "box"},
+     {"max_cpu_time": 0.0},
      {"detour_angles": ()}, {"smoothing": math.nan}],
 )
 def test_settings_are_validated(kwargs: dict) -> None:

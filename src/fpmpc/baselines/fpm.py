@@ -11,6 +11,11 @@ where they are now (no horizon, no prediction of the robot or of the obstacles),
 * the desired attitude ``theta*`` is the minimiser of the integrated rotational PMF
   (:func:`fpmpc.pmf.rotational_reference`), on the half-turn branch nearest the current attitude.
 
+Walls are seen as FPMPC sees them at its first pose: in the translational PMF, the part of each
+wall within ``wall_view_distance`` as a standing capsule (:func:`fpmpc.walls.clip_to_disc`); in the
+rotational PMF, each wall at its point nearest the robot, with half its thickness as the radius
+(:func:`fpmpc.walls.nearest_points`).
+
 The shared tracking law (:mod:`fpmpc.baselines.common`) turns the two angles into inputs. All PMF
 parameters, the margin, the input limits and the control period are FPMPC's
 (:class:`fpmpc.params.ControllerParams`), so the two differ only by the horizon and the QPs.
@@ -39,6 +44,7 @@ from fpmpc.pmf import (
     translational_reference,
 )
 from fpmpc.robot import RobotSpec
+from fpmpc.walls import clip_to_disc, nearest_points
 
 if TYPE_CHECKING:
     from fpmpc.scenario import Scenario
@@ -81,18 +87,28 @@ class FPM:
 
     def decide(self, obs: Observation) -> FpmDecision:
         """The desired direction of motion and attitude at the current pose."""
-        p, rb, ob = self.params, self.robot, obs.obstacles
+        p, rb, ob, walls = self.params, self.robot, obs.obstacles, obs.walls
         pose = obs.state[None, :]
         centres = ob.positions[None]  # (1, J, 2): the obstacles where they are now
+        starts, ends, radii = centres, centres, ob.radii
+        fixed = standing(ob.velocities, p.static_speed)
+        near, field_radii = centres, ob.radii
+        if walls.count:  # the walls join the obstacles as standing capsules
+            w_s, w_e = clip_to_disc(walls.starts, walls.ends, pose[:, :2], p.wall_view_distance)
+            starts, ends = np.concatenate([centres, w_s], axis=1), np.concatenate([centres, w_e], axis=1)
+            radii = np.concatenate([ob.radii, walls.radii])
+            fixed = np.concatenate([fixed, np.ones(walls.count, dtype=bool)])
+            near = np.concatenate([centres, nearest_points(pose, walls.starts, walls.ends)], axis=1)
+            field_radii = radii
         goal_bearing = goal_bearings(pose, obs.goal, rb.speed * p.control_period)
-        notches = translational_notches(pose, centres, centres, ob.radii, rb.capsule_half_length,
+        notches = translational_notches(pose, starts, ends, radii, rb.capsule_half_length,
                                         rb.capsule_radius, p.margin, p.trans_influence,
-                                        p.prohibit_distance,
-                                        fixed=standing(ob.velocities, p.static_speed))
+                                        p.prohibit_distance, fixed=fixed)
         psi_ref = float(translational_reference(goal_bearing, notches, p.trans_goal_opposite)[0])
         allowed = nearest_arc(allowed_arcs(notches)[0], float(goal_bearing[0]))
         psi_star = clamp_to_arc(psi_ref, allowed) if allowed is not None else float("nan")
-        rf = rotation_field(pose, centres, ob.radii, goal_bearing, rb.capsule_radius, p.rot_influence)
+        rf = rotation_field(pose, near, field_radii, goal_bearing, rb.capsule_radius,
+                            p.rot_influence)
         theta_star = float(rotational_reference(rf, p.rot_goal_grade, obs.state[2:3])[0])
         return FpmDecision(float(goal_bearing[0]), psi_ref, allowed, psi_star, theta_star)
 

@@ -15,8 +15,14 @@ What an engineer would write with a general NLP tool, on the same model and hori
 * **cost**: squared distance to the goal at every step (stage and terminal), squared input changes
   (the first against the input applied last period) and a small squared input magnitude.
 
-The NLP is built once with ``max_obstacles`` slots; unused slots hold far-away dummies of radius 0
-whose rows are also switched off (a constant ``1 >= 0``). Each period only the parameter vector
+Walls: at every step, both ends of the capsule's axis keep ``r + rho_w + margin`` inside the
+half-plane of the wall's supporting line at its point nearest the robot now, on the robot's side
+(linear rows; the half-plane holds the whole wall, so the rows are conservative, most near the
+wall's ends).
+
+The NLP is built once with ``max_obstacles`` obstacle slots and ``max_walls`` wall slots; unused
+obstacle slots hold far-away dummies of radius 0, and the rows of every unused slot are switched off
+(a constant ``1 >= 0``). Each period only the parameter vector
 changes; IPOPT starts from the previous solution (inputs and multipliers) shifted by one control
 period, and falls back to a few cold guesses if that fails. ``docs/baselines-nmpc.md`` has the
 formulation, the weights, the solver settings and the assumptions.
@@ -35,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from fpmpc.baselines.common import failed, solved
 from fpmpc.controller import Command, Observation
 from fpmpc.errors import ParameterError
+from fpmpc.geometry import closest_point_on_segment, point_segment_distance
 from fpmpc.params import ControllerParams
 from fpmpc.qp import SolveStatus
 from fpmpc.robot import RobotSpec, rollout
@@ -79,6 +86,7 @@ class NMPCSettings:
     smoothing: float = 0.02  # [m] eps of the smooth point-segment distance (its largest conservatism)
     cover_tolerance: float = 0.03  # [m] largest excess of the covering circles' radius over r
     max_obstacles: int = 8  # [-] obstacle slots in the NLP; the nearest relevant obstacles fill them
+    max_walls: int = 4  # [-] wall slots in the NLP; the nearest relevant walls fill them
     relevance_buffer: float = 0.5  # [m] added to the reachability distance of an obstacle
     # --- IPOPT ---
     max_iter: int = 200  # [-] iteration limit per solve (-> NOT_CONVERGED)
@@ -103,7 +111,7 @@ class NMPCSettings:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"nmpc.{name}: must be a finite number > 0, got {v!r}")
-        for name in ("max_obstacles", "max_iter"):
+        for name in ("max_obstacles", "max_walls", "max_iter"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ParameterError(f"nmpc.{name}: must be an integer >= 1, got {v!r}")
@@ -224,6 +232,7 @@ class NMPCResult:
     omega_t: F  # [rad/s] (N,)
     predicted: F  # (N+1, 4) states predicted under those inputs
     slots: IntArray  # (max_obstacles,) obstacle index held by each slot, -1 for a dummy
+    wall_slots: IntArray  # (max_walls,) wall index held by each wall slot, -1 for none
     solve_time: float  # [s] IPOPT's own wall time (t_wall_total), summed over the attempts
     iterations: int  # IPOPT iterations, summed over the attempts
     objective: float  # [-] cost of the last attempt's final iterate
@@ -261,7 +270,7 @@ class NMPC:
         """The NLP (inputs as variables; state, goal, last input, slots and goal weights as
         parameters) and its two IPOPT instances, cold and warm-started."""
         p, s, rb = self.params, self.settings, self.robot
-        n, ts, j = p.steps, p.step_time, s.max_obstacles
+        n, ts, j, nw = p.steps, p.step_time, s.max_obstacles, s.max_walls
         w = ca.SX.sym("w", 2 * n)
         wr, wt = w[:n], w[n:]
         x0 = ca.SX.sym("x0", 4)
@@ -272,7 +281,11 @@ class NMPC:
         orad = ca.SX.sym("orad", j)
         oact = ca.SX.sym("oact", j)  # 1: the slot holds an obstacle, 0: a dummy
         gw = ca.SX.sym("gw", n)  # goal weights of steps 1..N (see goal_weights)
-        par = ca.vertcat(x0, goal, last, ca.vec(opos), ca.vec(ovel), orad, oact, gw)
+        wnor = ca.SX.sym("wnor", nw, 2)  # each wall's unit normal, towards the robot
+        woff = ca.SX.sym("woff", nw)  # [m] n . (nearest point) + rho_w + r + margin
+        wact = ca.SX.sym("wact", nw)  # 1: the slot holds a wall
+        par = ca.vertcat(x0, goal, last, ca.vec(opos), ca.vec(ovel), orad, oact, gw, ca.vec(wnor),
+                         woff, wact)
         states = _rollout_sx(x0, wr, wt, rb.speed, ts)
 
         cost = 0
@@ -303,6 +316,15 @@ class NMPC:
                     for off in self.cover.offsets:
                         ex, ey = qx - off * ax, qy - off * ay
                         rows.append(_gate(oact[jj], ex * ex + ey * ey - need * need))
+        # Wall rows in the order (k, wall slot, axis end): signed distance into the half-plane >= 0.
+        a = rb.capsule_half_length
+        for k in range(1, n + 1):
+            xk, yk, th = states[k][0], states[k][1], states[k][2]
+            ax, ay = -ca.sin(th), ca.cos(th)
+            for ww in range(nw):
+                for end in (-a, a):
+                    along = wnor[ww, 0] * (xk + end * ax) + wnor[ww, 1] * (yk + end * ay)
+                    rows.append(_gate(wact[ww], along - woff[ww]))
         lbg, ubg = [0.0] * len(rows), [math.inf] * len(rows)
         # FPMPC's optional rate limits: |w_0 - w_last| <= alpha period, |w_k - w_{k-1}| <= alpha Ts.
         for idx, (seq, alpha) in enumerate(((wr, p.alpha_r_max), (wt, p.alpha_t_max))):
@@ -335,14 +357,16 @@ class NMPC:
         self._lbx = np.r_[np.full(n, -p.omega_r_max), np.full(n, -p.omega_t_max)]
         self._ubx = -self._lbx
         self.n_collision_rows = n * j * self.rows_per_slot
+        self.n_wall_rows = n * nw * 2
 
     # ------------------------------------------------------------------ per period
 
     def reset(self) -> None:
         """Forget the previous solution, input and slot assignment (start of a new run)."""
-        self._prev: tuple[F, F, F, IntArray] | None = None
+        self._prev: tuple[F, F, F, IntArray, IntArray] | None = None
         self._last = np.zeros(2)
         self._slots: IntArray = np.full(self.settings.max_obstacles, -1, dtype=np.int64)
+        self._wall_slots: IntArray = np.full(self.settings.max_walls, -1, dtype=np.int64)
 
     def select_obstacles(self, obs: Observation) -> IntArray:
         """Indices of the relevant obstacles (within :func:`relevance_distance`), at most
@@ -359,16 +383,53 @@ class NMPC:
         keep = relevant[np.argsort(surface, kind="stable")[: self.settings.max_obstacles]]
         return np.sort(keep).astype(np.int64)
 
-    def _assign_slots(self, chosen: IntArray) -> IntArray:
-        """Slot -> obstacle index (-1: dummy); an obstacle keeps its slot while it stays chosen, so
-        its multipliers can be carried over; newcomers take the lowest free slots."""
-        slots = np.where(np.isin(self._slots, chosen), self._slots, -1)
+    def select_walls(self, obs: Observation) -> IntArray:
+        """Indices of the relevant walls (nearest point within :func:`relevance_distance` of the
+        robot, as a standing obstacle of the wall's radius), at most ``max_walls`` of them: the
+        nearest surfaces when there are more. Sorted."""
+        walls = obs.walls
+        if walls.count == 0:
+            return np.zeros(0, dtype=np.int64)
+        dist = point_segment_distance(obs.state[:2], walls.starts, walls.ends)
+        reach = relevance_distance(self.robot, self.params, self.body_reach, 0.0, walls.radii,
+                                   self.settings.relevance_buffer)
+        relevant = np.flatnonzero(dist <= reach)
+        surface = dist[relevant] - walls.radii[relevant]
+        keep = relevant[np.argsort(surface, kind="stable")[: self.settings.max_walls]]
+        return np.sort(keep).astype(np.int64)
+
+    def _assign_slots(self, chosen: IntArray, previous: IntArray | None = None) -> IntArray:
+        """Slot -> obstacle (or wall) index (-1: dummy); an obstacle keeps its slot while it stays
+        chosen, so its multipliers can be carried over; newcomers take the lowest free slots.
+        ``previous``: the last assignment (the obstacles' by default)."""
+        old = self._slots if previous is None else previous
+        slots = np.where(np.isin(old, chosen), old, -1)
         for idx in chosen:
             if idx not in slots:
                 slots[int(np.flatnonzero(slots < 0)[0])] = idx
         return slots
 
-    def _parameters(self, obs: Observation, slots: IntArray) -> F:
+    def wall_half_planes(self, obs: Observation, wall_slots: IntArray) -> tuple[F, F, F]:
+        """Per wall slot: the unit normal from the wall's point nearest the robot towards the
+        robot, the offset ``n . q + rho_w + r + margin`` the axis ends must keep, and 1 for a slot
+        that holds a wall (0, with a harmless normal and offset, for an empty one)."""
+        walls, x = obs.walls, obs.state[:2]
+        nor = np.tile([1.0, 0.0], (wall_slots.shape[0], 1))
+        off = np.zeros(wall_slots.shape[0])
+        act = (wall_slots >= 0).astype(float)
+        need = self.robot.capsule_radius + self.params.margin
+        for i, w in enumerate(wall_slots):
+            if w < 0:
+                continue
+            q = closest_point_on_segment(x, walls.starts[w], walls.ends[w])
+            d = x - q
+            norm = float(np.hypot(*d))
+            if norm > 0.0:  # on the wall's core (a collision already) the +x default stands
+                nor[i] = d / norm
+            off[i] = float(nor[i] @ q) + float(walls.radii[w]) + need
+        return nor, off, act
+
+    def _parameters(self, obs: Observation, slots: IntArray, wall_slots: IntArray) -> F:
         ob, used = obs.obstacles, slots >= 0
         pos = np.tile(obs.state[:2] + np.array([DUMMY_DISTANCE, 0.0]), (slots.shape[0], 1))
         vel = np.zeros_like(pos)
@@ -376,8 +437,9 @@ class NMPC:
         pos[used], vel[used], rad[used] = (ob.positions[slots[used]], ob.velocities[slots[used]],
                                            ob.radii[slots[used]])
         # ca.vec stacks matrices column by column: all x, then all y.
+        nor, off, act = self.wall_half_planes(obs, wall_slots)
         return np.concatenate([obs.state, obs.goal, self._last, pos.T.ravel(), vel.T.ravel(), rad,
-                               used.astype(float), self.goal_weights(obs)])
+                               used.astype(float), self.goal_weights(obs), nor.T.ravel(), off, act])
 
     def goal_weights(self, obs: Observation) -> F:
         """Weights of the squared goal distance at steps ``1..N``: ``Q_goal Ts`` before step ``K``,
@@ -416,11 +478,11 @@ class NMPC:
         nxt = np.concatenate([seq[1:], seq[-1:]], axis=0)
         return (1.0 - f) * seq + f * nxt
 
-    def _warm_start(self, slots: IntArray) -> tuple[F, F, F] | None:
+    def _warm_start(self, slots: IntArray, wall_slots: IntArray) -> tuple[F, F, F] | None:
         """The previous solution's inputs and multipliers shifted by one period, or None."""
         if self._prev is None:
             return None
-        z, lam_x, lam_g, old_slots = self._prev
+        z, lam_x, lam_g, old_slots, old_walls = self._prev
         n, j, m = self.params.steps, self.settings.max_obstacles, self.rows_per_slot
         z0 = np.r_[self._shift(z[:n]), self._shift(z[n:])]
         lx = np.r_[self._shift(lam_x[:n]), self._shift(lam_x[n:])]
@@ -428,6 +490,10 @@ class NMPC:
         coll = self._shift(lam_g[: n * j * m].reshape(n, j, m))
         coll[:, slots != old_slots, :] = 0.0  # an obstacle new to its slot starts without multipliers
         lg[: n * j * m] = coll.ravel()
+        start, stop = n * j * m, n * j * m + self.n_wall_rows
+        wall = self._shift(lam_g[start:stop].reshape(n, -1, 2))
+        wall[:, wall_slots != old_walls, :] = 0.0  # so does a wall
+        lg[start:stop] = wall.ravel()
         return z0, lx, lg
 
     def _solve(self, solver: ca.Function, guess: F, duals: tuple[F, F] | None,
@@ -445,8 +511,9 @@ class NMPC:
         """Solve the NLP for the current observation and return the first inputs."""
         p, n = self.params, self.params.steps
         slots = self._assign_slots(self.select_obstacles(obs))
-        par = self._parameters(obs, slots)
-        warm = self._warm_start(slots)
+        wall_slots = self._assign_slots(self.select_walls(obs), self._wall_slots)
+        par = self._parameters(obs, slots, wall_slots)
+        warm = self._warm_start(slots, wall_slots)
         solve_time, iterations, statuses = 0.0, 0, []
         for attempt in range(len(self.settings.detour_angles) + 1):
             if attempt == 0:  # the previous solution, shifted
@@ -474,12 +541,13 @@ class NMPC:
         z = np.clip(sol["x"], self._lbx, self._ubx)  # interior-point iterates may sit 1e-9 outside
         pred = rollout(obs.state, z[:n], z[n:], self.robot.speed, p.step_time)
         self.last_result = NMPCResult(status, ret, z[:n].copy(), z[n:].copy(), pred, slots.copy(),
-                                      solve_time, iterations, float(sol["f"][0]), len(statuses))
-        self._slots = slots
+                                      wall_slots.copy(), solve_time, iterations, float(sol["f"][0]),
+                                      len(statuses))
+        self._slots, self._wall_slots = slots, wall_slots
         if status is not SolveStatus.SOLVED:
             self._prev = None
             return failed(obs.state, STAGE, self.robot.speed, solve_time, status)
-        self._prev = (z, sol["lam_x"], sol["lam_g"], slots)
+        self._prev = (z, sol["lam_x"], sol["lam_g"], slots, wall_slots)
         self._last = np.array([z[0], z[n]])
         return solved(obs.state, z[0], z[n], self.robot.speed, solve_time)
 

@@ -20,6 +20,12 @@ its own half-plane, i.e. ``u(v*) = 0``, which is the boundary of the full (non-r
 obstacle. ``RESPONSIBILITY_ITERATIONS`` caps the repetitions (with one active constraint the
 remaining change halves at each one); ``full_responsibility=False`` gives plain ORCA.
 
+Walls are RVO2's static obstacles: each wall capsule as the rectangle that covers it (its segment
+lengthened by half its thickness at both ends, and as wide as the wall), in the same robot-centred
+frame, so the simulator is built anew in every period that has walls (RVO2 cannot move an
+obstacle). RVO2 gives the robot the whole responsibility for them (static obstacles do not take
+part in the sharing), within ``TIME_HORIZON_OBST``.
+
 The desired direction of motion ``psi*`` is the direction of the robot's new velocity (kept at the
 current direction when that velocity is nearly zero); the desired attitude faces it,
 ``theta* = psi*`` modulo a half-turn, on the branch nearest the current attitude. The shared
@@ -53,7 +59,7 @@ NEIGHBOR_DIST = 10.0
 MAX_NEIGHBORS = 20
 #: [s] the robot's velocity must be collision-free for this long against every obstacle agent.
 TIME_HORIZON = 3.0
-#: [s] the same for RVO2's static polygon obstacles (none are added; RVO2 requires a value).
+#: [s] the same for RVO2's static polygon obstacles (the walls).
 TIME_HORIZON_OBST = 3.0
 #: [-] at most this many ORCA solves per period to take the whole avoidance responsibility.
 RESPONSIBILITY_ITERATIONS = 50
@@ -65,6 +71,20 @@ MIN_SPEED_FRACTION = 1e-3
 
 def _xy(v: Vector2) -> F:
     return np.array([v.x, v.y], dtype=float)
+
+
+def wall_polygons(starts: F, ends: F, radii: F, origin: F) -> list[list[tuple[float, float]]]:
+    """Each wall capsule (segment ``starts[w]``-``ends[w]`` grown by ``radii[w]``) as the rectangle
+    that covers it, counterclockwise, relative to ``origin`` [m]: RVO2's obstacle polygons."""
+    polygons = []
+    for a, b, r in zip(starts - origin, ends - origin, radii, strict=True):
+        length = float(np.hypot(*(b - a)))
+        d = (b - a) / length if length > 0.0 else np.array([1.0, 0.0])
+        n = np.array([-d[1], d[0]])
+        lo, hi = a - r * d, b + r * d
+        polygons.append([(float(q[0]), float(q[1])) for q in (lo - r * n, hi - r * n, hi + r * n,
+                                                                lo + r * n)])
+    return polygons
 
 
 class ORCA:
@@ -88,10 +108,12 @@ class ORCA:
         """Drop the RVO2 simulator; the next step builds a new one."""
         self._sim: RVOSimulator | None = None
         self._count = -1
+        self._walled = False  # the simulator holds wall polygons
 
-    def _simulator(self, count: int) -> RVOSimulator:
-        """The RVO2 simulator with the robot (agent 0) and ``count`` obstacle agents."""
-        if self._sim is None or self._count != count:
+    def _simulator(self, count: int, polygons: list[list[tuple[float, float]]]) -> RVOSimulator:
+        """The RVO2 simulator with the robot (agent 0), ``count`` obstacle agents and the wall
+        ``polygons`` (kept from period to period only while there are none)."""
+        if self._sim is None or self._count != count or polygons or self._walled:
             v = self.robot.speed
             sim = RVOSimulator(self.params.control_period, NEIGHBOR_DIST, MAX_NEIGHBORS, TIME_HORIZON,
                                TIME_HORIZON_OBST, self.radius, v, Vector2(0.0, 0.0))
@@ -99,13 +121,17 @@ class ORCA:
                           self.radius, v, (0.0, 0.0))
             for _ in range(count):
                 sim.add_agent((0.0, 0.0), 0.0, 0, TIME_HORIZON, TIME_HORIZON_OBST, 0.0, 0.0, (0.0, 0.0))
-            self._sim, self._count = sim, count
+            for polygon in polygons:
+                sim.add_obstacle(polygon)
+            if polygons:
+                sim.process_obstacles()
+            self._sim, self._count, self._walled = sim, count, bool(polygons)
         return self._sim
 
     def velocity(self, obs: Observation) -> F:
         """The robot's new ORCA velocity [m/s] (world frame)."""
-        x, ob, v = obs.state, obs.obstacles, self.robot.speed
-        sim = self._simulator(ob.count)
+        x, ob, v, walls = obs.state, obs.obstacles, self.robot.speed, obs.walls
+        sim = self._simulator(ob.count, wall_polygons(walls.starts, walls.ends, walls.radii, x[:2]))
         # RVO2 computes in single precision: work in a frame centred on the robot.
         rel = [(float(p[0]), float(p[1])) for p in ob.positions - x[:2]]
         psi = float(x[2] + x[3])
