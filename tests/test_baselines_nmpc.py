@@ -173,7 +173,7 @@ def test_walls_are_avoided() -> None:
     obs = Observation.build([5.0, -0.2, 0.0, 0.0], sc.goal, sc.obstacles, sc.walls)
     assert ctrl.step(obs).ok
     res = ctrl.last_result
-    assert res is not None and res.wall_slots.tolist() == [0, -1, -1, -1]
+    assert res is not None and res.wall_slots.tolist() == [0]  # one wall, one slot (make)
     p, rb = ctrl.params, ctrl.robot
     nor, off, _ = ctrl.wall_half_planes(obs, res.wall_slots)
     pred = res.predicted[1:]
@@ -183,6 +183,11 @@ def test_walls_are_avoided() -> None:
     # the half-plane holds the whole wall: its offset is that of the wall's nearest point
     gap = off[0] - rb.capsule_radius - p.margin - 0.1
     assert np.all(np.array([[3.0, -4.0], [7.0, 0.5]]) @ nor[0] <= gap + 1e-9)
+
+
+def test_a_scenario_without_walls_builds_no_wall_rows() -> None:
+    assert make(_scenario([4.0, 0.0])).n_wall_rows == 0
+    assert NMPC().n_wall_rows == NMPC().params.steps * NMPCSettings().max_walls * 2
 
 
 def test_far_and_surplus_obstacles_get_no_slot() -> None:
@@ -256,7 +261,7 @@ def test_ipopt_status_mapping() -> None:
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{"Q_goal": -1.0}, {"max_obstacles": 0}, {"max_walls": 0}, {"capsule_model": "box"},
+    [{"Q_goal": -1.0}, {"max_obstacles": 0}, {"max_walls": -1}, {"capsule_model": "box"},
      {"max_cpu_time": 0.0},
      {"detour_angles": ()}, {"smoothing": math.nan}],
 )

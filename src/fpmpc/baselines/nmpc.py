@@ -86,7 +86,7 @@ class NMPCSettings:
     smoothing: float = 0.02  # [m] eps of the smooth point-segment distance (its largest conservatism)
     cover_tolerance: float = 0.03  # [m] largest excess of the covering circles' radius over r
     max_obstacles: int = 8  # [-] obstacle slots in the NLP; the nearest relevant obstacles fill them
-    max_walls: int = 4  # [-] wall slots in the NLP; the nearest relevant walls fill them
+    max_walls: int = 4  # [-] wall slots in the NLP; the nearest relevant walls fill them (0: none)
     relevance_buffer: float = 0.5  # [m] added to the reachability distance of an obstacle
     # --- IPOPT ---
     max_iter: int = 200  # [-] iteration limit per solve (-> NOT_CONVERGED)
@@ -111,10 +111,10 @@ class NMPCSettings:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"nmpc.{name}: must be a finite number > 0, got {v!r}")
-        for name in ("max_obstacles", "max_walls", "max_iter"):
+        for name, least in (("max_obstacles", 1), ("max_walls", 0), ("max_iter", 1)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ParameterError(f"nmpc.{name}: must be an integer >= 1, got {v!r}")
+            if isinstance(v, bool) or not isinstance(v, int) or v < least:
+                raise ParameterError(f"nmpc.{name}: must be an integer >= {least}, got {v!r}")
         if self.capsule_model not in CAPSULE_MODELS:
             raise ParameterError(
                 f"nmpc.capsule_model: must be one of {CAPSULE_MODELS}, got {self.capsule_model!r}"
@@ -570,5 +570,8 @@ def _rollout_sx(x0: Any, wr: Any, wt: Any, speed: float, ts: float) -> list[list
 
 
 def make(scenario: Scenario) -> NMPC:
-    """The ``nmpc`` method: a fresh controller with the scenario's robot and controller parameters."""
-    return NMPC(scenario.robot, scenario.controller)
+    """The ``nmpc`` method: a fresh controller with the scenario's robot and controller parameters,
+    with wall slots only if the scenario has walls (up to the default ``max_walls``; an NLP
+    without walls has no wall rows at all)."""
+    walls = min(NMPCSettings().max_walls, scenario.walls.count)
+    return NMPC(scenario.robot, scenario.controller, NMPCSettings(max_walls=walls))
