@@ -92,14 +92,13 @@ class FPM:
         centres = ob.positions[None]  # (1, J, 2): the obstacles where they are now
         starts, ends, radii = centres, centres, ob.radii
         fixed = standing(ob.velocities, p.static_speed)
-        near, field_radii = centres, ob.radii
+        near = centres
         if walls.count:  # the walls join the obstacles as standing capsules
             w_s, w_e = clip_to_disc(walls.starts, walls.ends, pose[:, :2], p.wall_view_distance)
             starts, ends = np.concatenate([centres, w_s], axis=1), np.concatenate([centres, w_e], axis=1)
             radii = np.concatenate([ob.radii, walls.radii])
             fixed = np.concatenate([fixed, np.ones(walls.count, dtype=bool)])
             near = np.concatenate([centres, nearest_points(pose, walls.starts, walls.ends)], axis=1)
-            field_radii = radii
         goal_bearing = goal_bearings(pose, obs.goal, rb.speed * p.control_period)
         notches = translational_notches(pose, starts, ends, radii, rb.capsule_half_length,
                                         rb.capsule_radius, p.margin, p.trans_influence,
@@ -107,8 +106,7 @@ class FPM:
         psi_ref = float(translational_reference(goal_bearing, notches, p.trans_goal_opposite)[0])
         allowed = nearest_arc(allowed_arcs(notches)[0], float(goal_bearing[0]))
         psi_star = clamp_to_arc(psi_ref, allowed) if allowed is not None else float("nan")
-        rf = rotation_field(pose, near, field_radii, goal_bearing, rb.capsule_radius,
-                            p.rot_influence)
+        rf = rotation_field(pose, near, radii, goal_bearing, rb.capsule_radius, p.rot_influence)
         theta_star = float(rotational_reference(rf, p.rot_goal_grade, obs.state[2:3])[0])
         return FpmDecision(float(goal_bearing[0]), psi_ref, allowed, psi_star, theta_star)
 

@@ -376,12 +376,7 @@ class NMPC:
             return np.zeros(0, dtype=np.int64)
         dist = np.linalg.norm(ob.positions - obs.state[:2], axis=1)
         speed = np.linalg.norm(ob.velocities, axis=1)
-        reach = relevance_distance(self.robot, self.params, self.body_reach, speed, ob.radii,
-                                   self.settings.relevance_buffer)
-        relevant = np.flatnonzero(dist <= reach)
-        surface = dist[relevant] - ob.radii[relevant]
-        keep = relevant[np.argsort(surface, kind="stable")[: self.settings.max_obstacles]]
-        return np.sort(keep).astype(np.int64)
+        return self._nearest_relevant(dist, speed, ob.radii, self.settings.max_obstacles)
 
     def select_walls(self, obs: Observation) -> IntArray:
         """Indices of the relevant walls (nearest point within :func:`relevance_distance` of the
@@ -391,18 +386,24 @@ class NMPC:
         if walls.count == 0:
             return np.zeros(0, dtype=np.int64)
         dist = point_segment_distance(obs.state[:2], walls.starts, walls.ends)
-        reach = relevance_distance(self.robot, self.params, self.body_reach, 0.0, walls.radii,
+        return self._nearest_relevant(dist, 0.0, walls.radii, self.settings.max_walls)
+
+    def _nearest_relevant(self, dist: F, speed: ArrayLike, radii: F, limit: int) -> IntArray:
+        """Of the obstacles (or walls) at centre (core) distances ``dist`` [m], moving at
+        ``speed`` [m/s], those within :func:`relevance_distance`, at most ``limit`` of them: the
+        nearest surfaces. Sorted."""
+        reach = relevance_distance(self.robot, self.params, self.body_reach, speed, radii,
                                    self.settings.relevance_buffer)
         relevant = np.flatnonzero(dist <= reach)
-        surface = dist[relevant] - walls.radii[relevant]
-        keep = relevant[np.argsort(surface, kind="stable")[: self.settings.max_walls]]
+        surface = dist[relevant] - radii[relevant]
+        keep = relevant[np.argsort(surface, kind="stable")[:limit]]
         return np.sort(keep).astype(np.int64)
 
-    def _assign_slots(self, chosen: IntArray, previous: IntArray | None = None) -> IntArray:
-        """Slot -> obstacle (or wall) index (-1: dummy); an obstacle keeps its slot while it stays
-        chosen, so its multipliers can be carried over; newcomers take the lowest free slots.
-        ``previous``: the last assignment (the obstacles' by default)."""
-        old = self._slots if previous is None else previous
+    @staticmethod
+    def _assign_slots(chosen: IntArray, old: IntArray) -> IntArray:
+        """Slot -> obstacle (or wall) index (-1: dummy), from the last assignment ``old``: an
+        obstacle keeps its slot while it stays chosen, so its multipliers can be carried over;
+        newcomers take the lowest free slots."""
         slots = np.where(np.isin(old, chosen), old, -1)
         for idx in chosen:
             if idx not in slots:
@@ -487,14 +488,19 @@ class NMPC:
         z0 = np.r_[self._shift(z[:n]), self._shift(z[n:])]
         lx = np.r_[self._shift(lam_x[:n]), self._shift(lam_x[n:])]
         lg = lam_g.copy()
-        coll = self._shift(lam_g[: n * j * m].reshape(n, j, m))
-        coll[:, slots != old_slots, :] = 0.0  # an obstacle new to its slot starts without multipliers
-        lg[: n * j * m] = coll.ravel()
-        start, stop = n * j * m, n * j * m + self.n_wall_rows
-        wall = self._shift(lam_g[start:stop].reshape(n, -1, 2))
-        wall[:, wall_slots != old_walls, :] = 0.0  # so does a wall
-        lg[start:stop] = wall.ravel()
+        obstacle_end = n * j * m  # the obstacle rows come first, then the wall rows
+        wall_end = obstacle_end + self.n_wall_rows
+        lg[:obstacle_end] = self._carried(lam_g[:obstacle_end], slots, old_slots, m)
+        lg[obstacle_end:wall_end] = self._carried(lam_g[obstacle_end:wall_end], wall_slots,
+                                                  old_walls, 2)
         return z0, lx, lg
+
+    def _carried(self, lam: F, slots: IntArray, old: IntArray, rows: int) -> F:
+        """Multipliers of one block of rows in the order (step, slot, row of the slot), shifted by
+        one period; an obstacle or wall new to its slot starts without multipliers."""
+        block = self._shift(lam.reshape(self.params.steps, slots.shape[0], rows))
+        block[:, slots != old, :] = 0.0
+        return block.ravel()
 
     def _solve(self, solver: ca.Function, guess: F, duals: tuple[F, F] | None,
                par: F) -> tuple[dict[str, F], str, float, int]:
@@ -510,7 +516,7 @@ class NMPC:
     def step(self, obs: Observation) -> Command:
         """Solve the NLP for the current observation and return the first inputs."""
         p, n = self.params, self.params.steps
-        slots = self._assign_slots(self.select_obstacles(obs))
+        slots = self._assign_slots(self.select_obstacles(obs), self._slots)
         wall_slots = self._assign_slots(self.select_walls(obs), self._wall_slots)
         par = self._parameters(obs, slots, wall_slots)
         warm = self._warm_start(slots, wall_slots)
