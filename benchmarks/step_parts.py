@@ -38,7 +38,7 @@ from fpmpc import stages
 from fpmpc.compiled import monotonic_ns
 from fpmpc.controller import Command, Controller, Observation
 from fpmpc.methods import make_controller
-from fpmpc.perf import scene
+from fpmpc.perf import scene, time_method
 from fpmpc.scenario import scenario_from_dict
 from fpmpc.simulate import SimulationSettings, simulate
 
@@ -55,12 +55,11 @@ class _Recorder:
 
 
 @njit
-def _from_compiled(arguments: Any) -> tuple[float, int]:
-    """The wall time [ns] of one :func:`fpmpc.stages.period` call made from compiled code, and its
-    rotation QP's status code."""
+def _from_compiled(arguments: Any) -> float:
+    """The wall time [ns] of one :func:`fpmpc.stages.period` call made from compiled code."""
     start = monotonic_ns()
-    out = stages.period(*arguments)
-    return float(monotonic_ns() - start), out[1][0]
+    stages.period(*arguments)
+    return float(monotonic_ns() - start)
 
 
 def record(obstacles: int, steps: int) -> tuple[list[Observation], list[tuple[Any, ...]], Any]:
@@ -84,14 +83,12 @@ def record(obstacles: int, steps: int) -> tuple[list[Observation], list[tuple[An
 
 
 def one_round(obstacles: int, steps: int, observations: list[Observation],
-              calls: list[tuple[Any, ...]]) -> dict[str, np.ndarray]:
-    """The closed loop once more (its step and solver medians), then every recorded period timed
-    once in each way, back to back [us]."""
-    sc = scenario_from_dict(scene(obstacles, steps))
-    traj = simulate(sc, "proposed", SimulationSettings(record_diagnostics=False))
-    loop = {"loop_step": 1e3 * traj.column("step_time_ms"),
-            "loop_own": 1e3 * traj.column("solve_time_ms")}
-    ctrl = make_controller(sc, "proposed")
+              calls: list[tuple[Any, ...]]) -> dict[str, float]:
+    """The closed loop once more, as ``fpmpc perf`` times it (:func:`fpmpc.perf.time_method`),
+    then every recorded period timed once in each way, back to back: each part's median [us] over
+    the periods in which both QPs were solved, and their number (``solved``)."""
+    loop = time_method(scene(obstacles, steps), "proposed", len(observations))
+    ctrl = make_controller(scenario_from_dict(scene(obstacles, steps)), "proposed")
     step, own, qp, solved = [], [], [], []
     for obs in observations:
         t0 = time.perf_counter_ns()
@@ -106,11 +103,13 @@ def one_round(obstacles: int, steps: int, observations: list[Observation],
         stages.period(*arguments)
         python_call.append(1e-3 * (time.perf_counter_ns() - t0))
     for arguments in calls:
-        compiled_call.append(1e-3 * _from_compiled(arguments)[0])
+        compiled_call.append(1e-3 * _from_compiled(arguments))
     keep = np.asarray(solved)
-    return {**loop, "step": np.asarray(step)[keep], "python_call": np.asarray(python_call)[keep],
-            "compiled_call": np.asarray(compiled_call)[keep], "qp": np.asarray(qp)[keep],
-            "own": np.asarray(own)[keep]}
+    parts = {"step": step, "python_call": python_call, "compiled_call": compiled_call, "qp": qp,
+             "own": own}
+    return {"loop_step": 1e3 * loop["step_ms"]["median"],
+            "loop_own": 1e3 * loop["solver_ms"]["median"], "solved": float(keep.sum()),
+            **{k: float(np.median(np.asarray(v)[keep])) for k, v in parts.items()}}
 
 
 def main() -> None:
@@ -126,8 +125,7 @@ def main() -> None:
     rounds = [one_round(args.obstacles, args.steps, observations, calls)
               for _ in range(args.rounds)]
     del owner  # the recorded arguments point into its QP workspaces: kept alive until here
-    medians = [{k: float(np.median(v)) for k, v in r.items()} for r in rounds]
-    m = {k: float(np.median([r[k] for r in medians])) for k in medians[0]}
+    m = {k: float(np.median([r[k] for r in rounds])) for k in rounds[0]}
     loop_own, own = m["loop_own"], m["own"]
     rows = [
         ("step, closed loop (the perf figure)", m["loop_step"], loop_own),
@@ -141,9 +139,9 @@ def main() -> None:
         ("      QP calls (both)", m["qp"], own),
         ("        QP solvers' own time (both)", own, own),
     ]
-    print(f"perf scene, {args.obstacles} obstacles, {args.steps} steps: {rounds[0]['step'].size} "
+    print(f"perf scene, {args.obstacles} obstacles, {args.steps} steps: {rounds[0]['solved']:.0f} "
           f"of {len(observations)} periods solved; {args.rounds} rounds, replayed step medians "
-          + ", ".join(f"{r['step']:.1f}" for r in medians) + " us")
+          + ", ".join(f"{r['step']:.1f}" for r in rounds) + " us")
     print("| part | median [us] | x solvers' own time |")
     print("|---|---|---|")
     for name, value, base in rows:
