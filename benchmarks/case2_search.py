@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from fpmpc.scenario import load_scenario, scenario_from_dict, scenario_to_dict
-from fpmpc.simulate import SimulationSettings, simulate
+from fpmpc.scenarios.scenario import load_scenario, scenario_from_dict, scenario_to_dict
+from fpmpc.sim.simulate import SimulationSettings, simulate
 
 RADIUS = 0.3  # [m] every obstacle
 #: name: (seed, layouts, gap centre x range [m], centre distance range [m], drift [m/s], opening [m/s])

@@ -16,9 +16,9 @@ from typing import Any
 
 import yaml
 
-from fpmpc.metrics import metrics
-from fpmpc.scenario import load_scenario
-from fpmpc.simulate import simulate
+from fpmpc.scenarios.scenario import load_scenario
+from fpmpc.sim.metrics import metrics
+from fpmpc.sim.simulate import simulate
 
 Obstacle = dict[str, Any]
 

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from fpmpc.robot import RobotSpec
+from fpmpc.model.robot import RobotSpec
 
 SEED = 77  # [-] the random stream of the 120 files
 COUNT = 120  # [-] scenes

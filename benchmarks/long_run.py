@@ -7,7 +7,7 @@ apart (``SimulationSettings(patrol=True)``); 50 movers walk back and forth on ra
 segments (``waypoints`` motions, so they stop and turn at each end); positions are seen with 0.02 m
 noise and velocities are estimated by the Kalman filter; the fallback is ``brake``. Diagnostics are
 streamed to a sink that keeps only counters, and the fine path is not kept, so what grows with the
-duration is the trajectory table (one row of ``fpmpc.simulate.COLUMNS`` per period). Movers do not
+duration is the trajectory table (one row of ``fpmpc.sim.simulate.COLUMNS`` per period). Movers do not
 react to the robot, so over an hour some run into it; the run goes on after a contact
 (``stop_at_collision=False``) and counts contacts begun while the robot moved and while it stood.
 
@@ -76,9 +76,9 @@ def hall_scenario(minutes: float, seed: int = 7) -> dict[str, Any]:
 
 
 def _run(minutes: float, queue: Any) -> None:
-    from fpmpc.metrics import metrics
-    from fpmpc.scenario import scenario_from_dict
-    from fpmpc.simulate import COLUMNS, TIMING_COLUMNS, SimulationSettings, simulate
+    from fpmpc.scenarios.scenario import scenario_from_dict
+    from fpmpc.sim.metrics import metrics
+    from fpmpc.sim.simulate import COLUMNS, TIMING_COLUMNS, SimulationSettings, simulate
 
     counts = {"periods": 0, "fallback": 0}
 

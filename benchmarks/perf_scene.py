@@ -2,13 +2,13 @@
 
 Run: ``python benchmarks/perf_scene.py [--obstacles 1,2,5,10,20,50] [--steps 10]``.
 
-``fpmpc perf`` times ``Controller.step`` on a fixed scene (:func:`fpmpc.perf.scene`) whose
+``fpmpc perf`` times ``Controller.step`` on a fixed scene (:func:`fpmpc.experiments.perf.scene`) whose
 obstacles lie 1.5-6 m beside the robot's path, so the cost per obstacle it reports depends on how
 many of them come close. For each obstacle count this runs the scene once with the proposed method,
 and, at the poses each period planned (``Diagnostics.predicted``) and the obstacles' models of that
 period, counts the obstacles whose translational notch has depth at some pose of the horizon
 (capsule clearance below ``trans_influence``) and those that prohibit directions at some pose
-(below ``prohibit_distance``), with :func:`fpmpc.pmf.translational_notches`. Prints the means over
+(below ``prohibit_distance``), with :func:`fpmpc.method.pmf.translational_notches`. Prints the means over
 the periods.
 """
 
@@ -18,10 +18,10 @@ import argparse
 
 import numpy as np
 
-from fpmpc.perf import scene
-from fpmpc.pmf import standing, translational_notches
-from fpmpc.scenario import scenario_from_dict
-from fpmpc.simulate import simulate
+from fpmpc.experiments.perf import scene
+from fpmpc.method.pmf import standing, translational_notches
+from fpmpc.scenarios.scenario import scenario_from_dict
+from fpmpc.sim.simulate import simulate
 
 
 def near_counts(obstacles: int, steps: int) -> tuple[int, float, float]:

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from fpmpc.qp import INFINITE_BOUND, HorizonQP, HorizonWeights, horizon_matrices
+from fpmpc.method.qp import INFINITE_BOUND, HorizonQP, HorizonWeights, horizon_matrices
 
 N, DT, OMEGA_MAX = 10, 0.35, 1.5
 W = HorizonWeights(S=1.0, Q=100.0, R=0.01, P=1.0)

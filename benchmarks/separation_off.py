@@ -3,7 +3,8 @@
 Run: ``python benchmarks/separation_off.py [--count 25] [--seed 1] [--workers 2]``.
 
 The first ``count`` scenarios of each family with movers (``crossing``, ``head_on``, ``overtaking``,
-``crowd``, ``corridor``), every mover weaving (``fpmpc.bench`` ``motion="weave"``), exact positions,
+``crowd``, ``corridor``), every mover weaving (``fpmpc.experiments.bench``, ``motion="weave"``),
+exact positions,
 the proposed method with the ``brake`` fallback, run once with ``separation: monitor`` and once
 with ``separation: off``. Prints the outcomes per family and setting; ``collision`` is a collision
 caused while the robot moved, ``collision_while_stopped`` one that a mover caused by running into
@@ -16,10 +17,10 @@ import argparse
 import collections
 from concurrent.futures import ProcessPoolExecutor
 
-from fpmpc.bench import Setting
-from fpmpc.generator import generate
-from fpmpc.scenario import scenario_from_dict
-from fpmpc.simulate import SimulationSettings, simulate
+from fpmpc.experiments.bench import Setting
+from fpmpc.scenarios.generator import generate
+from fpmpc.scenarios.scenario import scenario_from_dict
+from fpmpc.sim.simulate import SimulationSettings, simulate
 
 FAMILIES = ("crossing", "head_on", "overtaking", "crowd", "corridor")
 

@@ -3,9 +3,9 @@
 Run: ``python benchmarks/step_parts.py [--obstacles 10] [--steps 10] [--rounds 5]``.
 
 ``fpmpc perf`` reports the step time beside the QP solvers' own time. This splits the difference.
-The perf scene (:func:`fpmpc.perf.scene`) is run once in closed loop with the proposed method,
+The perf scene (:func:`fpmpc.experiments.perf.scene`) is run once in closed loop with the proposed method,
 keeping the observations the controller saw and the arguments of each period's compiled call
-(:func:`fpmpc.stages.period`). Then, ``rounds`` times:
+(:func:`fpmpc.method.stages.period`). Then, ``rounds`` times:
 
 * **the closed loop** once more, as ``fpmpc perf`` times it: the simulation runs between two
   steps, and the same steps take longer than back to back;
@@ -34,13 +34,13 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from fpmpc import stages
 from fpmpc.compiled import monotonic_ns
-from fpmpc.controller import Command, Controller, Observation
+from fpmpc.experiments.perf import scene, time_method
+from fpmpc.method import stages
+from fpmpc.method.controller import Command, Controller, Observation
 from fpmpc.methods import make_controller
-from fpmpc.perf import scene, time_method
-from fpmpc.scenario import scenario_from_dict
-from fpmpc.simulate import SimulationSettings, simulate
+from fpmpc.scenarios.scenario import scenario_from_dict
+from fpmpc.sim.simulate import SimulationSettings, simulate
 
 
 class _Recorder:
@@ -56,7 +56,7 @@ class _Recorder:
 
 @njit
 def _from_compiled(arguments: Any) -> float:
-    """The wall time [ns] of one :func:`fpmpc.stages.period` call made from compiled code."""
+    """The wall time [ns] of one :func:`fpmpc.method.stages.period` call made from compiled code."""
     start = monotonic_ns()
     stages.period(*arguments)
     return float(monotonic_ns() - start)
@@ -84,7 +84,7 @@ def record(obstacles: int, steps: int) -> tuple[list[Observation], list[tuple[An
 
 def one_round(obstacles: int, steps: int, observations: list[Observation],
               calls: list[tuple[Any, ...]]) -> dict[str, float]:
-    """The closed loop once more, as ``fpmpc perf`` times it (:func:`fpmpc.perf.time_method`),
+    """The closed loop once more, as ``fpmpc perf`` times it (:func:`fpmpc.experiments.perf.time_method`),
     then every recorded period timed once in each way, back to back: each part's median [us] over
     the periods in which both QPs were solved, and their number (``solved``)."""
     loop = time_method(scene(obstacles, steps), "proposed", len(observations))

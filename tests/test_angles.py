@@ -1,4 +1,4 @@
-"""Tests of fpmpc.angles: wrapping, arcs and arc-set algebra (checked on dense direction grids)."""
+"""Tests of fpmpc.model.angles: wrapping, arcs and arc-set algebra (checked on dense direction grids)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from fpmpc.angles import (
+from fpmpc.model.angles import (
     FULL_CIRCLE,
     TWO_PI,
     Arc,
@@ -315,7 +315,7 @@ def _arc(lo: float, hi: float) -> Arc:
 
 
 def test_channel_prefers_the_longer_chain_then_the_goal():
-    from fpmpc.angles import channel
+    from fpmpc.model.angles import channel
 
     near_goal, away = _arc(-0.2, 0.2), _arc(2.0, 3.0)
     # the arc at the goal leads nowhere after step 1; the one away continues to the end
@@ -341,7 +341,7 @@ def test_arcs_overlap_exactly_when_their_intersection_keeps_a_piece(a, b):
 
 
 def test_a_channel_stops_where_consecutive_arcs_only_touch():
-    from fpmpc.angles import channel
+    from fpmpc.model.angles import channel
 
     upper, lower = _arc(-0.009, 3.1325), _arc(3.1325, 2 * math.pi - 0.009)
     full = Arc(-math.pi, 2 * math.pi)
@@ -349,7 +349,7 @@ def test_a_channel_stops_where_consecutive_arcs_only_touch():
                                                                                    full, full]
 
 def test_channel_first_step_must_be_reachable_when_possible():
-    from fpmpc.angles import channel
+    from fpmpc.model.angles import channel
 
     a, b = _arc(-0.2, 0.2), _arc(1.0, 1.4)
     chosen = channel([[a, b], [a, b]], 0.0, first_near=(1.2, 0.0))
@@ -364,7 +364,7 @@ def test_channel_first_link_must_be_reachable_not_only_the_first_arc():
     comes within reach at step 0 (its end, -1.283 rad, is 0.99 rad from the centre), but its link
     ends at -1.403 rad, 1.11 rad away: with a reach of 1.0 rad the chain ahead is taken even though
     the one behind is longer; with 1.2 rad the longer chain is."""
-    from fpmpc.angles import channel
+    from fpmpc.model.angles import channel
 
     ahead0, ahead1 = _arc(-0.1, 0.3), _arc(-0.08, 0.35)
     behind0, behind1 = _arc(2.3, 5.0), _arc(2.45, 4.88)

@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fpmpc.scenario import scenario_from_dict
-from fpmpc.simulate import Trajectory, simulate
+from fpmpc.scenarios.scenario import scenario_from_dict
+from fpmpc.sim.simulate import Trajectory, simulate
 
 pytest.importorskip("imageio_ffmpeg")
 Image = pytest.importorskip("PIL.Image")
 
-from fpmpc.animate import animate, frame_times  # noqa: E402  (after the skips)
+from fpmpc.viz.animate import animate, frame_times  # noqa: E402  (after the skips)
 
 DURATION = 4.0
 FPS = 10
@@ -78,7 +78,7 @@ def test_animate_writes_mp4_and_gif(short_run: Trajectory, tmp_path: Path) -> No
 
 
 def test_animate_without_diagnostics_or_rows(tmp_path: Path) -> None:
-    from fpmpc.simulate import SimulationSettings
+    from fpmpc.sim.simulate import SimulationSettings
 
     scenario = scenario_from_dict({"name": "tiny", "start": {"position": [0.0, 0.0]},
                                    "goal": {"position": [3.0, 0.0]}, "duration": 0.5})
@@ -91,8 +91,8 @@ def test_animate_without_diagnostics_or_rows(tmp_path: Path) -> None:
 def test_missing_imageio_ffmpeg_says_what_to_install(
     short_run: Trajectory, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from fpmpc.animate import AnimationDependencyError
     from fpmpc.errors import FpmpcError
+    from fpmpc.viz.animate import AnimationDependencyError
 
     monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # makes the import fail
     with pytest.raises(AnimationDependencyError, match="imageio-ffmpeg") as info:
@@ -102,8 +102,8 @@ def test_missing_imageio_ffmpeg_says_what_to_install(
 
 
 def test_walls_and_true_motion_in_the_frames() -> None:
-    from fpmpc.animate import _Scene
-    from fpmpc.generator import generate
+    from fpmpc.scenarios.generator import generate
+    from fpmpc.viz.animate import _Scene
 
     mapping = generate("corridor", 1, 0)[0]
     mapping["obstacles"].append({"radius": 0.3, "motion": {

@@ -9,14 +9,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fpmpc.angles import angular_distance
 from fpmpc.baselines import fpm
 from fpmpc.baselines.common import half_turn_near, tracking_inputs
-from fpmpc.controller import Observation
-from fpmpc.qp import SolveStatus
-from fpmpc.robot import step as robot_step
-from fpmpc.scenario import scenario_from_dict
-from fpmpc.simulate import COLUMNS, TIMING_COLUMNS, Outcome, simulate
+from fpmpc.method.controller import Observation
+from fpmpc.method.qp import SolveStatus
+from fpmpc.model.angles import angular_distance
+from fpmpc.model.robot import step as robot_step
+from fpmpc.scenarios.scenario import scenario_from_dict
+from fpmpc.sim.simulate import COLUMNS, TIMING_COLUMNS, Outcome, simulate
 
 DT = 0.05  # [s] the default control period
 WR_MAX, WT_MAX = 0.5 * math.pi, math.pi  # [rad/s] the default input limits
@@ -210,7 +210,7 @@ def test_orca_sees_walls(orca):
 
 
 def test_orca_wall_polygon_is_a_counterclockwise_cover_of_the_capsule(orca):
-    from fpmpc.geometry import point_segment_distance
+    from fpmpc.model.geometry import point_segment_distance
 
     a, b, r, origin = np.array([1.0, 2.0]), np.array([4.0, -2.0]), 0.15, np.array([0.5, 0.5])
     (poly,) = orca.wall_polygons(a[None], b[None], np.array([r]), origin)

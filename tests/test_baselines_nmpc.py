@@ -17,15 +17,15 @@ from fpmpc.baselines.nmpc import (
     make,
     smooth_segment_distance_sq,
 )
-from fpmpc.controller import Observation
 from fpmpc.errors import ParameterError
-from fpmpc.geometry import capsule_circle_distance
+from fpmpc.method.controller import Observation
+from fpmpc.method.qp import SolveStatus
 from fpmpc.methods import make_controller
-from fpmpc.obstacles import Obstacles
-from fpmpc.qp import SolveStatus
-from fpmpc.robot import RobotSpec, rollout
-from fpmpc.scenario import Scenario, scenario_from_dict
-from fpmpc.simulate import COLUMNS, TIMING_COLUMNS, Outcome, Trajectory, simulate
+from fpmpc.model.geometry import capsule_circle_distance
+from fpmpc.model.obstacles import Obstacles
+from fpmpc.model.robot import RobotSpec, rollout
+from fpmpc.scenarios.scenario import Scenario, scenario_from_dict
+from fpmpc.sim.simulate import COLUMNS, TIMING_COLUMNS, Outcome, Trajectory, simulate
 
 TIMING = [COLUMNS.index(c) for c in TIMING_COLUMNS]
 

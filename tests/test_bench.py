@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from fpmpc.bench import (
+from fpmpc.errors import ParameterError
+from fpmpc.experiments.bench import (
     OUTCOMES,
     RECORD_FIELDS,
     TIMING_FIELDS,
@@ -18,8 +19,7 @@ from fpmpc.bench import (
     summarize,
     summary_markdown,
 )
-from fpmpc.errors import ParameterError
-from fpmpc.scenario import load_scenario, scenario_to_dict
+from fpmpc.scenarios.scenario import load_scenario, scenario_to_dict
 
 
 def _tasks(methods=("proposed", "conventional")) -> list[Task]:
@@ -50,7 +50,7 @@ def test_records_stream_in_task_order_and_do_not_depend_on_workers(tmp_path):
 
 def test_dask_executor_gives_the_local_records(tmp_path):
     distributed = pytest.importorskip("distributed")
-    from fpmpc.bench import DaskExecutor
+    from fpmpc.experiments.bench import DaskExecutor
 
     tasks = _tasks(("proposed",))
     local = run_campaign(tasks, LocalExecutor(1), tmp_path / "local", progress=False)
@@ -98,7 +98,7 @@ def test_summary_rates_and_means(tmp_path):
 
 
 def test_settings_are_applied_and_recorded():
-    from fpmpc.bench import Setting, run_task
+    from fpmpc.experiments.bench import Setting, run_task
 
     mapping = {"name": "s", "start": {"position": [0.0, 0.0]}, "goal": {"position": [3.0, 0.0]},
                "obstacles": [{"position": [1.5, 2.0], "velocity": [0.0, -0.2], "radius": 0.2}],

@@ -7,15 +7,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-from fpmpc.controller import FPMPC, Command, Observation
 from fpmpc.errors import ParameterError, ScenarioError
-from fpmpc.generator import generate
-from fpmpc.metrics import metrics
-from fpmpc.obstacles import Obstacles
-from fpmpc.params import ControllerParams
-from fpmpc.qp import SolveStatus
-from fpmpc.scenario import load_scenario, scenario_from_dict
-from fpmpc.simulate import COLUMNS, FALLBACK_CODES, Outcome, simulate
+from fpmpc.method.controller import FPMPC, Command, Observation
+from fpmpc.method.params import ControllerParams
+from fpmpc.method.qp import SolveStatus
+from fpmpc.model.obstacles import Obstacles
+from fpmpc.scenarios.generator import generate
+from fpmpc.scenarios.scenario import load_scenario, scenario_from_dict
+from fpmpc.sim.metrics import metrics
+from fpmpc.sim.simulate import COLUMNS, FALLBACK_CODES, Outcome, simulate
 
 
 def _with(scenario, **params):
@@ -146,9 +146,9 @@ def test_relax_when_rotation_fails_keeps_driving_and_reports_the_violation():
 
 
 def test_safest_attitude_turns_the_narrow_side_to_a_close_obstacle():
-    from fpmpc.fallback import safest_attitude
-    from fpmpc.obstacles import Walls
-    from fpmpc.robot import RobotSpec
+    from fpmpc.method.fallback import safest_attitude
+    from fpmpc.model.obstacles import Walls
+    from fpmpc.model.robot import RobotSpec
 
     robot = RobotSpec()
     side = Obstacles.from_arrays([[0.0, 0.62]], None, [0.1])  # 0.02 m from the wide side
@@ -205,8 +205,8 @@ def test_by_default_the_robot_drives_on_where_braking_would_stand_in_a_movers_wa
 
 
 def test_separation_speed_is_the_root_of_the_stopping_condition():
-    from fpmpc.fallback import separation_speed
-    from fpmpc.robot import RobotSpec
+    from fpmpc.method.fallback import separation_speed
+    from fpmpc.model.robot import RobotSpec
 
     robot, decel, margin = RobotSpec(), 1.0, 0.2
     state = np.zeros(4)  # driving along +x
@@ -250,7 +250,7 @@ def test_brake_stands_still_before_a_walker_in_a_dead_end():
 
 
 def test_contacts_are_counted_when_the_run_goes_on():
-    from fpmpc.simulate import SimulationSettings
+    from fpmpc.sim.simulate import SimulationSettings
 
     sc = scenario_from_dict({
         "name": "through", "start": {"position": [0.0, 0.0]}, "goal": {"position": [10.0, 0.0]},

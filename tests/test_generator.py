@@ -1,4 +1,5 @@
-"""Tests of fpmpc.generator: validity, determinism, the clear start and goal, each family's shape."""
+"""Tests of fpmpc.scenarios.generator: validity, determinism, the clear start and goal, each
+family's shape."""
 
 from __future__ import annotations
 
@@ -11,11 +12,11 @@ import numpy as np
 import pytest
 import yaml
 
-from fpmpc import generator as gen
 from fpmpc.errors import ScenarioError
-from fpmpc.generator import FAMILIES, generate, write_scenarios
-from fpmpc.geometry import point_segment_distance
-from fpmpc.scenario import load_scenario, scenario_from_dict, scenario_to_dict
+from fpmpc.model.geometry import point_segment_distance
+from fpmpc.scenarios import generator as gen
+from fpmpc.scenarios.generator import FAMILIES, generate, write_scenarios
+from fpmpc.scenarios.scenario import load_scenario, scenario_from_dict, scenario_to_dict
 
 COUNT = 30  # scenarios per family in the property tests
 ROUNDING = 1e-3  # [m], [s], [deg] slack for the 4-decimal rounding of generated numbers

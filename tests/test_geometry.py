@@ -1,4 +1,4 @@
-"""Tests of fpmpc.geometry against brute-force sampling and independent closed forms."""
+"""Tests of fpmpc.model.geometry against brute-force sampling and independent closed forms."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from fpmpc import kernels
-from fpmpc.geometry import (
+from fpmpc.method import kernels
+from fpmpc.model.geometry import (
     bearing,
     capsule_blocked_axis_halfwidth,
     capsule_circle_distance,
@@ -373,7 +373,7 @@ def test_minkowski_with_capsule_broadcasts():
 
 
 def test_segment_segment_distance_equals_the_closest_pair_distance():
-    from fpmpc.geometry import segment_segment_distance
+    from fpmpc.model.geometry import segment_segment_distance
 
     rng = np.random.default_rng(7)
     pts = rng.normal(size=(2000, 4, 2))

@@ -22,18 +22,18 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fpmpc.cli import main
-from fpmpc.controller import FPMPC, Observation
 from fpmpc.errors import ObservationError, ScenarioError
-from fpmpc.generator import generate
-from fpmpc.obstacles import MAX_OBSTACLES, Obstacles, Walls
-from fpmpc.scenario import (
+from fpmpc.method.controller import FPMPC, Observation
+from fpmpc.model.obstacles import MAX_OBSTACLES, Obstacles, Walls
+from fpmpc.scenarios.generator import generate
+from fpmpc.scenarios.scenario import (
     MAX_FILE_BYTES,
     Scenario,
     load_scenario,
     scenario_from_dict,
     scenario_to_dict,
 )
-from fpmpc.sensing import MAX_LATENCY
+from fpmpc.sim.sensing import MAX_LATENCY
 
 TOP_KEYS = ("version", "name", "description", "robot", "start", "goal", "obstacles", "walls", "sensing",
             "duration", "controller")
@@ -665,7 +665,7 @@ def test_a_baseline_whose_optional_package_is_missing_is_refused_by_name(monkeyp
     names the package and the install command, not an ImportError from deep inside."""
     from fpmpc import methods
     from fpmpc.errors import ParameterError
-    from fpmpc.scenario import load_scenario
+    from fpmpc.scenarios.scenario import load_scenario
 
     monkeypatch.setitem(methods.METHODS, "nmpc", "fpmpc_no_such_package.nmpc:make")
     with pytest.raises(ParameterError, match=r"method: 'nmpc' needs fpmpc_no_such_package, which is "

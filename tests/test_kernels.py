@@ -1,6 +1,6 @@
 """The compiled loops of the control period against their vectorised NumPy counterparts.
 
-``fpmpc.geometry`` keeps NumPy implementations of the exact distances and tangent views; the
+``fpmpc.model.geometry`` keeps NumPy implementations of the exact distances and tangent views; the
 compiled notches must agree with them to rounding. The roll-out must agree with the exact single
 step, the separation limit with its closed form, and the arc tables with the list-of-Arc algebra.
 Every compiled function has a fixed signature: inputs of any layout (broadcast, strided, read-only)
@@ -16,10 +16,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fpmpc import kernels
-from fpmpc.angles import FULL_CIRCLE, Arc, ArcTable, channel, complement_of_intervals
-from fpmpc.fallback import separation_speed
-from fpmpc.geometry import (
+from fpmpc.method import kernels
+from fpmpc.method.fallback import separation_speed
+from fpmpc.method.pmf import RotationField, attitude_free_table, translational_notches
+from fpmpc.model.angles import FULL_CIRCLE, Arc, ArcTable, channel, complement_of_intervals
+from fpmpc.model.geometry import (
     closest_point_on_segment,
     hull_of_circles_view,
     minkowski_with_capsule,
@@ -28,15 +29,14 @@ from fpmpc.geometry import (
     segment_segment_distance,
     unit,
 )
-from fpmpc.obstacles import Obstacles
-from fpmpc.pmf import RotationField, attitude_free_table, translational_notches
-from fpmpc.robot import RobotSpec, rollout, step
+from fpmpc.model.obstacles import Obstacles
+from fpmpc.model.robot import RobotSpec, rollout, step
 
 HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT = 0.3, 0.2, 0.05, 1.5, 0.5
 
 
 def _numpy_notches(poses, starts, ends, radii, fixed):
-    """The notches written with fpmpc.geometry's vectorised functions."""
+    """The notches written with fpmpc.model.geometry's vectorised functions."""
     P = poses[:, None, :2]
     axis = poses[:, None, 2] + 0.5 * math.pi
     e = unit(axis) * HALF_LENGTH
@@ -237,8 +237,8 @@ def test_every_compiled_entry_point_is_compiled_at_import():
     from numba import config
     from numba.core.registry import CPUDispatcher
 
-    from fpmpc import arc_kernels, qp
-
+    from fpmpc.method import qp
+    from fpmpc.model import arc_kernels
     if config.DISABLE_JIT:
         pytest.skip("NUMBA_DISABLE_JIT is set: the kernels run as plain Python")
 
@@ -248,12 +248,13 @@ def test_every_compiled_entry_point_is_compiled_at_import():
             if isinstance(f, CPUDispatcher) and f.targetoptions.get("inline") != "always":
                 entry_points.append(f"{module.__name__}.{name}")
                 assert not f._can_compile and len(f.signatures) == 1, name
-    assert "fpmpc.kernels.notches" in entry_points and "fpmpc.qp._check_solution" in entry_points
+    assert "fpmpc.method.kernels.notches" in entry_points
+    assert "fpmpc.method.qp._check_solution" in entry_points
     assert len(entry_points) >= 20
 
 
 def _numpy_blocked(poses, starts, ends, radii, samples):
-    """Blocked attitude cells with fpmpc.geometry's vectorised segment distance."""
+    """Blocked attitude cells with fpmpc.model.geometry's vectorised segment distance."""
     cell = math.pi / samples
     theta = cell * np.arange(samples)
     e = unit(theta + 0.5 * math.pi) * HALF_LENGTH
@@ -267,7 +268,7 @@ def _numpy_blocked(poses, starts, ends, radii, samples):
 @settings(max_examples=100, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 4), w=st.integers(1, 4))
 def test_blocked_attitudes_agree_with_the_vectorised_geometry(seed, k, w):
-    from fpmpc.walls import WALL_ATTITUDE_SAMPLES, blocked_attitude_table
+    from fpmpc.method.walls import WALL_ATTITUDE_SAMPLES, blocked_attitude_table
 
     rng = np.random.default_rng(seed)
     poses = np.column_stack([rng.uniform(-1, 1, (k, 2)), np.zeros((k, 2))])
@@ -285,7 +286,7 @@ def test_blocked_attitudes_agree_with_the_vectorised_geometry(seed, k, w):
 @settings(max_examples=150, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 4), w=st.integers(1, 4))
 def test_clip_to_disc_keeps_exactly_the_part_within_the_radius(seed, k, w):
-    from fpmpc.walls import clip_to_disc
+    from fpmpc.method.walls import clip_to_disc
 
     rng = np.random.default_rng(seed)
     starts = rng.uniform(-3, 3, (w, 2))
@@ -311,7 +312,7 @@ def test_clip_to_disc_keeps_exactly_the_part_within_the_radius(seed, k, w):
 @settings(max_examples=150, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 8), j=st.integers(0, 6))
 def test_rotation_field_and_goal_bearings_agree_with_numpy(seed, k, j):
-    from fpmpc.pmf import goal_bearings, rotation_field
+    from fpmpc.method.pmf import goal_bearings, rotation_field
 
     rng = np.random.default_rng(seed)
     poses = np.column_stack([np.cumsum(rng.uniform(0, 0.3, k)), rng.uniform(-1, 1, k), np.zeros((k, 2))])
@@ -337,8 +338,8 @@ def test_rotation_field_and_goal_bearings_agree_with_numpy(seed, k, j):
 @settings(max_examples=200, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 8))
 def test_consecutive_bounds_are_the_chain_of_the_overlaps_nearest_the_targets(seed, n):
-    from fpmpc import arc_kernels
-    from fpmpc.angles import chain_bounds, intersection, nearest_arc
+    from fpmpc.model import arc_kernels
+    from fpmpc.model.angles import chain_bounds, intersection, nearest_arc
 
     rng = np.random.default_rng(seed)
     arcs = []
@@ -387,9 +388,9 @@ def _slim_attitude_from_pieces(state, goal_bearing, pmf_attitude, positions, sta
                                velocities, radii, wall_starts, wall_ends, wall_radii, static_speed,
                                lookahead, wall_view, gain, arc_max):
     """The passage check written with the Python-level pieces (lists of Arc)."""
-    from fpmpc.angles import nearest_arc, unwrap_near
-    from fpmpc.pmf import allowed_arcs
-    from fpmpc.walls import clip_to_disc
+    from fpmpc.method.pmf import allowed_arcs
+    from fpmpc.method.walls import clip_to_disc
+    from fpmpc.model.angles import nearest_arc, unwrap_near
 
     reach = PROHIBIT + lookahead + HALF_LENGTH + CAPSULE_RADIUS
     fixed = np.linalg.norm(velocities, axis=1) <= static_speed
@@ -455,8 +456,7 @@ def test_chain_bounds_take_the_branch_the_angle_can_reach():
     """The arc -2.7 .. 2.57 rad (the directions outside a prohibited range about pi), placed near
     3.11: the nearer branch needs at least 3.57, the other at most 2.57; only the second is within
     reach of an angle that can get to 3.46 at most."""
-    from fpmpc import arc_kernels
-
+    from fpmpc.model import arc_kernels
     start, length = np.array([-2.709]), np.array([2.567 + 2.709])
     near = np.array([3.113])
     free = arc_kernels.chain_bounds(start, length, near, np.array([-np.inf]), np.array([np.inf]))

@@ -1,4 +1,4 @@
-"""Tests of fpmpc.motion: positions against hand-computed values, velocities against numerical
+"""Tests of fpmpc.sim.motion: positions against hand-computed values, velocities against numerical
 derivatives of the positions, waypoint stops and breakpoints, the weave's geometry, the stacked
 evaluation of ObstacleMotion against the motions one by one, and input validation."""
 
@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from fpmpc.errors import ParameterError
-from fpmpc.motion import (
+from fpmpc.model.obstacles import Obstacles
+from fpmpc.sim.motion import (
     MOTION_TYPES,
     ConstantMotion,
     Motion,
@@ -21,7 +22,6 @@ from fpmpc.motion import (
     WaypointsMotion,
     WeaveMotion,
 )
-from fpmpc.obstacles import Obstacles
 
 coords = st.floats(-20.0, 20.0, allow_nan=False, allow_infinity=False)
 vectors = st.tuples(coords, coords)

@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from fpmpc.scenario import scenario_from_dict
-from fpmpc.simulate import Outcome, simulate
+from fpmpc.scenarios.scenario import scenario_from_dict
+from fpmpc.sim.simulate import Outcome, simulate
 
 
 def _wall_with_gap(gap: float):

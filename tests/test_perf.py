@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
-from fpmpc.perf import run_perf, scene
-from fpmpc.scenario import scenario_from_dict
+from fpmpc.experiments.perf import run_perf, scene
+from fpmpc.scenarios.scenario import scenario_from_dict
 
 
 def test_scene_is_reproducible_and_valid():

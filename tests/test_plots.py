@@ -10,13 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fpmpc import plots
-from fpmpc.generator import generate
-from fpmpc.obstacles import Obstacles
-from fpmpc.params import ControllerParams
-from fpmpc.robot import RobotSpec
-from fpmpc.scenario import Scenario, scenario_from_dict
-from fpmpc.simulate import SimulationSettings, Trajectory, simulate
+from fpmpc.method.params import ControllerParams
+from fpmpc.model.obstacles import Obstacles
+from fpmpc.model.robot import RobotSpec
+from fpmpc.scenarios.generator import generate
+from fpmpc.scenarios.scenario import Scenario, scenario_from_dict
+from fpmpc.sim.simulate import SimulationSettings, Trajectory, simulate
+from fpmpc.viz import plots
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -1,4 +1,4 @@
-"""Tests of fpmpc.pmf: translational notches and references, rotational references, free attitudes.
+"""Tests of fpmpc.method.pmf: translational notches and references, rotational references, free attitudes.
 
 The translational notches are checked against ray casting: the robot capsule (its attitude held)
 is translated along each direction and its exact distance to the obstacle segment is minimised over
@@ -15,17 +15,7 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from fpmpc.angles import FULL_CIRCLE, TWO_PI
-from fpmpc.geometry import (
-    bearing,
-    capsule_blocked_axis_halfwidth,
-    capsule_circle_distance,
-    point_segment_distance,
-    segment_segment_closest,
-    unit,
-)
-from fpmpc.obstacles import CurrentModel, Obstacles, SweptModel
-from fpmpc.pmf import (
+from fpmpc.method.pmf import (
     Notches,
     RotationField,
     allowed_arcs,
@@ -39,6 +29,16 @@ from fpmpc.pmf import (
     translational_pmf,
     translational_reference,
 )
+from fpmpc.model.angles import FULL_CIRCLE, TWO_PI
+from fpmpc.model.geometry import (
+    bearing,
+    capsule_blocked_axis_halfwidth,
+    capsule_circle_distance,
+    point_segment_distance,
+    segment_segment_closest,
+    unit,
+)
+from fpmpc.model.obstacles import CurrentModel, Obstacles, SweptModel
 
 HALF_LENGTH = 0.444  # roughly the default robot's capsule
 CAPSULE_RADIUS = 0.208

@@ -1,4 +1,4 @@
-"""Tests of fpmpc.qp.HorizonQP against an independent formulation solved by OSQP.
+"""Tests of fpmpc.method.qp.HorizonQP against an independent formulation solved by OSQP.
 
 The reference formulation keeps the angles ``theta_1..theta_N`` as decision variables tied to the
 inputs by equality constraints, and splits each error as ``theta_k - ref_k = p_k - n_k`` with
@@ -17,9 +17,9 @@ import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fpmpc import daqp_native
-from fpmpc.daqp_native import DaqpWorkspace
-from fpmpc.qp import DaqpBackend, HorizonQP, HorizonWeights, SolveStatus, horizon_matrices
+from fpmpc.method import daqp_native
+from fpmpc.method.daqp_native import DaqpWorkspace
+from fpmpc.method.qp import DaqpBackend, HorizonQP, HorizonWeights, SolveStatus, horizon_matrices
 
 N = 10
 DT = 0.35
@@ -313,16 +313,16 @@ def test_without_compilation_the_controller_runs_the_same_numbers(tmp_path):
     import sys
 
     import fpmpc
-    from fpmpc.scenario import load_scenario
-    from fpmpc.simulate import SimulationSettings, simulate
+    from fpmpc.scenarios.scenario import load_scenario
+    from fpmpc.sim.simulate import SimulationSettings, simulate
 
     copy = tmp_path / "src" / "fpmpc"
     shutil.copytree(Path(fpmpc.__file__).parent, copy, ignore=shutil.ignore_patterns("__pycache__"))
     script = (
         "import dataclasses, sys, numpy as np, fpmpc\n"
         "assert fpmpc.__file__.startswith(sys.argv[2]), fpmpc.__file__\n"
-        "from fpmpc.scenario import load_scenario\n"
-        "from fpmpc.simulate import SimulationSettings, simulate\n"
+        "from fpmpc.scenarios.scenario import load_scenario\n"
+        "from fpmpc.sim.simulate import SimulationSettings, simulate\n"
         "sc = dataclasses.replace(load_scenario('case1'), duration=2.0)\n"
         "t = simulate(sc, 'proposed', SimulationSettings(record_diagnostics=False))\n"
         "np.save(sys.argv[1], np.column_stack([t.column(c) for c in ('X', 'Y', 'theta_r', 'theta_t')]))\n"

@@ -7,11 +7,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from fpmpc.controller import Command
-from fpmpc.metrics import metrics
-from fpmpc.qp import SolveStatus
-from fpmpc.scenario import scenario_from_dict
-from fpmpc.simulate import COLUMNS, TIMING_COLUMNS, Outcome, SimulationSettings, simulate
+from fpmpc.method.controller import Command
+from fpmpc.method.qp import SolveStatus
+from fpmpc.scenarios.scenario import scenario_from_dict
+from fpmpc.sim.metrics import metrics
+from fpmpc.sim.simulate import COLUMNS, TIMING_COLUMNS, Outcome, SimulationSettings, simulate
 
 KEEP = [i for i, c in enumerate(COLUMNS) if c not in TIMING_COLUMNS]
 
@@ -53,8 +53,8 @@ def test_estimated_obstacles_reach_the_diagnostics_with_their_covariance():
 
 
 def test_uncertain_obstacles_are_grown_by_their_position_std():
-    from fpmpc.controller import FPMPC, Observation
-    from fpmpc.obstacles import Obstacles
+    from fpmpc.method.controller import FPMPC, Observation
+    from fpmpc.model.obstacles import Obstacles
 
     cov = np.zeros((1, 4, 4))
     cov[0, :2, :2] = np.diag([0.01, 0.04])  # std 0.1 and 0.2 m: grows by 2 * 0.2

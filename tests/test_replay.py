@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from fpmpc.generator import generate
-from fpmpc.replay import MAX_FRAMES, frame_periods, write_replay
-from fpmpc.scenario import load_scenario, scenario_from_dict
-from fpmpc.simulate import Trajectory, simulate
+from fpmpc.scenarios.generator import generate
+from fpmpc.scenarios.scenario import load_scenario, scenario_from_dict
+from fpmpc.sim.simulate import Trajectory, simulate
+from fpmpc.viz.replay import MAX_FRAMES, frame_periods, write_replay
 
 _DATA_RE = re.compile(r'<script type="application/json" id="replay-data">(.*?)</script>', re.S)
 

@@ -19,9 +19,9 @@ FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
 
 @pytest.fixture(scope="module")
 def replay(tmp_path_factory):
-    from fpmpc.replay import write_replay
-    from fpmpc.scenario import load_scenario
-    from fpmpc.simulate import simulate
+    from fpmpc.scenarios.scenario import load_scenario
+    from fpmpc.sim.simulate import simulate
+    from fpmpc.viz.replay import write_replay
 
     sc = dataclasses.replace(load_scenario("case1"), duration=10.0)
     traj = simulate(sc, "proposed")

@@ -1,4 +1,4 @@
-"""Tests of fpmpc.robot: exact kinematics, rollouts, the covering capsule and RobotSpec validation."""
+"""Tests of fpmpc.model.robot: exact kinematics, rollouts, the covering capsule and RobotSpec validation."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from fpmpc.errors import ParameterError
-from fpmpc.geometry import point_segment_distance, rectangle_circle_distance
-from fpmpc.robot import RobotSpec, body_velocity, rollout, smallest_covering_capsule, step
+from fpmpc.model.geometry import point_segment_distance, rectangle_circle_distance
+from fpmpc.model.robot import RobotSpec, body_velocity, rollout, smallest_covering_capsule, step
 
 states = st.tuples(
     st.floats(-10.0, 10.0), st.floats(-10.0, 10.0), st.floats(-10.0, 10.0), st.floats(-10.0, 10.0)

@@ -1,4 +1,4 @@
-"""Tests of fpmpc.scenario: loading, validation messages, built-ins, round trip, robustness."""
+"""Tests of fpmpc.scenarios.scenario: loading, validation messages, built-ins, round trip, robustness."""
 
 from __future__ import annotations
 
@@ -13,11 +13,11 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fpmpc import scenario as scenario_module
 from fpmpc.errors import ScenarioError
-from fpmpc.params import ControllerParams
-from fpmpc.robot import RobotSpec
-from fpmpc.scenario import (
+from fpmpc.method.params import ControllerParams
+from fpmpc.model.robot import RobotSpec
+from fpmpc.scenarios import scenario as scenario_module
+from fpmpc.scenarios.scenario import (
     Scenario,
     builtin_scenarios,
     load_scenario,

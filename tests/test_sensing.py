@@ -1,4 +1,4 @@
-"""Tests of fpmpc.sensing: perfect and noisy perception, latency compensation, the Kalman filter."""
+"""Tests of fpmpc.sim.sensing: perfect and noisy perception, latency compensation, the Kalman filter."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fpmpc.errors import ObservationError, ParameterError
-from fpmpc.sensing import MAX_LATENCY, ConstantVelocityKF, Perception, SensingSpec, Sensor
+from fpmpc.sim.sensing import MAX_LATENCY, ConstantVelocityKF, Perception, SensingSpec, Sensor
 
 DT = 0.05  # [s] default control period
 

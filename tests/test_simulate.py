@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from fpmpc.generator import generate
-from fpmpc.metrics import metrics
-from fpmpc.scenario import load_scenario, scenario_from_dict
-from fpmpc.simulate import COLUMNS, TIMING_COLUMNS, Outcome, simulate
+from fpmpc.scenarios.generator import generate
+from fpmpc.scenarios.scenario import load_scenario, scenario_from_dict
+from fpmpc.sim.metrics import metrics
+from fpmpc.sim.simulate import COLUMNS, TIMING_COLUMNS, Outcome, simulate
 
 
 @pytest.fixture(scope="module")
@@ -129,8 +129,8 @@ def test_proposed_never_runs_into_an_obstacle(obstacles):
 
 def test_collision_is_detected_on_the_true_rectangle():
     """A controller that ignores obstacles hits one placed on the straight path."""
-    from fpmpc.controller import Command
-    from fpmpc.qp import SolveStatus
+    from fpmpc.method.controller import Command
+    from fpmpc.method.qp import SolveStatus
 
     class Straight:
         def step(self, obs):
@@ -180,7 +180,7 @@ def test_attitude_bounds_hold_between_the_steps_against_a_head_on_mover():
     millimetres); seen along its relative motion, the margin holds. Without ``escape_angle``,
     which takes the robot off this mover's path earlier, so that the pass rides the bound."""
 
-    from fpmpc.generator import generate
+    from fpmpc.scenarios.generator import generate
 
     (mapping,) = [m for m in generate("head_on", 29, 1) if m["name"] == "head_on-s1-028"]
     sc = scenario_from_dict({**mapping, "controller": {"fallback": "none", "escape_angle": 0.0}})
@@ -252,8 +252,8 @@ def test_escape_is_dropped_in_a_period_whose_qp_it_would_leave_without_solution(
     no direction that leads out at ``escape_angle``: with the widening required, the run ended
     infeasible. The widening is a preference: in those periods the translation stage is run again
     without it, and the robot arrives."""
-    from fpmpc import controller
-    from fpmpc.generator import generate
+    from fpmpc.method import controller
+    from fpmpc.scenarios.generator import generate
 
     (mapping,) = [m for m in generate("corridor", 19, 2) if m["name"] == "corridor-s2-018"]
     sc = scenario_from_dict(mapping)

@@ -11,10 +11,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fpmpc import arc_kernels, kernels, stages
-from fpmpc.angles import channel_indices
-from fpmpc.params import ControllerParams
-from fpmpc.pmf import (
+from fpmpc.method import kernels, stages
+from fpmpc.method.params import ControllerParams
+from fpmpc.method.pmf import (
     attitude_free_table,
     goal_bearings,
     rotation_field,
@@ -22,8 +21,10 @@ from fpmpc.pmf import (
     slew_limited_reference,
     translational_notches,
 )
-from fpmpc.robot import RobotSpec, rollout
-from fpmpc.walls import WALL_ATTITUDE_SAMPLES, blocked_attitude_table, nearest_points
+from fpmpc.method.walls import WALL_ATTITUDE_SAMPLES, blocked_attitude_table, nearest_points
+from fpmpc.model import arc_kernels
+from fpmpc.model.angles import channel_indices
+from fpmpc.model.robot import RobotSpec, rollout
 
 HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT = 0.3, 0.2, 0.05, 1.5, 0.5
 
@@ -132,9 +133,9 @@ def test_rotation_stage_is_the_rotation_pipeline_in_one_call():
 @given(seed=st.integers(0, 2**31 - 1), n_obstacles=st.integers(0, 6), enough=st.sampled_from([1, 11]))
 def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacles, enough):
     """The fused translation stage gives exactly the numbers of its pieces called from Python."""
-    from fpmpc import arc_kernels
-    from fpmpc.angles import channel_indices, unwrap_near
-    from fpmpc.pmf import allowed_table, translational_reference
+    from fpmpc.method.pmf import allowed_table, translational_reference
+    from fpmpc.model import arc_kernels
+    from fpmpc.model.angles import channel_indices, unwrap_near
 
     rng = np.random.default_rng(seed)
     k = 11
@@ -181,7 +182,7 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
 def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
     """Roll-out, walls clipped and joined to the obstacles, half-plane rules, goal bearings, the
     direction stage and the QP's data: the numbers of the pieces, with and without walls."""
-    from fpmpc.walls import clip_to_disc
+    from fpmpc.method.walls import clip_to_disc
 
     rb, p = RobotSpec(), ControllerParams()
     seen_walls = 0
@@ -224,7 +225,7 @@ def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
 def test_period_is_both_stages_and_both_qps_in_one_call():
     """Over random periods, some with a rotation QP without solution: the numbers of the stages
     and of HorizonQP.solve called one after the other, on twin QPs with the same warm starts."""
-    from fpmpc.controller import FPMPC
+    from fpmpc.method.controller import FPMPC
 
     rb, p = RobotSpec(), ControllerParams()
     fused, chained = FPMPC(rb, p), FPMPC(rb, p)  # their QPs see the same sequence of problems

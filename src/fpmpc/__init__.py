@@ -1,15 +1,15 @@
 """fpmpc: moving-obstacle avoidance for rectangular omnidirectional robots by FPM + MPC."""
 
-from fpmpc.controller import FPMPC, Command, Controller, Diagnostics, Observation
 from fpmpc.errors import FpmpcError, ObservationError, ParameterError, ScenarioError
+from fpmpc.method.controller import FPMPC, Command, Controller, Diagnostics, Observation
+from fpmpc.method.params import ControllerParams
+from fpmpc.method.qp import SolveResult, SolveStatus
 from fpmpc.methods import METHODS, make_controller
-from fpmpc.metrics import metrics
-from fpmpc.obstacles import CurrentModel, Obstacles, SweptModel
-from fpmpc.params import ControllerParams
-from fpmpc.qp import SolveResult, SolveStatus
-from fpmpc.robot import RobotSpec
-from fpmpc.scenario import Scenario, builtin_scenarios, load_scenario, scenario_from_dict
-from fpmpc.simulate import Outcome, SimulationSettings, Trajectory, simulate
+from fpmpc.model.obstacles import CurrentModel, Obstacles, SweptModel
+from fpmpc.model.robot import RobotSpec
+from fpmpc.scenarios.scenario import Scenario, builtin_scenarios, load_scenario, scenario_from_dict
+from fpmpc.sim.metrics import metrics
+from fpmpc.sim.simulate import Outcome, SimulationSettings, Trajectory, simulate
 
 __all__ = [
     "FPMPC",

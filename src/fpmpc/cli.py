@@ -12,13 +12,13 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from fpmpc.errors import FpmpcError, ParameterError
+from fpmpc.experiments.report import summary_line, write_run
+from fpmpc.method.params import FALLBACKS, brief
 from fpmpc.methods import method_names
-from fpmpc.metrics import metrics
-from fpmpc.obstacles import MAX_OBSTACLES
-from fpmpc.params import FALLBACKS, brief
-from fpmpc.report import summary_line, write_run
-from fpmpc.scenario import builtin_scenarios, load_scenario
-from fpmpc.simulate import simulate
+from fpmpc.model.obstacles import MAX_OBSTACLES
+from fpmpc.scenarios.scenario import builtin_scenarios, load_scenario
+from fpmpc.sim.metrics import metrics
+from fpmpc.sim.simulate import simulate
 
 #: Bounds of the numeric flags (a bad value fails before any work starts).
 MAX_WORKERS = 256  # [-] bench --workers
@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "simulate":
             return _simulate(args)
         if args.command == "reproduce":
-            from fpmpc.reproduce import reproduce
+            from fpmpc.experiments.reproduce import reproduce
 
             return reproduce(_check_out(args.out), animate=args.animate)
         if args.command == "compare":
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "perf":
             return _perf(args)
         if args.action == "generate":
-            from fpmpc.generator import MAX_SEED, write_scenarios
+            from fpmpc.scenarios.generator import MAX_SEED, write_scenarios
 
             _check_range("seed", args.seed, 0, MAX_SEED)
             paths = write_scenarios(args.family, args.count, args.seed, args.out)
@@ -183,7 +183,7 @@ def _controller_overrides(items: list[str]) -> dict[str, Any]:
     would be (unknown names get the closest known one suggested)."""
     import yaml
 
-    from fpmpc.scenario import scenario_from_dict
+    from fpmpc.scenarios.scenario import scenario_from_dict
 
     out: dict[str, Any] = {}
     for item in items:
@@ -224,7 +224,7 @@ def _simulate(args: argparse.Namespace) -> int:
     traj = simulate(scenario, args.method)
     record = write_run(traj, out, figures=not args.no_figures, animation=args.animate)
     if args.html:
-        from fpmpc.replay import write_replay
+        from fpmpc.viz.replay import write_replay
 
         write_replay([traj], out / "replay.html")
     print(f"{summary_line(record)} -> {out}/")
@@ -232,7 +232,7 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from fpmpc.replay import write_replay
+    from fpmpc.viz.replay import write_replay
 
     runs = []
     for spec in args.runs:
@@ -256,7 +256,7 @@ def _compare(args: argparse.Namespace) -> int:
 
 
 def _perf(args: argparse.Namespace) -> int:
-    from fpmpc.perf import run_perf
+    from fpmpc.experiments.perf import run_perf
 
     if not args.obstacles:
         raise ParameterError("obstacles: expected at least one count")
@@ -277,7 +277,7 @@ def _perf(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from fpmpc.bench import (
+    from fpmpc.experiments.bench import (
         DaskExecutor,
         LocalExecutor,
         Setting,
@@ -286,8 +286,8 @@ def _bench(args: argparse.Namespace) -> int:
         scenario_files,
         write_summary,
     )
-    from fpmpc.generator import FAMILIES, MAX_COUNT, MAX_SEED
     from fpmpc.methods import METHODS
+    from fpmpc.scenarios.generator import FAMILIES, MAX_COUNT, MAX_SEED
 
     # Every flag is checked before the first scenario is generated or anything is written.
     families = list(FAMILIES) if args.families is None else _check_names("families", args.families,
@@ -324,7 +324,7 @@ def _bench(args: argparse.Namespace) -> int:
                            files, settings, overrides)  # lazy: generated as workers take them
     total = (len(families) * count + len(files)) * len(args.methods) * len(settings)
     records = run_campaign(tasks, executor, args.out, total=total, progress=not args.no_progress)
-    from fpmpc.bench import summary_markdown
+    from fpmpc.experiments.bench import summary_markdown
 
     rows = write_summary(records, args.out)
     print(summary_markdown(rows))

@@ -47,18 +47,19 @@ CACHE_STAMP = "fpmpc-compiled-sources.sha256"
 
 
 def sources_digest(package: Path) -> str:
-    """SHA-256 of the modules in ``package`` that import :mod:`fpmpc.compiled`, and of it."""
-    sources = sorted(p for p in package.glob("*.py") if "fpmpc.compiled import" in p.read_text()
-                     or p.name == "compiled.py")
+    """SHA-256 of the modules under ``package`` that import :mod:`fpmpc.compiled`, and of it."""
+    sources = sorted(p for p in package.rglob("*.py") if "fpmpc.compiled import" in p.read_text()
+                     or p.relative_to(package).as_posix() == "compiled.py")
     digest = hashlib.sha256()
     for path in sources:
-        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+        digest.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()
 
 
 def drop_stale_cache(package: Path) -> bool:
-    """Delete numba's cache files in ``package/__pycache__`` unless they were made from the
-    current sources of the modules that import :mod:`fpmpc.compiled`; True if any were deleted.
+    """Delete numba's cache files in the ``__pycache__`` folders under ``package`` unless they
+    were made from the current sources of the modules that import :mod:`fpmpc.compiled`; True if
+    any were deleted (the stamp lives in ``package/__pycache__``).
 
     Nothing happens where the folder cannot be written (numba then caches in the user's cache
     folder, and only a new installation, with new source files, changes the sources there).
@@ -72,7 +73,7 @@ def drop_stale_cache(package: Path) -> bool:
         pass
     dropped = False
     try:
-        for stale in (*cache.glob("*.nbi"), *cache.glob("*.nbc")):
+        for stale in (*package.rglob("__pycache__/*.nbi"), *package.rglob("__pycache__/*.nbc")):
             stale.unlink(missing_ok=True)
             dropped = True
         cache.mkdir(exist_ok=True)

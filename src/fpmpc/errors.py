@@ -1,7 +1,7 @@
 """The project's exceptions.
 
 Misuse of the API raises one of these; a QP that is infeasible or does not converge is *not* an
-exception but a :class:`fpmpc.qp.SolveStatus` carried in the result.
+exception but a :class:`fpmpc.method.qp.SolveStatus` carried in the result.
 """
 
 from __future__ import annotations

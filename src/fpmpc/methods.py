@@ -11,11 +11,11 @@ import importlib
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from fpmpc.controller import FPMPC, Controller
 from fpmpc.errors import ParameterError
+from fpmpc.method.controller import FPMPC, Controller
 
 if TYPE_CHECKING:
-    from fpmpc.scenario import Scenario
+    from fpmpc.scenarios.scenario import Scenario
 
 Factory = Callable[["Scenario"], Controller]
 

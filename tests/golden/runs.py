@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from fpmpc import Scenario, SimulationSettings, load_scenario, scenario_from_dict, simulate
-from fpmpc.generator import FAMILIES, generate
-from fpmpc.simulate import COLUMNS, TIMING_COLUMNS
+from fpmpc.scenarios.generator import FAMILIES, generate
+from fpmpc.sim.simulate import COLUMNS, TIMING_COLUMNS
 
 DIGEST_FILE = Path(__file__).with_name("digest.json")
 #: The generated scenarios of every family: seed and indices.

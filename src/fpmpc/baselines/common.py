@@ -21,10 +21,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.angles import wrap
-from fpmpc.controller import Command
-from fpmpc.qp import SolveStatus
-from fpmpc.robot import command_velocity
+from fpmpc.method.controller import Command
+from fpmpc.method.qp import SolveStatus
+from fpmpc.model.angles import wrap
+from fpmpc.model.robot import command_velocity
 
 F = NDArray[np.float64]
 

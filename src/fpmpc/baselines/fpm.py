@@ -4,21 +4,21 @@ FPM without the MPC: every control period it looks at the current pose only, wit
 where they are now (no horizon, no prediction of the robot or of the obstacles), and
 
 * the desired world direction of motion ``psi*`` is the maximiser of the integrated translational
-  PMF (goal PMF and obstacle notches, :func:`fpmpc.pmf.translational_reference`);
+  PMF (goal PMF and obstacle notches, :func:`fpmpc.method.pmf.translational_reference`);
 * if ``psi*`` is not in the allowed arc nearest the goal (the complement of the prohibited ranges,
   the arc FPMPC would constrain its first step to), it is clamped to the nearer end of that arc;
   if every direction is prohibited the step reports ``INFEASIBLE`` with ``failed_stage="fpm"``;
 * the desired attitude ``theta*`` is the minimiser of the integrated rotational PMF
-  (:func:`fpmpc.pmf.rotational_reference`), on the half-turn branch nearest the current attitude.
+  (:func:`fpmpc.method.pmf.rotational_reference`), on the half-turn branch nearest the current attitude.
 
 Walls are seen as FPMPC sees them at its first pose: in the translational PMF, the part of each
-wall within ``wall_view_distance`` as a standing capsule (:func:`fpmpc.walls.clip_to_disc`); in the
+wall within ``wall_view_distance`` as a standing capsule (:func:`fpmpc.method.walls.clip_to_disc`); in the
 rotational PMF, each wall at its point nearest the robot, with half its thickness as the radius
-(:func:`fpmpc.walls.nearest_points`).
+(:func:`fpmpc.method.walls.nearest_points`).
 
 The shared tracking law (:mod:`fpmpc.baselines.common`) turns the two angles into inputs. All PMF
 parameters, the margin, the input limits and the control period are FPMPC's
-(:class:`fpmpc.params.ControllerParams`), so the two differ only by the horizon and the QPs.
+(:class:`fpmpc.method.params.ControllerParams`), so the two differ only by the horizon and the QPs.
 """
 
 from __future__ import annotations
@@ -30,11 +30,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.angles import Arc, angular_distance, nearest_arc, unwrap_near
 from fpmpc.baselines.common import failed, solved, tracking_inputs
-from fpmpc.controller import Command, Observation
-from fpmpc.params import ControllerParams
-from fpmpc.pmf import (
+from fpmpc.method.controller import Command, Observation
+from fpmpc.method.params import ControllerParams
+from fpmpc.method.pmf import (
     allowed_arcs,
     goal_bearings,
     rotation_field,
@@ -43,11 +42,12 @@ from fpmpc.pmf import (
     translational_notches,
     translational_reference,
 )
-from fpmpc.robot import RobotSpec
-from fpmpc.walls import clip_to_disc, nearest_points
+from fpmpc.method.walls import clip_to_disc, nearest_points
+from fpmpc.model.angles import Arc, angular_distance, nearest_arc, unwrap_near
+from fpmpc.model.robot import RobotSpec
 
 if TYPE_CHECKING:
-    from fpmpc.scenario import Scenario
+    from fpmpc.scenarios.scenario import Scenario
 
 F = NDArray[np.float64]
 

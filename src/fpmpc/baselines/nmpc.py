@@ -3,7 +3,7 @@
 What an engineer would write with a general NLP tool, on the same model and horizon as FPMPC:
 
 * **model**: the exact solution of (1)-(4) under piecewise-constant inputs (the arc formula of
-  :func:`fpmpc.robot.step`, the map the simulator itself integrates) on ``N = params.steps`` steps of
+  :func:`fpmpc.model.robot.step`, the map the simulator itself integrates) on ``N = params.steps`` steps of
   ``Ts = params.step_time``; single shooting, so the decision vector is the inputs only,
   ``w = [omega_r_0..omega_r_{N-1}, omega_t_0..omega_t_{N-1}]``;
 * **hard constraints**: ``|omega_r| <= omega_r_max``, ``|omega_t| <= omega_t_max`` (and FPMPC's
@@ -39,15 +39,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fpmpc.baselines.common import failed, solved
-from fpmpc.controller import Command, Observation
 from fpmpc.errors import ParameterError
-from fpmpc.geometry import closest_point_on_segment, point_segment_distance
-from fpmpc.params import ControllerParams
-from fpmpc.qp import SolveStatus
-from fpmpc.robot import RobotSpec, rollout
+from fpmpc.method.controller import Command, Observation
+from fpmpc.method.params import ControllerParams
+from fpmpc.method.qp import SolveStatus
+from fpmpc.model.geometry import closest_point_on_segment, point_segment_distance
+from fpmpc.model.robot import RobotSpec, rollout
 
 if TYPE_CHECKING:
-    from fpmpc.scenario import Scenario
+    from fpmpc.scenarios.scenario import Scenario
 
 F = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -240,7 +240,8 @@ class NMPCResult:
 
 
 class NMPC:
-    """Nonlinear MPC on the exact kinematics, solved by IPOPT; a :class:`fpmpc.controller.Controller`."""
+    """Nonlinear MPC on the exact kinematics, solved by IPOPT; a
+    :class:`fpmpc.method.controller.Controller`."""
 
     def __init__(
         self,
@@ -560,7 +561,7 @@ class NMPC:
 
 def _rollout_sx(x0: Any, wr: Any, wt: Any, speed: float, ts: float) -> list[list[Any]]:
     """States ``0..N`` under piecewise-constant inputs: the exact arc map of
-    :func:`fpmpc.robot.rollout`, as CasADi expressions."""
+    :func:`fpmpc.model.robot.rollout`, as CasADi expressions."""
     X, Y, tr, tt = x0[0], x0[1], x0[2], x0[3]
     out = [[X, Y, tr, tt]]
     for k in range(wr.shape[0]):

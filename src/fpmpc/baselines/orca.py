@@ -44,12 +44,12 @@ from numpy.typing import NDArray
 from pyrvo import RVOSimulator, Vector2
 
 from fpmpc.baselines.common import half_turn_near, solved, tracking_inputs
-from fpmpc.controller import Command, Observation
-from fpmpc.params import ControllerParams
-from fpmpc.robot import RobotSpec
+from fpmpc.method.controller import Command, Observation
+from fpmpc.method.params import ControllerParams
+from fpmpc.model.robot import RobotSpec
 
 if TYPE_CHECKING:
-    from fpmpc.scenario import Scenario
+    from fpmpc.scenarios.scenario import Scenario
 
 F = NDArray[np.float64]
 

@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc import kernels
 from fpmpc.errors import ParameterError
-from fpmpc.geometry import rectangle_circle_distance, rectangle_segment_distance
+from fpmpc.method import kernels
+from fpmpc.model.geometry import rectangle_circle_distance, rectangle_segment_distance
 
 F = NDArray[np.float64]
 
@@ -145,7 +145,7 @@ def rollout(state: ArrayLike, omega_r: ArrayLike, omega_t: ArrayLike, speed: flo
 
     Each interval is integrated exactly, as in :meth:`RobotSpec.step`: the angles grow linearly and
     the position moves along the chord of a circular arc. Returns shape ``(N + 1, 4)``. Compiled
-    in :func:`fpmpc.kernels.rollout`.
+    in :func:`fpmpc.method.kernels.rollout`.
     """
     x0 = np.ascontiguousarray(state, dtype=float)
     wr = np.ascontiguousarray(omega_r, dtype=float)

@@ -6,7 +6,7 @@
   direction of motion turns towards :func:`escape_direction`. Once both QPs are solved again the
   robot accelerates back to ``v_c`` at ``resume_accel``.
 * ``relax``: the failed QP is solved again with soft bounds (an exact L1 penalty on the bound slack,
-  :class:`fpmpc.qp.HorizonQP` with ``soft_penalty``); the command carries how far the solution lies
+  :class:`fpmpc.method.qp.HorizonQP` with ``soft_penalty``); the command carries how far the solution lies
   inside prohibited directions or attitudes. Should even that fail, the robot brakes.
 
 With ``brake`` the controller also monitors speed and separation (:func:`separation_speed`): the
@@ -14,7 +14,7 @@ commanded speed never exceeds the speed from which the robot can still stop befo
 obstacle, at its perceived speed, reaches it. Near a closing obstacle the robot slows down, and it
 stands still before contact unless the obstacle speeds up or turns towards it.
 
-The helpers here are pure functions of the observation; :class:`fpmpc.controller.FPMPC` owns the
+The helpers here are pure functions of the observation; :class:`fpmpc.method.controller.FPMPC` owns the
 state (the commanded speed).
 """
 
@@ -25,11 +25,11 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc import kernels
-from fpmpc.angles import Arc, angular_distance, nearest_arc, unwrap_near
-from fpmpc.geometry import closest_point_on_segment
-from fpmpc.obstacles import Obstacles, Walls
-from fpmpc.robot import RobotSpec
+from fpmpc.method import kernels
+from fpmpc.model.angles import Arc, angular_distance, nearest_arc, unwrap_near
+from fpmpc.model.geometry import closest_point_on_segment
+from fpmpc.model.obstacles import Obstacles, Walls
+from fpmpc.model.robot import RobotSpec
 
 F = NDArray[np.float64]
 

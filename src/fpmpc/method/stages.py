@@ -1,8 +1,8 @@
 """The two stages of one control period before their QPs, each one compiled call (numba).
 
-:class:`fpmpc.controller.FPMPC` runs, per period, a rotation stage and a translation stage, each
-ending in a horizon QP (:mod:`fpmpc.qp`). Everything a stage computes before its QP is a chain of
-the small kernels of :mod:`fpmpc.kernels` and :mod:`fpmpc.arc_kernels`; called one by one from
+:class:`fpmpc.method.controller.FPMPC` runs, per period, a rotation stage and a translation stage, each
+ending in a horizon QP (:mod:`fpmpc.method.qp`). Everything a stage computes before its QP is a chain of
+the small kernels of :mod:`fpmpc.method.kernels` and :mod:`fpmpc.model.arc_kernels`; called one by one from
 Python, the calls and the arrays passed between them cost more than the arithmetic. Here each
 chain is one compiled function, which calls the same kernels in the same order and so gives the
 same numbers (the tests check that against the chain of Python-level functions).
@@ -13,7 +13,7 @@ same numbers (the tests check that against the chain of Python-level functions).
 * :func:`translation_stage` - the roll-out with the new attitude inputs, the obstacles and the
   walls as the notches see them, then :func:`direction_stage`: the translational notches, the
   translational reference, the allowed arcs, their channel and the direction bounds (18);
-* :func:`period` - both stages and both QPs (:func:`fpmpc.qp.solve_native`), the whole
+* :func:`period` - both stages and both QPs (:func:`fpmpc.method.qp.solve_native`), the whole
   period of the usual case in one call; the controller takes over from Python where a QP fails.
 """
 
@@ -24,17 +24,8 @@ import math
 import numpy as np
 from numba import types
 
-from fpmpc.arc_kernels import (
-    TWO_PI,
-    chain_bounds,
-    channel,
-    chosen_arcs,
-    complement_rows,
-    consecutive_bounds,
-    unwrap,
-)
 from fpmpc.compiled import B1, R1, R2, R3, W1, b1, compiled, f8, i8
-from fpmpc.kernels import (
+from fpmpc.method.kernels import (
     attitude_free,
     blocked_attitudes,
     clip_to_disc,
@@ -50,7 +41,16 @@ from fpmpc.kernels import (
     slim_attitude,
     translational_maximiser,
 )
-from fpmpc.qp import solve_native
+from fpmpc.method.qp import solve_native
+from fpmpc.model.arc_kernels import (
+    TWO_PI,
+    chain_bounds,
+    channel,
+    chosen_arcs,
+    complement_rows,
+    consecutive_bounds,
+    unwrap,
+)
 
 
 @compiled(R1, R1, R1, R1, R2, R2, R1, R3, R3, R2, R2, R1, R1, f8, f8, f8, f8, f8, f8, f8, f8, i8,
@@ -78,9 +78,9 @@ def rotation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, 
     the attitude can turn by each step.
 
     1. Rotational PMFs at poses ``1..N``: each obstacle at its position of that step, each wall at
-       its point nearest the pose (:func:`fpmpc.kernels.rotation_field`); the reference is the
-       lowest part's centre (:func:`fpmpc.kernels.rotational_reference`).
-    2. The passage check (``passage_gain`` finite; :func:`fpmpc.kernels.slim_attitude`): the
+       its point nearest the pose (:func:`fpmpc.method.kernels.rotation_field`); the reference is the
+       lowest part's centre (:func:`fpmpc.method.kernels.rotational_reference`).
+    2. The passage check (``passage_gain`` finite; :func:`fpmpc.method.kernels.slim_attitude`): the
        attitude that turns the robot's narrow profile into the goal direction replaces the
        reference when that brings the allowed directions at the current pose ``passage_gain``
        nearer the goal through an opening of at most ``passage_arc_max``; only walls and
@@ -89,17 +89,17 @@ def rotation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, 
        (``attitude_ref_rate * Ts``; infinite: unchanged).
     4. The free attitudes of each pose. With ``motion_samples > 1``, pose k sees each obstacle at
        ``2 motion_samples - 1`` points of its position relative to the robot, spread from step k-1
-       to step k+1 (:func:`fpmpc.kernels.relative_motion_samples`): the attitude is linear within
+       to step k+1 (:func:`fpmpc.method.kernels.relative_motion_samples`): the attitude is linear within
        a step, while the edge of the free attitudes seen from a pose moving past an obstacle is
        not, and bounds that held only at the poses could be broken between them. Walls block the
        attitudes of their own exact check on ``wall_samples`` cells of a half turn
-       (:func:`fpmpc.kernels.blocked_attitudes`). A later pose at which every attitude touches is
+       (:func:`fpmpc.method.kernels.blocked_attitudes`). A later pose at which every attitude touches is
        left unbounded (it was predicted with last period's inputs, and the translation
        constraints keep the robot away from it); at the first step that is imminent contact, and
        its empty bounds make the QP infeasible.
     5. The bounds: the channel of free arcs nearest the predicted attitudes
-       (:func:`fpmpc.arc_kernels.channel`), placed on a branch the attitude can reach
-       (:func:`fpmpc.arc_kernels.chain_bounds`).
+       (:func:`fpmpc.model.arc_kernels.channel`), placed on a branch the attitude can reach
+       (:func:`fpmpc.model.arc_kernels.chain_bounds`).
     """
     poses = rollout(state, omega_r, omega_t, speed, step_time)
     n, n_j, n_w = omega_r.shape[0], radii.shape[0], wall_radii.shape[0]
@@ -176,9 +176,9 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
     the references for steps
     ``1..N`` (:func:`translational_maximiser`, on the branch nearest the goal bearing and then
     nearest ``psi_pred``); the allowed arcs ``(start, length, count)`` of every pose
-    (:func:`fpmpc.arc_kernels.complement_rows` of the prohibited notches); the bounds of
-    ``psi_1..psi_N`` from the channel of allowed arcs (:func:`fpmpc.arc_kernels.channel`, chains of
-    ``cap`` steps long enough) through :func:`fpmpc.arc_kernels.consecutive_bounds`, on a branch
+    (:func:`fpmpc.model.arc_kernels.complement_rows` of the prohibited notches); the bounds of
+    ``psi_1..psi_N`` from the channel of allowed arcs (:func:`fpmpc.model.arc_kernels.channel`, chains of
+    ``cap`` steps long enough) through :func:`fpmpc.model.arc_kernels.consecutive_bounds`, on a branch
     that ``psi_k`` can reach; and whether ``escape`` widened any notch. ``psi_k = theta_r,k +
     theta_t,k`` can reach ``theta_r,k + theta_t,0 +- k reach_half`` (``reach_half`` is ``Ts
     omega_t_max``; step 0 of the channel must hold a direction within that of ``psi_1``'s
@@ -226,9 +226,9 @@ def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarra
     last period's ``omega_t`` (N,). The obstacles' models are the core segments ``starts``,
     ``ends`` (N+1, J, 2) with ``radii`` (J,), moving at ``velocities`` (J, 2) now; the walls
     (``wall_starts``, ``wall_ends`` (W, 2), ``wall_radii``) join them, each clipped to the part
-    within ``wall_view`` of the pose (:func:`fpmpc.kernels.clip_to_disc`). Which half-planes the
+    within ``wall_view`` of the pose (:func:`fpmpc.method.kernels.clip_to_disc`). Which half-planes the
     escape rule widens by ``escape_angle`` and which are the capsule's exact ones:
-    :func:`fpmpc.kernels.half_plane_rules`. While ``passing`` a narrow passage, chains of
+    :func:`fpmpc.method.kernels.half_plane_rules`. While ``passing`` a narrow passage, chains of
     ``channel_enough`` steps count as long enough (:func:`direction_stage`). Returns ``(poses,
     lo, hi, clearance, prohibits, ref, bounds, widened, relative)``, of :func:`direction_stage`
     what the controller reads in every
@@ -266,8 +266,8 @@ def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarra
 ROTATION_SETTINGS = types.Tuple((R1, *[f8] * 8, i8, i8, *[f8] * 7))
 #: The fixed arguments of :func:`translation_stage`, ``wall_view`` ... ``channel_enough``.
 TRANSLATION_SETTINGS = types.Tuple((*[f8] * 10, i8))
-#: A horizon QP's fixed arguments of :func:`fpmpc.qp.solve_native`, before and after the
-#: period's own (:attr:`fpmpc.qp.HorizonQP.native_arguments`).
+#: A horizon QP's fixed arguments of :func:`fpmpc.method.qp.solve_native`, before and after the
+#: period's own (:attr:`fpmpc.method.qp.HorizonQP.native_arguments`).
 QP_HEAD = types.Tuple((i8, i8, i8, W1, types.Array(types.int32, 1, "A"), R1, W1, W1, W1, i8))
 QP_TAIL = types.Tuple((f8, f8, b1, f8, f8, f8, R2))
 
@@ -288,7 +288,7 @@ def period(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, goal: np
     ``escape_angle`` and ``prohibit_distance``, and the translation QP. Returns
     ``(rotation_out, rotation_qp, translation_out, translation_qp)``: the stages' returns (the
     translation stage's without ``relative``, and empty when the rotation QP failed) and the QPs'
-    :func:`fpmpc.qp.solve_native` returns.
+    :func:`fpmpc.method.qp.solve_native` returns.
     These are the controller's first attempt at each stage; where a QP failed, it goes on from
     there (relaxation, the escape rule's second attempt, the fallbacks).
     """

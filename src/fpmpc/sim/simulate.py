@@ -2,7 +2,7 @@
 
 The robot follows the exact solution of (1)-(4) under the commanded inputs and speed (constant over
 a period); obstacles move as the scenario's motions say, and the controller sees them through the
-scenario's sensing (:mod:`fpmpc.sensing`): exactly, or noisy, late and estimated. Walls are known
+scenario's sensing (:mod:`fpmpc.sim.sensing`): exactly, or noisy, late and estimated. Walls are known
 exactly. Collisions are judged on the true rectangle (not the controller's capsule) against the true
 obstacles and walls, at sub-steps chosen so that no two checks are more than ``check_spacing`` of
 relative motion apart. A collision during a period in which the robot stood still (commanded speed
@@ -25,15 +25,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.controller import Controller, Diagnostics, Observation
 from fpmpc.errors import ParameterError
+from fpmpc.method.controller import Controller, Diagnostics, Observation
 from fpmpc.methods import make_controller
-from fpmpc.obstacles import Obstacles
-from fpmpc.robot import step as robot_step
-from fpmpc.sensing import Sensor
+from fpmpc.model.obstacles import Obstacles
+from fpmpc.model.robot import step as robot_step
+from fpmpc.sim.sensing import Sensor
 
 if TYPE_CHECKING:
-    from fpmpc.scenario import Scenario
+    from fpmpc.scenarios.scenario import Scenario
 
 F = NDArray[np.float64]
 

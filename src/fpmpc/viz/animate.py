@@ -8,7 +8,7 @@ were recorded), the goal with its tolerance circle, a clock and the method; the 
 for ``hold`` seconds, states the outcome (and marks a collision or infeasibility with a red cross).
 
 The figure is built once on a matplotlib Agg canvas (no pyplot) with the drawing helpers of
-:mod:`fpmpc.plots`; the static part (axes, grid, goal, walls, legend) is rendered once and every
+:mod:`fpmpc.viz.plots`; the static part (axes, grid, goal, walls, legend) is rendered once and every
 frame only restores it and redraws the moving artists (blitting). The MP4 is written through
 ``imageio-ffmpeg`` (which ships its own ffmpeg binary), the GIF with Pillow.
 """
@@ -22,9 +22,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc import plots
 from fpmpc.errors import AnimationDependencyError
-from fpmpc.plots import (
+from fpmpc.viz import plots
+from fpmpc.viz.plots import (
     _capsule_outline,
     _diag_index,
     _draw_obstacles,
@@ -54,8 +54,8 @@ if TYPE_CHECKING:
     from matplotlib.patches import Circle, Polygon
     from matplotlib.text import Annotation, Text
 
-    from fpmpc.robot import RobotSpec
-    from fpmpc.simulate import Trajectory
+    from fpmpc.model.robot import RobotSpec
+    from fpmpc.sim.simulate import Trajectory
 
 F = NDArray[np.float64]
 U8 = NDArray[np.uint8]
@@ -145,7 +145,7 @@ def animate(
 
 
 class _Robot:
-    """The artists of one robot drawing by :func:`fpmpc.plots._draw_robot`, movable to a pose."""
+    """The artists of one robot drawing by :func:`fpmpc.viz.plots._draw_robot`, movable to a pose."""
 
     def __init__(self, ax: Axes, spec: RobotSpec, pose: ArrayLike, color: Any, **style: Any):
         n_patches, n_lines = len(ax.patches), len(ax.lines)

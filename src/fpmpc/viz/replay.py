@@ -50,8 +50,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.plots import _obstacle_centres, _obstacle_velocities, _track_times, _walls
-from fpmpc.pmf import (
+from fpmpc.method.pmf import (
     goal_bearings,
     rotation_field,
     rotational_pmf,
@@ -59,11 +58,12 @@ from fpmpc.pmf import (
     translational_notches,
     translational_pmf,
 )
-from fpmpc.simulate import COLUMNS
+from fpmpc.sim.simulate import COLUMNS
+from fpmpc.viz.plots import _obstacle_centres, _obstacle_velocities, _track_times, _walls
 
 if TYPE_CHECKING:
-    from fpmpc.controller import Diagnostics
-    from fpmpc.simulate import Trajectory
+    from fpmpc.method.controller import Diagnostics
+    from fpmpc.sim.simulate import Trajectory
 
 F = NDArray[np.float64]
 
@@ -124,7 +124,7 @@ def replay_data(trajs: list[Trajectory]) -> dict[str, Any]:
 
 def render_html(data: dict[str, Any]) -> str:
     """The page: the template with ``data`` embedded (safe inside a ``<script>`` element)."""
-    template = resources.files("fpmpc").joinpath("replay_template.html").read_text(encoding="utf-8")
+    template = resources.files("fpmpc.viz").joinpath("replay_template.html").read_text(encoding="utf-8")
     payload = json.dumps(data, separators=(",", ":"), allow_nan=False)
     payload = payload.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
     page = template.replace(TITLE_PLACEHOLDER, html.escape(str(data.get("title", "fpmpc replay"))))

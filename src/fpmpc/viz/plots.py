@@ -30,18 +30,18 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc.robot import step as robot_step
-from fpmpc.simulate import COLUMNS
+from fpmpc.model.robot import step as robot_step
+from fpmpc.sim.simulate import COLUMNS
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.colors import Colormap, Normalize
     from matplotlib.figure import Figure
 
-    from fpmpc.controller import Diagnostics
-    from fpmpc.obstacles import Walls
-    from fpmpc.robot import RobotSpec
-    from fpmpc.simulate import Trajectory
+    from fpmpc.method.controller import Diagnostics
+    from fpmpc.model.obstacles import Walls
+    from fpmpc.model.robot import RobotSpec
+    from fpmpc.sim.simulate import Trajectory
 
 F = NDArray[np.float64]
 

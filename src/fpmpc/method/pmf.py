@@ -1,7 +1,7 @@
 """Potential membership functions (PMFs) of the fuzzy potential method, section III-A and IV.
 
 Everything here is a pure function of arrays over ``K`` predictive poses and ``J`` obstacles. The
-obstacle at each pose is a capsule ``[start, end]`` of radius ``rho`` (see :mod:`fpmpc.obstacles`).
+obstacle at each pose is a capsule ``[start, end]`` of radius ``rho`` (see :mod:`fpmpc.model.obstacles`).
 
 Translation (Fig. 3, *higher is better*), over the world direction of motion ``psi``:
 
@@ -33,8 +33,9 @@ from typing import overload
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc import arc_kernels, kernels
-from fpmpc.angles import TWO_PI, Arc, ArcTable, unwrap_near
+from fpmpc.method import kernels
+from fpmpc.model import arc_kernels
+from fpmpc.model.angles import TWO_PI, Arc, ArcTable, unwrap_near
 
 F = NDArray[np.float64]
 
@@ -74,7 +75,7 @@ def translational_notches(
     The clearance is the exact distance between the robot's capsule and the obstacle's capsule.
     The notch is the arc of directions under which the obstacle, grown by the robot's capsule at
     the pose's attitude and by ``margin``, is seen from the pose
-    (:func:`fpmpc.geometry.minkowski_with_capsule`, :func:`fpmpc.geometry.hull_of_circles_view`).
+    (:func:`fpmpc.model.geometry.minkowski_with_capsule`, :func:`fpmpc.model.geometry.hull_of_circles_view`).
     Within the margin of the grown obstacle no tangent cone exists: the notch is then the
     half-plane of directions towards the obstacle's segment: for a wall or a standing obstacle
     (``fixed`` (J,), none by default; :func:`standing`), the directions in which the capsule gets
@@ -82,7 +83,7 @@ def translational_notches(
     the robot's centre towards the segment's nearest point. ``escape`` [rad] (J,), zero by
     default, widens that half-plane by as much on each side, so that only directions leading out at
     least that steeply remain. Compiled in
-    :func:`fpmpc.kernels.notches`.
+    :func:`fpmpc.method.kernels.notches`.
     """
     poses = np.asarray(poses, dtype=float)
     starts, ends = np.asarray(starts, dtype=float), np.asarray(ends, dtype=float)
@@ -103,7 +104,7 @@ def translational_notches(
 def standing(velocities: F, static_speed: float) -> NDArray[np.bool_]:
     """Which obstacles stand (no faster than ``static_speed`` [m/s]): for them the half-plane within
     the margin is across the capsule's closest-point normal (:func:`translational_notches`;
-    :func:`fpmpc.kernels.half_plane_rules`)."""
+    :func:`fpmpc.method.kernels.half_plane_rules`)."""
     v = np.ascontiguousarray(velocities, dtype=float).reshape(-1, 2)
     return kernels.half_plane_rules(v, v.shape[0], math.inf, 0.0, float(static_speed))[1]
 
@@ -132,7 +133,7 @@ def translational_reference(goal_bearing: F, notches: Notches, eta: float) -> F:
     linearly from the goal bearing, so the maximum is at the goal bearing or at a notch edge (taken
     from either side); these candidates are evaluated exactly. Ties go to the goal bearing.
     Obstacles whose notch has no depth at any pose leave the PMF unchanged and are skipped.
-    Compiled in :func:`fpmpc.kernels.translational_maximiser`.
+    Compiled in :func:`fpmpc.method.kernels.translational_maximiser`.
     """
     goal_bearing = np.asarray(goal_bearing, dtype=float)
     psi = kernels.translational_maximiser(goal_bearing, notches.lo, notches.hi, notches.depth,
@@ -293,10 +294,10 @@ def attitude_free_table(
     """Free arcs of attitudes at every pose: the capsule touches no obstacle grown by ``margin``.
 
     The capsule touches obstacle j when its axis lies within the half-width of
-    :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth` of the obstacle's bearing; the axis is at
+    :func:`fpmpc.model.geometry.capsule_blocked_axis_halfwidth` of the obstacle's bearing; the axis is at
     ``theta_r + pi/2`` and undirected, so each obstacle blocks two opposite arcs of attitudes.
     ``extra = (lo, hi, on)``, each ``(K, M)``, adds blocked intervals ``lo[k, i] .. hi[k, i]`` where
-    ``on[k, i]`` (walls, see :func:`fpmpc.walls.blocked_attitude_table`), which are repeated a half
+    ``on[k, i]`` (walls, see :func:`fpmpc.method.walls.blocked_attitude_table`), which are repeated a half
     turn later too. A pose without arcs is one at which every attitude touches.
     """
     if extra is None:

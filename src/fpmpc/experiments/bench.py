@@ -51,7 +51,7 @@ class Setting:
     motion: str = "constant"  # "weave": movers with a constant velocity weave across it
 
     def __post_init__(self) -> None:
-        from fpmpc.params import FALLBACKS
+        from fpmpc.method.params import FALLBACKS
 
         if self.fallback is not None and self.fallback not in FALLBACKS:
             raise ParameterError(f"fallbacks: unknown fallback {self.fallback!r}; use some of "
@@ -98,11 +98,11 @@ class Task:
 
 def run_task(task: Task) -> dict[str, Any]:
     """Simulate one task and return its record (runs in a worker process)."""
-    from fpmpc.controller import FPMPC
+    from fpmpc.method.controller import FPMPC
     from fpmpc.methods import make_controller
-    from fpmpc.metrics import metrics
-    from fpmpc.scenario import scenario_from_dict
-    from fpmpc.simulate import SimulationSettings, simulate
+    from fpmpc.scenarios.scenario import scenario_from_dict
+    from fpmpc.sim.metrics import metrics
+    from fpmpc.sim.simulate import SimulationSettings, simulate
 
     mapping = task.setting.apply(task.scenario, task.index)
     scenario = scenario_from_dict(mapping, source=mapping.get("name"))
@@ -135,8 +135,8 @@ def campaign_tasks(
     the scenario's own ``controller:`` mapping; a setting's fallback goes over both)."""
     import yaml
 
-    from fpmpc.generator import generate
-    from fpmpc.scenario import load_scenario, scenario_to_dict
+    from fpmpc.scenarios.generator import generate
+    from fpmpc.scenarios.scenario import load_scenario, scenario_to_dict
 
     def with_overrides(mapping: dict[str, Any]) -> dict[str, Any]:
         if not controller:
@@ -342,7 +342,7 @@ SUMMARY_COLUMNS = (
 
 def summary_markdown(rows: list[dict[str, Any]]) -> str:
     """The summary as a Markdown table (rates in percent, successes' means)."""
-    from fpmpc.report import markdown_table
+    from fpmpc.experiments.report import markdown_table
 
     def cell(v: Any, fmt: str | None) -> str:
         return "-" if v is None else (fmt.format(v) if fmt else str(v))

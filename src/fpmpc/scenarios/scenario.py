@@ -14,13 +14,13 @@ unknown keys, wrong types, non-finite numbers and out-of-range values all raise 
     goal: {position: [12, 0], tolerance: 0.3}       # [m]; tolerance optional, > 0
     obstacles:                 # optional; state at t = 0
       - {position: [5, 3], velocity: [0, -0.3], radius: 0.3}  # [m], [m/s] (optional), [m] >= 0
-        motion: {type: constant}            # optional (fpmpc.motion): constant (the default),
+        motion: {type: constant}            # optional (fpmpc.sim.motion): constant (the default),
         #  {type: waypoints, points: [[t, x, y], ...]}  [s, m, m]; position optional, no velocity
         #  {type: weave, amplitude: 0.5, period: 4.0}   [m], [s]; a sinusoid across the velocity
     walls:                     # optional; static capsules
       - {from: [0, 2], to: [10, 2], thickness: 0.2}  # [m]
     sensing: {position_noise: 0.0, velocity: known, latency: 0.0, seed: 0}  # optional, see
-    #                            fpmpc.sensing (also process_noise, initial_velocity_std, ...)
+    #                            fpmpc.sim.sensing (also process_noise, initial_velocity_std, ...)
     duration: 60.0             # [s] optional, > 0; the run ends as a timeout after it
     controller: {}             # optional overrides of ControllerParams fields, by name
 
@@ -48,12 +48,12 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from pydantic_core import PydanticCustomError
 
 from fpmpc.errors import ObservationError, ParameterError, ScenarioError
-from fpmpc.geometry import point_segment_distance
-from fpmpc.motion import ConstantMotion, ObstacleMotion, WaypointsMotion, WeaveMotion
-from fpmpc.obstacles import MAX_OBSTACLES, Obstacles, Walls
-from fpmpc.params import ControllerParams, brief
-from fpmpc.robot import RobotSpec
-from fpmpc.sensing import MAX_LATENCY, SensingSpec
+from fpmpc.method.params import ControllerParams, brief
+from fpmpc.model.geometry import point_segment_distance
+from fpmpc.model.obstacles import MAX_OBSTACLES, Obstacles, Walls
+from fpmpc.model.robot import RobotSpec
+from fpmpc.sim.motion import ConstantMotion, ObstacleMotion, WaypointsMotion, WeaveMotion
+from fpmpc.sim.sensing import MAX_LATENCY, SensingSpec
 
 F = NDArray[np.float64]
 

@@ -14,10 +14,10 @@ One control period (section III-C and IV):
 5. apply the first inputs for one control period.
 
 The obstacle model (``current`` or ``swept``) decides where each obstacle is at each predictive step;
-nothing else differs between conventional FPMPC and the proposed method. Walls (:mod:`fpmpc.walls`)
+nothing else differs between conventional FPMPC and the proposed method. Walls (:mod:`fpmpc.method.walls`)
 join the obstacles as fixed capsules. An obstacle whose position is estimated (it carries a
 covariance) is grown by ``uncertainty_sigmas`` standard deviations. When a QP has no solution,
-``ControllerParams.fallback`` decides what happens (:mod:`fpmpc.fallback`).
+``ControllerParams.fallback`` decides what happens (:mod:`fpmpc.method.fallback`).
 """
 
 from __future__ import annotations
@@ -31,17 +31,17 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc import kernels, stages
-from fpmpc.angles import ArcTable
-from fpmpc.arc_kernels import complement_rows
 from fpmpc.errors import ObservationError, ParameterError
-from fpmpc.fallback import escape_direction, safest_attitude, separation_speed
-from fpmpc.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
-from fpmpc.params import ControllerParams
-from fpmpc.pmf import ProhibitedRanges
-from fpmpc.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
-from fpmpc.robot import RobotSpec, command_velocity
-from fpmpc.walls import WALL_ATTITUDE_SAMPLES
+from fpmpc.method import kernels, stages
+from fpmpc.method.fallback import escape_direction, safest_attitude, separation_speed
+from fpmpc.method.params import ControllerParams
+from fpmpc.method.pmf import ProhibitedRanges
+from fpmpc.method.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
+from fpmpc.method.walls import WALL_ATTITUDE_SAMPLES
+from fpmpc.model.angles import ArcTable
+from fpmpc.model.arc_kernels import complement_rows
+from fpmpc.model.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
+from fpmpc.model.robot import RobotSpec, command_velocity
 
 F = NDArray[np.float64]
 
@@ -270,10 +270,10 @@ class FPMPC:
     ) -> tuple[F, F, F, ProhibitedRanges, ArcTable | None, SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18).
 
-        Everything before the QP is one compiled call (:func:`fpmpc.stages.translation_stage`):
+        Everything before the QP is one compiled call (:func:`fpmpc.method.stages.translation_stage`):
         the notches at the re-predicted poses, the references, the allowed arcs and the bounds;
-        ``first`` is the first attempt, stage and QP, if :func:`fpmpc.stages.period` made it. The
-        allowed arcs form a channel along the horizon (:func:`fpmpc.angles.channel`): at pose 0 an
+        ``first`` is the first attempt, stage and QP, if :func:`fpmpc.method.stages.period` made it. The
+        allowed arcs form a channel along the horizon (:func:`fpmpc.model.angles.channel`): at pose 0 an
         arc whose link with pose 1, which bounds ``psi_1``, ``psi_1`` can reach this step (within
         ``Ts omega_t_max`` of ``theta_r,1 + theta_t,0``; ``theta_r,1`` is fixed by now), then the
         arcs that carry the channel furthest, nearest the goal. During interval ``k`` (from pose

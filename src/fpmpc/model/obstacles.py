@@ -20,8 +20,8 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc import kernels
 from fpmpc.errors import ObservationError
+from fpmpc.method import kernels
 
 F = NDArray[np.float64]
 

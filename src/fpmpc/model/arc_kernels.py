@@ -1,13 +1,13 @@
 """Compiled algebra of arc sets, one row of arcs per predictive step (numba).
 
-An arc is a pair ``(start, length)`` [rad] as in :class:`fpmpc.angles.Arc`: the directions from
+An arc is a pair ``(start, length)`` [rad] as in :class:`fpmpc.model.angles.Arc`: the directions from
 ``start`` counter-clockwise through ``length``, ``0 < length <= 2 pi``. A table of arc sets is three
 arrays: ``start`` and ``length`` of shape ``(K, M)`` and ``count`` of shape ``(K,)``; row ``k``
 holds ``count[k]`` disjoint arcs sorted by start, and the rest of the row is padding. A single arc
 per step is ``(start, length)`` of shape ``(K,)`` with two markers in ``length``: :data:`NONE`
 (nothing admissible) and a full turn (everything admissible).
 
-:mod:`fpmpc.angles` gives these functions their list-of-:class:`~fpmpc.angles.Arc` form and
+:mod:`fpmpc.model.angles` gives these functions their list-of-:class:`~fpmpc.model.angles.Arc` form and
 documents the rules; the controller calls them directly on arrays.
 """
 
@@ -271,7 +271,7 @@ def _first_links(start: np.ndarray, length: np.ndarray, count: np.ndarray, targe
 @compiled(R2, R2, I1, R1, f8, f8, i8)
 def channel(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: np.ndarray,
             near_centre: float, near_half: float, cap: int) -> np.ndarray:
-    """Index of the chosen arc of each row (see :func:`fpmpc.angles.channel`): ``NO_ARC`` for
+    """Index of the chosen arc of each row (see :func:`fpmpc.model.angles.channel`): ``NO_ARC`` for
     every row when row 0 is empty, ``AFTER_BREAK`` past a dead end. Step 0 prefers the arcs whose
     first link is within ``near_half`` of ``near_centre`` (:func:`_first_links`; a negative
     ``near_half``: no preference), and step 1 then keeps to such a link; chains longer than
@@ -316,7 +316,8 @@ def channel(start: np.ndarray, length: np.ndarray, count: np.ndarray, targets: n
 
 @helper
 def unwrap(angle: float, reference: float) -> float:
-    """``angle + 2 pi n`` on the branch nearest ``reference`` [rad] (:func:`fpmpc.angles.unwrap_near`)."""
+    """``angle + 2 pi n`` on the branch nearest ``reference`` [rad]
+    (:func:`fpmpc.model.angles.unwrap_near`)."""
     return angle + TWO_PI * np.round((reference - angle) / TWO_PI)
 
 
@@ -343,7 +344,7 @@ def _reachable_branch(mid: float, half: float, near: float, lo: float, hi: float
 def chain_bounds(start: np.ndarray, length: np.ndarray, near: np.ndarray, reach_lo: np.ndarray,
                  reach_hi: np.ndarray) -> np.ndarray:
     """``(lo, hi)`` per step of one arc per step, on one branch of the angle (see
-    :func:`fpmpc.angles.chain_bounds`); the first bounded step avoids a branch that misses the
+    :func:`fpmpc.model.angles.chain_bounds`); the first bounded step avoids a branch that misses the
     interval ``reach_lo[k] .. reach_hi[k]`` when a neighbouring one meets it."""
     out = np.empty((start.shape[0], 2))
     anchored, anchor = False, 0.0

@@ -1,4 +1,4 @@
-"""Metrics of a recorded run: pure functions of a :class:`fpmpc.simulate.Trajectory`."""
+"""Metrics of a recorded run: pure functions of a :class:`fpmpc.sim.simulate.Trajectory`."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from fpmpc.simulate import COLUMNS, Outcome, Trajectory
+from fpmpc.sim.simulate import COLUMNS, Outcome, Trajectory
 
 
 def path_length(traj: Trajectory) -> float:

@@ -47,7 +47,7 @@ _COLUMNS = ("step_time_ms", "solve_time_ms", "qp_time_ms")
 def time_method(mapping: dict[str, Any], method: str, samples: int) -> dict[str, Any]:
     """Time ``samples`` steps of ``method`` on the scene; step and solver times in ms.
 
-    The closed loop is :func:`fpmpc.simulate.simulate`; a run that ends before ``samples`` steps
+    The closed loop is :func:`fpmpc.sim.simulate.simulate`; a run that ends before ``samples`` steps
     are timed is followed by another one from the start.
     """
     sc, settings = _closed_loop(mapping)
@@ -75,14 +75,14 @@ def time_against(mapping: dict[str, Any], method: str, reference: str,
 
 
 def _closed_loop(mapping: dict[str, Any]) -> tuple[Any, Any]:
-    from fpmpc.scenario import scenario_from_dict
-    from fpmpc.simulate import SimulationSettings
+    from fpmpc.scenarios.scenario import scenario_from_dict
+    from fpmpc.sim.simulate import SimulationSettings
 
     return scenario_from_dict(mapping), SimulationSettings(record_diagnostics=False)
 
 
 def _append_run(cols: list[list[np.ndarray]], sc: Any, method: str, settings: Any) -> None:
-    from fpmpc.simulate import simulate
+    from fpmpc.sim.simulate import simulate
 
     traj = simulate(sc, method, settings)
     for part, name in zip(cols, _COLUMNS, strict=True):

@@ -1,7 +1,7 @@
 """The true motion of obstacles over time, as the simulator moves them.
 
 The controller always *models* an obstacle as moving at its currently observed velocity
-(:mod:`fpmpc.obstacles`); this module says where the obstacle *really* is at time ``t`` [s] after
+(:mod:`fpmpc.model.obstacles`); this module says where the obstacle *really* is at time ``t`` [s] after
 the start of a run (``t >= 0``). Positions are in the world frame [m], velocities [m/s]. There are
 three kinds of motion:
 

@@ -48,7 +48,7 @@ def brief(value: Any, limit: int = 60) -> str:
 
 @dataclass(frozen=True, slots=True)
 class ControllerParams:
-    """Parameters of :class:`fpmpc.controller.FPMPC`."""
+    """Parameters of :class:`fpmpc.method.controller.FPMPC`."""
 
     # --- timing ---
     control_period: float = 0.05  # [s] time between two calls of step (at most 0.1)

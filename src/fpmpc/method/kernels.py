@@ -5,23 +5,23 @@ arrays of a few dozen elements. Written with numpy, each of them is a chain of s
 whose fixed cost dominates; here each is one compiled loop over plain floats. The formulas are the
 ones documented where they are used:
 
-* :func:`notches` - :func:`fpmpc.pmf.translational_notches`, built on the exact segment-segment
-  distance and the tangent view of a hull of circles of :mod:`fpmpc.geometry`;
-* :func:`translational_maximiser` - the candidate search of :func:`fpmpc.pmf.translational_reference`;
-* :func:`slim_attitude` - the passage check of the rotation stage (:mod:`fpmpc.stages`);
+* :func:`notches` - :func:`fpmpc.method.pmf.translational_notches`, built on the exact segment-segment
+  distance and the tangent view of a hull of circles of :mod:`fpmpc.model.geometry`;
+* :func:`translational_maximiser` - the candidate search of :func:`fpmpc.method.pmf.translational_reference`;
+* :func:`slim_attitude` - the passage check of the rotation stage (:mod:`fpmpc.method.stages`);
 * :func:`half_plane_rules` - which obstacles the escape rule widens (movers faster than the
   robot) and which have the capsule's exact half-plane (walls and standing obstacles);
-* :func:`attitude_free` - :func:`fpmpc.pmf.attitude_free_table`, built on
-  :func:`blocked_halfwidth` (also :func:`fpmpc.geometry.capsule_blocked_axis_halfwidth`);
+* :func:`attitude_free` - :func:`fpmpc.method.pmf.attitude_free_table`, built on
+  :func:`blocked_halfwidth` (also :func:`fpmpc.model.geometry.capsule_blocked_axis_halfwidth`);
 * :func:`goal_bearings`, :func:`rotation_field`, :func:`rotational_reference` - the functions of
-  the same names in :mod:`fpmpc.pmf`;
-* :func:`blocked_attitudes`, :func:`clip_to_disc` - :func:`fpmpc.walls.blocked_attitude_table`
-  and :func:`fpmpc.walls.clip_to_disc`;
-* :func:`rollout` - the exact piecewise-constant-input integration of :func:`fpmpc.robot.rollout`;
-* :func:`separation_limit` - :func:`fpmpc.fallback.separation_speed`, with the rectangle-circle
-  distance of :func:`fpmpc.geometry.rectangle_circle_distance`.
+  the same names in :mod:`fpmpc.method.pmf`;
+* :func:`blocked_attitudes`, :func:`clip_to_disc` - :func:`fpmpc.method.walls.blocked_attitude_table`
+  and :func:`fpmpc.method.walls.clip_to_disc`;
+* :func:`rollout` - the exact piecewise-constant-input integration of :func:`fpmpc.model.robot.rollout`;
+* :func:`separation_limit` - :func:`fpmpc.method.fallback.separation_speed`, with the rectangle-circle
+  distance of :func:`fpmpc.model.geometry.rectangle_circle_distance`.
 
-The tests check each against its vectorised counterpart in :mod:`fpmpc.geometry` or against the
+The tests check each against its vectorised counterpart in :mod:`fpmpc.model.geometry` or against the
 properties the callers rely on. How they are compiled: :mod:`fpmpc.compiled`.
 """
 
@@ -33,18 +33,18 @@ import numba
 import numpy as np
 from numba import vectorize
 
-from fpmpc.arc_kernels import TWO_PI as _TWO_PI
-from fpmpc.arc_kernels import (
+from fpmpc.compiled import B1, B2, R1, R2, R3, b1, compiled, f8, helper, i8
+from fpmpc.model.arc_kernels import TWO_PI as _TWO_PI
+from fpmpc.model.arc_kernels import (
     complement_rows,
     complement_using,
     distance_to,
     nearest_index,
     unwrap,
 )
-from fpmpc.compiled import B1, B2, R1, R2, R3, b1, compiled, f8, helper, i8
 
 #: Segments shorter than this are treated as points when dividing by their squared length [m^2]
-#: (here and in :mod:`fpmpc.geometry`).
+#: (here and in :mod:`fpmpc.model.geometry`).
 DEGENERATE_SQ = 1e-18
 #: Distances below this are treated as zero when taking a bearing or dividing by a distance [m].
 TINY = 1e-12
@@ -136,7 +136,7 @@ def _towards_core(poses: np.ndarray, starts: np.ndarray, k: int, j: int, sx: flo
 @compiled(R2, R2, R1)
 def swept_segments(positions: np.ndarray, velocities: np.ndarray,
                    times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The swept obstacle model's segments (:class:`fpmpc.obstacles.SweptModel`): for each step
+    """The swept obstacle model's segments (:class:`fpmpc.model.obstacles.SweptModel`): for each step
     time ``t_k`` (K,) [s], the segment an obstacle at ``positions`` (J, 2) [m] moving at
     ``velocities`` (J, 2) [m/s] covers from ``t_k`` to the last time; ``(start, end)``, (K, J, 2)."""
     k, j = times.shape[0], positions.shape[0]
@@ -200,7 +200,7 @@ def notches(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, radii: np.n
     ``fixed`` (J,) marks walls and standing obstacles, whose half-plane is across the normal of the
     closest points of the capsule's axis and the core (for movers it is read from the robot's
     centre; :func:`half_plane_rules`).
-    See :func:`fpmpc.pmf.translational_notches` for the meaning of each output.
+    See :func:`fpmpc.method.pmf.translational_notches` for the meaning of each output.
 
     ``complete`` computes everything. Otherwise only what the controller reads is: an obstacle
     whose capsule is certainly at least ``max(influence, prohibit_distance)`` from the robot's
@@ -324,7 +324,7 @@ def _rectangle_circle(rx: float, ry: float, cos: float, sin: float, half_depth: 
 def separation_limit(state: np.ndarray, driving: bool, positions: np.ndarray,
                      velocities: np.ndarray, radii: np.ndarray, half_depth: float,
                      half_width: float, decel: float, margin: float, moving_speed: float) -> float:
-    """The speed limit of :func:`fpmpc.fallback.separation_speed` (``driving``: the robot moves,
+    """The speed limit of :func:`fpmpc.method.fallback.separation_speed` (``driving``: the robot moves,
     so its direction of motion ``state[2] + state[3]`` counts)."""
     x, y, psi = state[0], state[1], state[2] + state[3]
     cos, sin = math.cos(state[2]), math.sin(state[2])
@@ -416,7 +416,7 @@ def attitude_free(bearings: np.ndarray, distance: np.ndarray, reach: np.ndarray,
 @compiled(R2, R1, f8)
 def goal_bearings(poses: np.ndarray, goal: np.ndarray, reach: float) -> np.ndarray:
     """Bearing of ``goal`` from each pose [rad]; from the first pose within ``reach`` of it on,
-    each pose keeps the bearing of the pose before it (see :func:`fpmpc.pmf.goal_bearings`)."""
+    each pose keeps the bearing of the pose before it (see :func:`fpmpc.method.pmf.goal_bearings`)."""
     n = poses.shape[0]
     out = np.empty(n)
     held = -1
@@ -435,7 +435,7 @@ def rotation_field(poses: np.ndarray, positions: np.ndarray, radii: np.ndarray,
                    capsule_radius: float, influence: float) -> tuple[np.ndarray, ...]:
     """``(bearings, distance, depth)``, each ``(K, J)``: the obstacles' bearings and centre
     distances from the poses and the depth of their rotational dips
-    (:func:`fpmpc.pmf.rotation_field`)."""
+    (:func:`fpmpc.method.pmf.rotation_field`)."""
     n_k, n_j = positions.shape[0], positions.shape[1]
     bearings, distance, depth = np.empty((n_k, n_j)), np.empty((n_k, n_j)), np.empty((n_k, n_j))
     scale = max(influence - capsule_radius, 1e-9)
@@ -453,7 +453,7 @@ def rotational_reference(bearings: np.ndarray, depth: np.ndarray, goal_bearing: 
                          goal_grade: float, theta_pred: np.ndarray) -> np.ndarray:
     """The centre of the lowest rotational PMF part (the deepest dip, or the goal when no dip is
     below ``goal_grade``; the first deepest on ties), on the half-turn branch nearest
-    ``theta_pred`` [rad] (:func:`fpmpc.pmf.rotational_reference`)."""
+    ``theta_pred`` [rad] (:func:`fpmpc.method.pmf.rotational_reference`)."""
     out = np.empty(goal_bearing.shape[0])
     for k in range(goal_bearing.shape[0]):
         target = goal_bearing[k]
@@ -475,7 +475,7 @@ def relative_motion_samples(poses: np.ndarray, positions: np.ndarray, radii: np.
     each obstacle at ``2 samples - 1`` points of its position relative to the robot, evenly spread
     from step k-1 to step k+1 (the last pose: from k-1 to k), placed about pose k; obstacles no
     point of which comes within ``reach + radii[j]`` of its pose are left out (they block no
-    attitude). See :func:`fpmpc.stages.rotation_stage`."""
+    attitude). See :func:`fpmpc.method.stages.rotation_stage`."""
     n_k, n_j = positions.shape[0], positions.shape[1]
     m = 2 * samples - 1
     rel = np.empty((n_k, n_j, 2))
@@ -519,7 +519,7 @@ def relative_motion_samples(poses: np.ndarray, positions: np.ndarray, radii: np.
 @compiled(R1, f8, f8)
 def slew_limited(reference: np.ndarray, start: float, max_step: float) -> np.ndarray:
     """``reference`` followed from ``start`` with each step moving at most ``max_step`` from the
-    previous one (:func:`fpmpc.pmf.slew_limited_reference`)."""
+    previous one (:func:`fpmpc.method.pmf.slew_limited_reference`)."""
     out = np.empty(reference.shape[0])
     prev = start
     for k in range(reference.shape[0]):
@@ -567,7 +567,7 @@ def clip_to_disc(starts: np.ndarray, ends: np.ndarray, centres: np.ndarray,
                  radius: float) -> tuple[np.ndarray, np.ndarray]:
     """The part of each segment within ``radius`` of each centre, ``(K, W, 2)`` twice; a segment
     that does not reach into the disc becomes its point nearest the centre
-    (:func:`fpmpc.walls.clip_to_disc`)."""
+    (:func:`fpmpc.method.walls.clip_to_disc`)."""
     n_k, n_w = centres.shape[0], starts.shape[0]
     lo, hi = np.empty((n_k, n_w, 2)), np.empty((n_k, n_w, 2))
     for k in range(n_k):
@@ -621,7 +621,7 @@ def slim_attitude(state: np.ndarray, goal_bearing: float, pmf_attitude: float,
                   static_speed: float, lookahead: float, wall_view: float, half_length: float,
                   capsule_radius: float, margin: float, influence: float,
                   prohibit_distance: float, passage_gain: float, passage_arc_max: float) -> float:
-    """The passage check of :func:`fpmpc.stages.rotation_stage` in one call: the slim attitude
+    """The passage check of :func:`fpmpc.method.stages.rotation_stage` in one call: the slim attitude
     [rad], or nan when it does not open a passage.
 
     The obstacles are at ``positions`` with ``velocities`` (J, 2) now, and ``starts``, ``ends``
@@ -629,8 +629,8 @@ def slim_attitude(state: np.ndarray, goal_bearing: float, pmf_attitude: float,
     clipped to ``wall_view`` about the robot (:func:`clip_to_disc`). Only obstacles slower than
     ``static_speed`` and walls within the look-ahead count. The allowed arc nearest
     ``goal_bearing`` is found at both attitudes by :func:`notches` (prohibiting within
-    ``prohibit_distance + lookahead``), :func:`fpmpc.arc_kernels.complement_rows` and
-    :func:`fpmpc.arc_kernels.nearest_index`.
+    ``prohibit_distance + lookahead``), :func:`fpmpc.model.arc_kernels.complement_rows` and
+    :func:`fpmpc.model.arc_kernels.nearest_index`.
     """
     px, py, theta = state[0], state[1], state[2]
     reach = prohibit_distance + lookahead + half_length + capsule_radius  # centre distance

@@ -1,7 +1,7 @@
 """Walls as the controller sees them: capsules that are fixed in the world.
 
 A wall is a segment grown by half its thickness, so it is already the shape the obstacle models
-produce for a moving circle (:mod:`fpmpc.obstacles`); the translational PMFs and prohibited ranges
+produce for a moving circle (:mod:`fpmpc.model.obstacles`); the translational PMFs and prohibited ranges
 handle it unchanged. Two things are specific to walls:
 
 * **Only the near part counts.** A long wall subtends nearly half of all directions, however far
@@ -18,8 +18,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc import kernels
-from fpmpc.geometry import closest_point_on_segment
+from fpmpc.method import kernels
+from fpmpc.model.geometry import closest_point_on_segment
 
 F = NDArray[np.float64]
 
@@ -58,7 +58,7 @@ def blocked_attitude_table(
     each blocked cell blocks its neighbours' cells too (a blocked arc narrower than one cell can be
     missed; the margin covers it). Intervals are given over one half turn: the caller repeats them
     a half turn later. Walls too far away to touch any attitude are skipped. Compiled in
-    :func:`fpmpc.kernels.blocked_attitudes`.
+    :func:`fpmpc.method.kernels.blocked_attitudes`.
     """
     return kernels.blocked_attitudes(np.asarray(poses, dtype=float), np.asarray(starts, dtype=float),
                                      np.asarray(ends, dtype=float), np.asarray(radii, dtype=float),

@@ -15,8 +15,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc.kernels import DEGENERATE_SQ as _DEGENERATE_SQ  # segments shorter are points
-from fpmpc.kernels import blocked_halfwidth_ufunc
+from fpmpc.method.kernels import DEGENERATE_SQ as _DEGENERATE_SQ  # segments shorter are points
+from fpmpc.method.kernels import blocked_halfwidth_ufunc
 
 F = NDArray[np.float64]
 
@@ -231,7 +231,7 @@ def capsule_blocked_axis_halfwidth(distance: ArrayLike, half_length: float, reac
     A point at ``distance`` from a capsule's centre is within ``reach`` of its axis segment (half-length
     ``half_length``) exactly when the (undirected) axis is within the returned angle of the bearing
     to the point [rad]: ``0`` when no orientation reaches it, ``pi/2`` when every one does.
-    Compiled (:func:`fpmpc.kernels.blocked_halfwidth`); broadcasts its arguments.
+    Compiled (:func:`fpmpc.method.kernels.blocked_halfwidth`); broadcasts its arguments.
     """
     out = blocked_halfwidth_ufunc(np.asarray(distance, dtype=float), float(half_length),
                                   np.asarray(reach, dtype=float))

@@ -7,8 +7,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from fpmpc.metrics import metrics
-from fpmpc.simulate import COLUMNS, Trajectory
+from fpmpc.sim.metrics import metrics
+from fpmpc.sim.simulate import COLUMNS, Trajectory
 
 
 def write_run(traj: Trajectory, out: Path, figures: bool = True,
@@ -23,12 +23,11 @@ def write_run(traj: Trajectory, out: Path, figures: bool = True,
         for row in traj.rows:
             w.writerow([f"{v:.9g}" for v in row])
     if figures:
-        from fpmpc import plots
-
+        from fpmpc.viz import plots
         plots.plot_snapshots(traj, out / "snapshots.png")
         plots.plot_inputs(traj, out / "inputs.png")
     if animation:
-        from fpmpc.animate import animate
+        from fpmpc.viz.animate import animate
 
         animate(traj, out)
     return record

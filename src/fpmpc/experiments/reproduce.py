@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from fpmpc.report import comparison_table, summary_line, write_run
-from fpmpc.scenario import load_scenario
-from fpmpc.simulate import Trajectory, simulate
+from fpmpc.experiments.report import comparison_table, summary_line, write_run
+from fpmpc.scenarios.scenario import load_scenario
+from fpmpc.sim.simulate import Trajectory, simulate
 
 #: The built-in cases and the instants of their extra figures [s].
 CASES: dict[str, dict[str, list[float]]] = {
@@ -19,8 +19,7 @@ METHOD_ORDER = ("conventional", "proposed")
 
 def run_case(name: str, out: Path, animate: bool = False) -> tuple[dict[str, Trajectory], list[dict]]:
     """Simulate one built-in case with both methods and write its files."""
-    from fpmpc import plots
-
+    from fpmpc.viz import plots
     scenario = load_scenario(name)
     trajs: dict[str, Trajectory] = {}
     records = []

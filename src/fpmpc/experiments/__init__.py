@@ -1,0 +1,1 @@
+"""Campaigns and measurements: bench, perf, the paper's reproduction, reports."""

@@ -1,0 +1,1 @@
+"""What FPMPC decides each control period: PMFs, the two stages, the horizon QP, the controller."""

@@ -1,0 +1,1 @@
+"""Scenarios: the schema and strict loading, the generator families, the built-in files."""

@@ -1,0 +1,1 @@
+"""How a run unfolds: the closed loop, true obstacle motion, sensing, metrics."""

@@ -1,0 +1,1 @@
+"""The viewer: figures, animations and the HTML replay of recorded runs."""
