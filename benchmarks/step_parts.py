@@ -5,13 +5,13 @@ Run: ``python benchmarks/step_parts.py [--obstacles 10] [--steps 10] [--rounds 5
 ``fpmpc perf`` reports the step time beside the QP solvers' own time. This splits the difference.
 The perf scene (:func:`fpmpc.experiments.perf.scene`) is run once in closed loop with the proposed method,
 keeping the observations the controller saw and the arguments of each period's compiled call
-(:func:`fpmpc.method.stages.period`). Then, ``rounds`` times:
+(:func:`fpmpc.method.period.period`). Then, ``rounds`` times:
 
 * **the closed loop** once more, as ``fpmpc perf`` times it: the simulation runs between two
   steps, and the same steps take longer than back to back;
 * **the step, replayed**: ``Controller.step`` of a fresh controller on the recorded observations,
   back to back;
-* **the compiled call from Python**: ``stages.period`` on the recorded arguments, back to back;
+* **the compiled call from Python**: ``period.period`` on the recorded arguments, back to back;
 * **the compiled call from compiled code**: the same calls made from a compiled loop, which
   leaves out the conversion of arguments and results between Python and machine code;
 * **the QP calls** and **the QP solvers' own time**, as the replayed steps report them (both QPs,
@@ -36,7 +36,7 @@ from numba import njit
 
 from fpmpc.compiled import monotonic_ns
 from fpmpc.experiments.perf import scene, time_method
-from fpmpc.method import stages
+from fpmpc.method import period as period_module
 from fpmpc.method.controller import Command, Controller, Observation
 from fpmpc.methods import make_controller
 from fpmpc.scenarios.scenario import scenario_from_dict
@@ -56,9 +56,9 @@ class _Recorder:
 
 @njit
 def _from_compiled(arguments: Any) -> float:
-    """The wall time [ns] of one :func:`fpmpc.method.stages.period` call made from compiled code."""
+    """The wall time [ns] of one :func:`fpmpc.method.period.period` call made from compiled code."""
     start = monotonic_ns()
-    stages.period(*arguments)
+    period_module.period(*arguments)
     return float(monotonic_ns() - start)
 
 
@@ -68,17 +68,17 @@ def record(obstacles: int, steps: int) -> tuple[list[Observation], list[tuple[An
     sc = scenario_from_dict(scene(obstacles, steps))
     recorder = _Recorder(make_controller(sc, "proposed"))
     calls: list[tuple[Any, ...]] = []
-    period = stages.period
+    period = period_module.period
 
     def watched(*arguments: Any) -> Any:
         calls.append(arguments)
         return period(*arguments)
 
-    stages.period = watched
+    period_module.period = watched
     try:
         simulate(sc, "proposed", SimulationSettings(record_diagnostics=False), recorder)
     finally:
-        stages.period = period
+        period_module.period = period
     return recorder.observations, calls, recorder.inner
 
 
@@ -100,7 +100,7 @@ def one_round(obstacles: int, steps: int, observations: list[Observation],
     python_call, compiled_call = [], []
     for arguments in calls:
         t0 = time.perf_counter_ns()
-        stages.period(*arguments)
+        period_module.period(*arguments)
         python_call.append(1e-3 * (time.perf_counter_ns() - t0))
     for arguments in calls:
         compiled_call.append(1e-3 * _from_compiled(arguments))

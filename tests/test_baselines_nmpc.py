@@ -21,11 +21,11 @@ from fpmpc.errors import ParameterError
 from fpmpc.method.controller import Observation
 from fpmpc.method.qp import SolveStatus
 from fpmpc.methods import make_controller
-from fpmpc.model.geometry import capsule_circle_distance
 from fpmpc.model.obstacles import Obstacles
 from fpmpc.model.robot import RobotSpec, rollout
 from fpmpc.scenarios.scenario import Scenario, scenario_from_dict
 from fpmpc.sim.simulate import COLUMNS, TIMING_COLUMNS, Outcome, Trajectory, simulate
+from oracles import capsule_circle_distance
 
 TIMING = [COLUMNS.index(c) for c in TIMING_COLUMNS]
 

@@ -10,16 +10,14 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from fpmpc.method import kernels
-from fpmpc.model.geometry import (
+from fpmpc.model.geometry import closest_point_on_segment, point_segment_distance, rectangle_circle_distance
+from fpmpc.model.obstacles import swept_segments
+from oracles import (
     bearing,
     capsule_blocked_axis_halfwidth,
     capsule_circle_distance,
-    closest_point_on_segment,
     hull_of_circles_view,
     minkowski_with_capsule,
-    point_segment_distance,
-    rectangle_circle_distance,
     segment_segment_closest,
     swept_capsule,
     unit,
@@ -338,7 +336,7 @@ def test_the_compiled_swept_segments_are_the_swept_capsules_of_each_step(seed, j
     rng = np.random.default_rng(seed)
     p, v = rng.uniform(-20.0, 20.0, (j, 2)), rng.uniform(-3.0, 3.0, (j, 2))
     times = np.sort(rng.uniform(0.0, 15.0, k))
-    start, end = kernels.swept_segments(p, v, times)
+    start, end = swept_segments(p, v, times)
     s, e = swept_capsule(p[None], v[None], times[:, None], times[-1:, None])
     np.testing.assert_array_equal(start, s)
     np.testing.assert_array_equal(end, np.broadcast_to(e, s.shape))

@@ -16,21 +16,27 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fpmpc.method import kernels
 from fpmpc.method.fallback import separation_speed
+from fpmpc.method.passage import slim_attitude
 from fpmpc.method.pmf import RotationField, attitude_free_table, translational_notches
+from fpmpc.method.rotation import relative_motion_samples
+from fpmpc.method.translation import CORE_TIE, notches
 from fpmpc.model.angles import FULL_CIRCLE, Arc, ArcTable, channel, complement_of_intervals
 from fpmpc.model.geometry import (
+    blocked_halfwidth,
     closest_point_on_segment,
-    hull_of_circles_view,
-    minkowski_with_capsule,
     point_segment_distance,
-    segment_segment_closest,
     segment_segment_distance,
-    unit,
 )
 from fpmpc.model.obstacles import Obstacles
 from fpmpc.model.robot import RobotSpec, rollout, step
+from oracles import (
+    blocked_halfwidth_ufunc,
+    hull_of_circles_view,
+    minkowski_with_capsule,
+    segment_segment_closest,
+    unit,
+)
 
 HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT = 0.3, 0.2, 0.05, 1.5, 0.5
 
@@ -47,7 +53,7 @@ def _numpy_notches(poses, starts, ends, radii, fixed):
     # axis and the core; for a mover, or where the axis reaches the core, from the
     # centre towards the core
     gap, on_axis, on_core = segment_segment_closest(P - e, P + e, starts, ends)
-    towards = np.where(((gap < kernels.CORE_TIE) | ~fixed)[..., None],
+    towards = np.where(((gap < CORE_TIE) | ~fixed)[..., None],
                        closest_point_on_segment(P, starts, ends) - P, on_core - on_axis)
     b = np.arctan2(towards[..., 1], towards[..., 0])
     inside = clearance < MARGIN
@@ -95,7 +101,7 @@ def test_notches_skip_only_what_nothing_reads(seed, j):
     prohibit = rng.choice([0.5 * INFLUENCE, INFLUENCE, 2.0 * INFLUENCE])
     args = (poses, starts, ends, radii, escape, still, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
             INFLUENCE, prohibit)
-    every, used = kernels.notches(*args, True), kernels.notches(*args, False)
+    every, used = notches(*args, True), notches(*args, False)
     depth, clearance, prohibits = every[2], every[3], every[4]
     np.testing.assert_array_equal(used[2], depth)
     np.testing.assert_array_equal(used[4], prohibits)
@@ -183,8 +189,8 @@ def test_kernels_accept_broadcast_strided_and_read_only_inputs():
 
 def test_blocked_halfwidth_ufunc_matches_the_scalar_function():
     d = np.array([0.1, 0.4, 0.7, 1.0, 3.0])
-    got = kernels.blocked_halfwidth_ufunc(d, 0.3, 0.5)
-    want = [kernels.blocked_halfwidth(float(x), 0.3, 0.5) for x in d]
+    got = blocked_halfwidth_ufunc(d, 0.3, 0.5)
+    want = [blocked_halfwidth(float(x), 0.3, 0.5) for x in d]
     assert got.tolist() == want
     assert got[0] == 0.5 * math.pi and got[-1] == 0.0
 
@@ -221,7 +227,7 @@ def test_attitude_free_table_is_the_complement_of_the_blocked_attitudes(seed, k,
     free = attitude_free_table(rf, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN, (x_lo, x_hi, x_on)).lists()
     reach = CAPSULE_RADIUS + radii + MARGIN
     for i in range(k):
-        half = kernels.blocked_halfwidth_ufunc(distance[i], HALF_LENGTH, reach) if j else np.zeros(0)
+        half = blocked_halfwidth_ufunc(distance[i], HALF_LENGTH, reach) if j else np.zeros(0)
         c = bearings[i] - 0.5 * math.pi
         lows = [*(c - half)[half > 0], *extra[i][0]]
         highs = [*(c + half)[half > 0], *extra[i][1]]
@@ -237,18 +243,19 @@ def test_every_compiled_entry_point_is_compiled_at_import():
     from numba import config
     from numba.core.registry import CPUDispatcher
 
-    from fpmpc.method import qp
-    from fpmpc.model import arc_kernels
+    from fpmpc.method import fallback, passage, period, qp, rotation, translation, walls
+    from fpmpc.model import arcs, geometry, obstacles, robot
     if config.DISABLE_JIT:
         pytest.skip("NUMBA_DISABLE_JIT is set: the kernels run as plain Python")
 
     entry_points = []
-    for module in (kernels, arc_kernels, qp):
+    for module in (arcs, geometry, obstacles, robot, translation, rotation, passage, walls,
+                   fallback, period, qp):
         for name, f in vars(module).items():
             if isinstance(f, CPUDispatcher) and f.targetoptions.get("inline") != "always":
                 entry_points.append(f"{module.__name__}.{name}")
                 assert not f._can_compile and len(f.signatures) == 1, name
-    assert "fpmpc.method.kernels.notches" in entry_points
+    assert "fpmpc.method.translation.notches" in entry_points
     assert "fpmpc.method.qp._check_solution" in entry_points
     assert len(entry_points) >= 20
 
@@ -268,7 +275,8 @@ def _numpy_blocked(poses, starts, ends, radii, samples):
 @settings(max_examples=100, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 4), w=st.integers(1, 4))
 def test_blocked_attitudes_agree_with_the_vectorised_geometry(seed, k, w):
-    from fpmpc.method.walls import WALL_ATTITUDE_SAMPLES, blocked_attitude_table
+    from fpmpc.method.walls import WALL_ATTITUDE_SAMPLES
+    from oracles import blocked_attitude_table
 
     rng = np.random.default_rng(seed)
     poses = np.column_stack([rng.uniform(-1, 1, (k, 2)), np.zeros((k, 2))])
@@ -312,7 +320,8 @@ def test_clip_to_disc_keeps_exactly_the_part_within_the_radius(seed, k, w):
 @settings(max_examples=150, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), k=st.integers(1, 8), j=st.integers(0, 6))
 def test_rotation_field_and_goal_bearings_agree_with_numpy(seed, k, j):
-    from fpmpc.method.pmf import goal_bearings, rotation_field
+    from fpmpc.method.pmf import rotation_field
+    from fpmpc.method.translation import goal_bearings
 
     rng = np.random.default_rng(seed)
     poses = np.column_stack([np.cumsum(rng.uniform(0, 0.3, k)), rng.uniform(-1, 1, k), np.zeros((k, 2))])
@@ -338,8 +347,8 @@ def test_rotation_field_and_goal_bearings_agree_with_numpy(seed, k, j):
 @settings(max_examples=200, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 8))
 def test_consecutive_bounds_are_the_chain_of_the_overlaps_nearest_the_targets(seed, n):
-    from fpmpc.model import arc_kernels
     from fpmpc.model.angles import chain_bounds, intersection, nearest_arc
+    from fpmpc.model.arcs import NONE, consecutive_bounds
 
     rng = np.random.default_rng(seed)
     arcs = []
@@ -349,9 +358,9 @@ def test_consecutive_bounds_are_the_chain_of_the_overlaps_nearest_the_targets(se
                     else Arc.from_bounds(lo := rng.uniform(-4, 4), lo + rng.uniform(0.1, 4.0)))
     targets, near = rng.uniform(-4, 4, n + 1), rng.uniform(-4, 4, n)
     start = np.array([0.0 if a is None else a.start for a in arcs])
-    length = np.array([arc_kernels.NONE if a is None else a.length for a in arcs])
+    length = np.array([NONE if a is None else a.length for a in arcs])
     reach = (near - rng.uniform(0.0, 4.0, n), near + rng.uniform(0.0, 4.0, n) - 3.0)
-    got = arc_kernels.consecutive_bounds(start, length, targets, near, *reach)
+    got = consecutive_bounds(start, length, targets, near, *reach)
     pieces = [nearest_arc(intersection([] if a is None else [a], [] if b is None else [b]), targets[k])
               for k, (a, b) in enumerate(zip(arcs[1:], arcs[:-1], strict=True), start=1)]
     np.testing.assert_array_equal(got, chain_bounds(pieces, near, reach))
@@ -368,7 +377,7 @@ def test_relative_motion_samples_match_the_vectorised_formula(n_k, n_j, samples,
         -0.3, 0.3, (1, n_j, 2))
     radii = rng.uniform(0.1, 0.5, n_j)
     reach = 0.7
-    points, point_radii = kernels.relative_motion_samples(poses, positions, radii, samples, reach)
+    points, point_radii = relative_motion_samples(poses, positions, radii, samples, reach)
     rel = positions - poses[:, None, :2]
     m = 2 * samples - 1
     s = (np.linspace(-1.0, 1.0, m) if m > 1 else np.zeros(1))[:, None, None, None]
@@ -441,7 +450,7 @@ def test_slim_attitude_is_the_passage_check_of_its_pieces():
         args = (state, goal, float(rng.uniform(-math.pi, math.pi)), positions, positions, ends,
                 velocities, radii, *walls, 0.05, float(rng.choice([0.0, 3.0])), 6.0,
                 float(rng.choice([0.0, 0.2])), 0.9)
-        got = kernels.slim_attitude(*args[:11], args[11], args[12], args[13], HALF_LENGTH,
+        got = slim_attitude(*args[:11], args[11], args[12], args[13], HALF_LENGTH,
                                     CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT, args[14], args[15])
         want = _slim_attitude_from_pieces(*args)
         if want is None:
@@ -456,18 +465,18 @@ def test_chain_bounds_take_the_branch_the_angle_can_reach():
     """The arc -2.7 .. 2.57 rad (the directions outside a prohibited range about pi), placed near
     3.11: the nearer branch needs at least 3.57, the other at most 2.57; only the second is within
     reach of an angle that can get to 3.46 at most."""
-    from fpmpc.model import arc_kernels
+    from fpmpc.model import arcs
     start, length = np.array([-2.709]), np.array([2.567 + 2.709])
     near = np.array([3.113])
-    free = arc_kernels.chain_bounds(start, length, near, np.array([-np.inf]), np.array([np.inf]))
+    free = arcs.chain_bounds(start, length, near, np.array([-np.inf]), np.array([np.inf]))
     np.testing.assert_allclose(free, [[3.574, 8.85]], atol=2e-3)  # nearest the prediction
-    got = arc_kernels.chain_bounds(start, length, near, np.array([-3.14]), np.array([3.46]))
+    got = arcs.chain_bounds(start, length, near, np.array([-3.14]), np.array([3.46]))
     np.testing.assert_allclose(got, [[-2.709, 2.567]], atol=1e-12)  # the reachable branch
     # out of reach either way: the nearest branch (the QP then reports infeasible)
-    none = arc_kernels.chain_bounds(start, length, near, np.array([2.6]), np.array([3.5]))
+    none = arcs.chain_bounds(start, length, near, np.array([2.6]), np.array([3.5]))
     np.testing.assert_array_equal(none, free)
     # later steps stay on the first one's branch
-    two = arc_kernels.chain_bounds(np.r_[start, start], np.r_[length, length], np.r_[near, near],
+    two = arcs.chain_bounds(np.r_[start, start], np.r_[length, length], np.r_[near, near],
                                    np.array([-3.14, -np.inf]), np.array([3.46, np.inf]))
     np.testing.assert_allclose(two, [[-2.709, 2.567]] * 2, atol=1e-12)
 
@@ -488,7 +497,7 @@ def test_a_pose_on_a_movers_path_has_the_same_side_prohibited_all_along(side):
     ends = np.broadcast_to(np.array([[[-1.7 + 1.2 * 3.5, 0.0]]]), starts.shape)
     n = translational_notches(poses, starts, ends, np.array([0.3]), HALF_LENGTH, CAPSULE_RADIUS,
                               MARGIN, INFLUENCE, PROHIBIT)
-    on_core = np.abs(y) < kernels.CORE_TIE
+    on_core = np.abs(y) < CORE_TIE
     centre = 0.5 * (n.lo[on_core, 0] + n.hi[on_core, 0])
     np.testing.assert_allclose(np.cos(centre), 0.0, atol=1e-12)
     np.testing.assert_allclose(np.sin(centre), -side, atol=1e-12)  # the half below (side 1)

@@ -19,26 +19,26 @@ from fpmpc.method.pmf import (
     Notches,
     RotationField,
     allowed_arcs,
-    attitude_free_arcs,
-    prohibited_ranges,
     rotation_field,
     rotational_pmf,
-    rotational_reference,
-    slew_limited_reference,
     translational_notches,
     translational_pmf,
     translational_reference,
 )
+from fpmpc.method.rotation import rotational_reference
 from fpmpc.model.angles import FULL_CIRCLE, TWO_PI
-from fpmpc.model.geometry import (
+from fpmpc.model.geometry import point_segment_distance
+from fpmpc.model.obstacles import CurrentModel, Obstacles, SweptModel
+from oracles import (
+    attitude_free_arcs,
     bearing,
     capsule_blocked_axis_halfwidth,
     capsule_circle_distance,
-    point_segment_distance,
+    prohibited_ranges,
     segment_segment_closest,
+    slew_limited_reference,
     unit,
 )
-from fpmpc.model.obstacles import CurrentModel, Obstacles, SweptModel
 
 HALF_LENGTH = 0.444  # roughly the default robot's capsule
 CAPSULE_RADIUS = 0.208
@@ -301,7 +301,7 @@ def test_rotational_reference_minimises_the_pmf(poses_pred, obst, goal, grade, h
     k = poses.shape[0]
     rf = rotation_field(poses, np.broadcast_to(starts, (k, *starts.shape)), radii,
                         bearing(poses, goal), CAPSULE_RADIUS, influence)
-    ref = rotational_reference(rf, grade, theta_pred)
+    ref = rotational_reference(rf.bearings, rf.depth, rf.goal_bearing, grade, theta_pred)
     assert ref.shape == (k,)
     assert np.all(np.abs(ref - theta_pred) <= 0.5 * math.pi + 1e-9)
     grid = np.broadcast_to(np.linspace(-0.5 * math.pi, 0.5 * math.pi, 20_000, endpoint=False),
@@ -320,7 +320,7 @@ def test_rotational_reference_minimises_the_pmf(poses_pred, obst, goal, grade, h
 def test_rotational_reference_faces_goal_when_nothing_is_near():
     rf = rotation_field(np.zeros((2, 3)), np.full((2, 1, 2), 50.0), np.array([0.3]),
                         np.full(2, 0.25 * math.pi), CAPSULE_RADIUS, 2.0)
-    ref = rotational_reference(rf, 0.5, np.array([0.0, 3.0]))
+    ref = rotational_reference(rf.bearings, rf.depth, rf.goal_bearing, 0.5, np.array([0.0, 3.0]))
     np.testing.assert_allclose(ref, [0.25 * math.pi, 0.25 * math.pi + math.pi])
 
 

@@ -17,8 +17,8 @@ import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fpmpc.method import daqp_native
-from fpmpc.method.daqp_native import DaqpWorkspace
+from fpmpc.method import daqp as daqp_c
+from fpmpc.method.daqp import DaqpWorkspace
 from fpmpc.method.qp import DaqpBackend, HorizonQP, HorizonWeights, SolveStatus, horizon_matrices
 
 N = 10
@@ -294,11 +294,11 @@ def test_the_compiled_daqp_path_refuses_vectors_it_cannot_read_in_place():
 
 
 def test_an_unsupported_daqp_release_is_refused_by_name(monkeypatch):
-    monkeypatch.setattr(daqp_native.importlib.metadata, "version", lambda name: "0.12.0")
+    monkeypatch.setattr(daqp_c.importlib.metadata, "version", lambda name: "0.12.0")
     with pytest.raises(ImportError, match=r"daqp: fpmpc needs DAQP 0\.11\.x, found 0\.12\.0"):
-        daqp_native.check_layout()
+        daqp_c.check_layout()
     monkeypatch.undo()
-    daqp_native.check_layout()  # the installed release passes
+    daqp_c.check_layout()  # the installed release passes
 
 
 def test_without_compilation_the_controller_runs_the_same_numbers(tmp_path):

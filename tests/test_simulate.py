@@ -258,7 +258,7 @@ def test_escape_is_dropped_in_a_period_whose_qp_it_would_leave_without_solution(
     (mapping,) = [m for m in generate("corridor", 19, 2) if m["name"] == "corridor-s2-018"]
     sc = scenario_from_dict(mapping)
     events = []  # ("first", widened, solved) per period, ("again", may widen) per further attempt
-    period, stage = controller.stages.period, controller.stages.translation_stage
+    period, stage = controller.period.period, controller.translation.translation_stage
 
     def first(*args):
         out = period(*args)
@@ -270,8 +270,8 @@ def test_escape_is_dropped_in_a_period_whose_qp_it_would_leave_without_solution(
         events.append(("again", args[-3] > 0.0))  # its escape_angle
         return stage(*args)
 
-    monkeypatch.setattr(controller.stages, "period", first)
-    monkeypatch.setattr(controller.stages, "translation_stage", again)
+    monkeypatch.setattr(controller.period, "period", first)
+    monkeypatch.setattr(controller.translation, "translation_stage", again)
     traj = simulate(sc, "proposed")
     assert traj.outcome is Outcome.REACHED_GOAL and traj.min_clearance > 0.0
     # some periods' widened first attempt had no solution, and the stage ran again without it

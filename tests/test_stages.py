@@ -11,20 +11,18 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fpmpc.method import kernels, stages
+from fpmpc.method import period, rotation, translation
 from fpmpc.method.params import ControllerParams
-from fpmpc.method.pmf import (
-    attitude_free_table,
-    goal_bearings,
-    rotation_field,
-    rotational_reference,
-    slew_limited_reference,
-    translational_notches,
-)
-from fpmpc.method.walls import WALL_ATTITUDE_SAMPLES, blocked_attitude_table, nearest_points
-from fpmpc.model import arc_kernels
+from fpmpc.method.passage import slim_attitude
+from fpmpc.method.pmf import attitude_free_table, rotation_field, translational_notches
+from fpmpc.method.rotation import relative_motion_samples, rotational_reference
+from fpmpc.method.translation import goal_bearings, half_plane_rules
+from fpmpc.method.walls import WALL_ATTITUDE_SAMPLES, nearest_points
+from fpmpc.model import arcs
 from fpmpc.model.angles import channel_indices
+from fpmpc.model.obstacles import swept_segments
 from fpmpc.model.robot import RobotSpec, rollout
+from oracles import blocked_attitude_table, slew_limited_reference
 
 HALF_LENGTH, CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT = 0.3, 0.2, 0.05, 1.5, 0.5
 
@@ -42,10 +40,11 @@ def _rotation_from_pieces(scene, p, rb, turn_reach):
     rf = rotation_field(pred[1:], field_at, field_radii, goal_bearing[1:], rb.capsule_radius,
                         p.rot_influence)
     theta_pred = pred[1:, 2]
-    theta_ref = rotational_reference(rf, p.rot_goal_grade, theta_pred)
+    theta_ref = rotational_reference(rf.bearings, rf.depth, rf.goal_bearing, p.rot_goal_grade,
+                                     theta_pred)
     slim = math.nan
     if p.passage_gain < math.inf and rf.depth.size:
-        slim = kernels.slim_attitude(
+        slim = slim_attitude(
             state, float(goal_bearing[0]), float(theta_ref[0]), positions, starts[0], ends[0],
             velocities, radii, w_starts, w_ends, w_radii, p.static_speed, p.passage_lookahead,
             p.wall_view_distance, rb.capsule_half_length, rb.capsule_radius, p.margin,
@@ -59,7 +58,7 @@ def _rotation_from_pieces(scene, p, rb, turn_reach):
                                          rb.capsule_radius, p.margin)
     if p.attitude_motion_samples > 1 and radii.size:
         reach = rb.capsule_half_length + rb.capsule_radius + p.margin
-        points, bound_radii = kernels.relative_motion_samples(pred, starts, radii,
+        points, bound_radii = relative_motion_samples(pred, starts, radii,
                                                               p.attitude_motion_samples, reach)
         bound_rf = rotation_field(pred[1:], points, bound_radii, goal_bearing[1:], rb.capsule_radius,
                                   p.rot_influence)
@@ -67,8 +66,8 @@ def _rotation_from_pieces(scene, p, rb, turn_reach):
         bound_rf, bound_radii = rf.select(slice(0, radii.size)), radii
     free = attitude_free_table(bound_rf, bound_radii, rb.capsule_half_length, rb.capsule_radius,
                                p.margin, blocked).full_where_empty(1)
-    start, length = arc_kernels.chosen_arcs(free.start, free.length, channel_indices(free, theta_pred))
-    bounds = arc_kernels.chain_bounds(start, length, theta_pred, state[2] - turn_reach,
+    start, length = arcs.chosen_arcs(free.start, free.length, channel_indices(free, theta_pred))
+    bounds = arcs.chain_bounds(start, length, theta_pred, state[2] - turn_reach,
                                       state[2] + turn_reach)
     return pred, theta_ref, bounds, not math.isnan(slim)
 
@@ -86,7 +85,7 @@ def _rotation_scene(seed, p, rb):
     positions = np.column_stack([rng.uniform(0.3, 4.0, j), rng.uniform(-1.5, 1.5, j)])
     velocities = rng.uniform(-1.0, 1.0, (j, 2)) * (rng.random((j, 1)) < 0.6)
     radii = rng.uniform(0.1, 0.4, j)
-    starts, ends = kernels.swept_segments(positions, velocities, p.step_time * np.arange(n + 1))
+    starts, ends = swept_segments(positions, velocities, p.step_time * np.arange(n + 1))
     w = int(rng.integers(0, 3)) * (rng.random() < 0.5)
     half_gap = rng.uniform(0.2, 0.7)
     w_starts = np.array([[rng.uniform(0.5, 2.0), s * half_gap] for s in (1.0, -1.0)])[:w]
@@ -97,7 +96,7 @@ def _rotation_scene(seed, p, rb):
 
 def _rotation_stage(scene, p, rb, turn_reach):
     state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, walls = scene
-    return stages.rotation_stage(
+    return rotation.rotation_stage(
         state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, *walls,
         turn_reach, rb.speed, p.step_time, rb.capsule_half_length, rb.capsule_radius, p.margin,
         p.rot_influence, p.rot_goal_grade, p.attitude_ref_rate * p.step_time,
@@ -133,9 +132,9 @@ def test_rotation_stage_is_the_rotation_pipeline_in_one_call():
 @given(seed=st.integers(0, 2**31 - 1), n_obstacles=st.integers(0, 6), enough=st.sampled_from([1, 11]))
 def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacles, enough):
     """The fused translation stage gives exactly the numbers of its pieces called from Python."""
-    from fpmpc.method.pmf import allowed_table, translational_reference
-    from fpmpc.model import arc_kernels
+    from fpmpc.method.pmf import translational_reference
     from fpmpc.model.angles import channel_indices, unwrap_near
+    from oracles import allowed_table
 
     rng = np.random.default_rng(seed)
     k = 11
@@ -149,7 +148,7 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
     reach = (float(poses[1, 2] + poses[0, 3]), 0.35 * math.pi)
     escape = rng.choice([0.0, 0.5], n_obstacles)
     fixed = rng.random(n_obstacles) < 0.5
-    got = stages.direction_stage(poses, starts, ends, radii, escape, fixed, HALF_LENGTH,
+    got = translation.direction_stage(poses, starts, ends, radii, escape, fixed, HALF_LENGTH,
                                   CAPSULE_RADIUS, MARGIN, INFLUENCE, PROHIBIT, goal, 0.3, psi_pred,
                                   reach[1], enough)
     notches = translational_notches(poses, starts, ends, radii, HALF_LENGTH, CAPSULE_RADIUS, MARGIN,
@@ -158,13 +157,13 @@ def test_direction_stage_is_the_translation_pipeline_in_one_call(seed, n_obstacl
                       psi_pred[1:])
     table = allowed_table(notches)
     chain = channel_indices(table, goal, reach, enough)
-    start, length = arc_kernels.chosen_arcs(table.start, table.length, chain)
+    start, length = arcs.chosen_arcs(table.start, table.length, chain)
     reach = np.arange(1, k) * reach[1]
     centre = poses[1:, 2] + poses[0, 3]
-    bounds = arc_kernels.consecutive_bounds(start, length, goal, psi_pred[1:], centre - reach,
+    bounds = arcs.consecutive_bounds(start, length, goal, psi_pred[1:], centre - reach,
                                             centre + reach)
     widened = bool(np.any((notches.clearance < MARGIN) & (escape > 0.0)))
-    # the stage leaves out what nothing reads (kernels.notches): the edges of obstacles without
+    # the stage leaves out what nothing reads (translation.notches): the edges of obstacles without
     # depth where they prohibit nothing, and the exact clearance beyond the notches' reach
     needed = np.any(notches.depth > 0.0, axis=0)[None, :] | notches.prohibits
     lo, hi = np.where(needed, notches.lo, np.nan), np.where(needed, notches.hi, np.nan)
@@ -193,7 +192,7 @@ def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
         seen_walls += w_radii.size > 0
         escape, passing = (0.0, False) if seed % 3 else (p.escape_angle, True)
         cap = p.channel_enough if passing else p.steps + 1
-        got = stages.translation_stage(
+        got = translation.translation_stage(
             state, omega_r, omega_t, goal, starts, ends, velocities, radii, w_starts, w_ends,
             w_radii, p.wall_view_distance, rb.speed, p.step_time, p.static_speed,
             rb.capsule_half_length, rb.capsule_radius, p.margin, p.trans_influence,
@@ -205,8 +204,8 @@ def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
             c_s, c_e = clip_to_disc(w_starts, w_ends, pred[:, :2], p.wall_view_distance)
             s, e = np.concatenate([s, c_s], axis=1), np.concatenate([e, c_e], axis=1)
             r = np.concatenate([r, w_radii])
-        widen, fixed = kernels.half_plane_rules(velocities, r.size, rb.speed, escape, p.static_speed)
-        direction = stages.direction_stage(
+        widen, fixed = half_plane_rules(velocities, r.size, rb.speed, escape, p.static_speed)
+        direction = translation.direction_stage(
             pred, s, e, r, widen, fixed, rb.capsule_half_length, rb.capsule_radius, p.margin,
             p.trans_influence, p.prohibit_distance, goal_bearings(pred, goal, rb.speed * p.step_time),
             p.trans_goal_opposite, pred[:, 2] + pred[:, 3], p.step_time * p.omega_t_max, cap)
@@ -217,7 +216,7 @@ def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
         for g, w in zip(got, want, strict=True):
             np.testing.assert_array_equal(g, w)
         # the allowed arcs, left to the caller, are the complement of what is returned
-        for g, w in zip(arc_kernels.complement_rows(lo, hi, prohibits), direction[6:9], strict=True):
+        for g, w in zip(arcs.complement_rows(lo, hi, prohibits), direction[6:9], strict=True):
             np.testing.assert_array_equal(g, w)
     assert seen_walls > 0
 
@@ -235,9 +234,9 @@ def test_period_is_both_stages_and_both_qps_in_one_call():
             _rotation_scene(seed, p, rb))
         last = tuple(np.random.default_rng(seed).uniform(-0.3, 0.3, 2))
         args = (state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, *walls)
-        rot_out, rot_raw, trans_out, trans_raw = stages.period(*args, *last,
+        rot_out, rot_raw, trans_out, trans_raw = period.period(*args, *last,
                                                                *fused._period_settings)
-        want_rot = stages.rotation_stage(*args, *chained._rotation_settings)
+        want_rot = rotation.rotation_stage(*args, *chained._rotation_settings)
         for g, w in zip(rot_out, want_rot, strict=True):
             np.testing.assert_array_equal(g, w)
         _, theta_ref, bounds, passing = want_rot
@@ -248,7 +247,7 @@ def test_period_is_both_stages_and_both_qps_in_one_call():
             assert trans_out[0].shape == (0, 4)
             seen["rotation failed"] += 1
             continue
-        want_trans = stages.translation_stage(
+        want_trans = translation.translation_stage(
             state, want.omega, omega_t, goal, starts, ends, velocities, radii, *walls,
             *chained._translation_settings, p.escape_angle, p.prohibit_distance, passing)
         for g, w in zip(trans_out, want_trans[:-1], strict=True):
@@ -270,7 +269,7 @@ def _assert_same_solution(got, want):
 
 
 def test_compiled_code_reads_the_clock_time_monotonic_ns_reads():
-    """The clock that times the QPs inside stages.period: the same monotonic clock as Python's
+    """The clock that times the QPs inside period.period: the same monotonic clock as Python's
     (readings within a second of each other: a check of which clock, not of speed), never going
     back."""
     import time

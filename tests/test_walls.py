@@ -9,11 +9,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fpmpc.method.walls import WALL_ATTITUDE_SAMPLES, blocked_attitude_intervals, clip_to_disc
+from fpmpc.method.walls import WALL_ATTITUDE_SAMPLES, clip_to_disc
 from fpmpc.model.geometry import point_segment_distance, rectangle_segment_distance, segment_segment_distance
 from fpmpc.model.robot import RobotSpec
 from fpmpc.scenarios.scenario import scenario_from_dict
 from fpmpc.sim.simulate import Outcome, simulate
+from oracles import blocked_attitude_intervals
 
 coord = st.floats(-3.0, 3.0)
 

@@ -7,9 +7,9 @@ only the first import after installation (or after a change of the source) pays 
 arrays are typed read-only with any layout, which also accepts writable, strided and broadcast
 arrays; outputs that a caller passes in are writable. No fast-math: IEEE arithmetic throughout.
 
-numba checks a cached function against its own source file only, while fpmpc's kernels inline
-helpers from the other compiled modules: an edit of ``arc_kernels.py`` alone would leave
-``stages.direction_stage`` running the old helpers from its cache. So the cache next to the
+numba checks a cached function against its own source file only, while fpmpc's compiled loops
+inline helpers from the other compiled modules: an edit of ``model/arcs.py`` alone would leave
+``translation.direction_stage`` running the old helpers from its cache. So the cache next to the
 sources is dropped whenever the compiled modules change together (:func:`drop_stale_cache`, at
 import). An installation from a package gets fresh source files, which invalidate everything.
 """

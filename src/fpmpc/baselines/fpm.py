@@ -9,7 +9,7 @@ where they are now (no horizon, no prediction of the robot or of the obstacles),
   the arc FPMPC would constrain its first step to), it is clamped to the nearer end of that arc;
   if every direction is prohibited the step reports ``INFEASIBLE`` with ``failed_stage="fpm"``;
 * the desired attitude ``theta*`` is the minimiser of the integrated rotational PMF
-  (:func:`fpmpc.method.pmf.rotational_reference`), on the half-turn branch nearest the current attitude.
+  (:func:`fpmpc.method.rotation.rotational_reference`), on the half-turn branch nearest the current attitude.
 
 Walls are seen as FPMPC sees them at its first pose: in the translational PMF, the part of each
 wall within ``wall_view_distance`` as a standing capsule (:func:`fpmpc.method.walls.clip_to_disc`); in the
@@ -35,13 +35,13 @@ from fpmpc.method.controller import Command, Observation
 from fpmpc.method.params import ControllerParams
 from fpmpc.method.pmf import (
     allowed_arcs,
-    goal_bearings,
     rotation_field,
-    rotational_reference,
     standing,
     translational_notches,
     translational_reference,
 )
+from fpmpc.method.rotation import rotational_reference
+from fpmpc.method.translation import goal_bearings
 from fpmpc.method.walls import clip_to_disc, nearest_points
 from fpmpc.model.angles import Arc, angular_distance, nearest_arc, unwrap_near
 from fpmpc.model.robot import RobotSpec
@@ -107,7 +107,8 @@ class FPM:
         allowed = nearest_arc(allowed_arcs(notches)[0], float(goal_bearing[0]))
         psi_star = clamp_to_arc(psi_ref, allowed) if allowed is not None else float("nan")
         rf = rotation_field(pose, near, radii, goal_bearing, rb.capsule_radius, p.rot_influence)
-        theta_star = float(rotational_reference(rf, p.rot_goal_grade, obs.state[2:3])[0])
+        theta_star = float(rotational_reference(rf.bearings, rf.depth, rf.goal_bearing, p.rot_goal_grade,
+                                                obs.state[2:3])[0])
         return FpmDecision(float(goal_bearing[0]), psi_ref, allowed, psi_star, theta_star)
 
     def step(self, obs: Observation) -> Command:

@@ -32,16 +32,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fpmpc.errors import ObservationError, ParameterError
-from fpmpc.method import kernels, stages
+from fpmpc.method import period, translation
 from fpmpc.method.fallback import escape_direction, safest_attitude, separation_speed
 from fpmpc.method.params import ControllerParams
 from fpmpc.method.pmf import ProhibitedRanges
 from fpmpc.method.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
 from fpmpc.method.walls import WALL_ATTITUDE_SAMPLES
 from fpmpc.model.angles import ArcTable
-from fpmpc.model.arc_kernels import complement_rows
+from fpmpc.model.arcs import complement_rows
 from fpmpc.model.obstacles import MAX_OBSTACLES, OBSTACLE_MODELS, ObstacleModel, Obstacles, Walls
-from fpmpc.model.robot import RobotSpec, command_velocity
+from fpmpc.model.robot import RobotSpec, command_velocity, rollout_unchecked
 
 F = NDArray[np.float64]
 
@@ -174,7 +174,7 @@ class FPMPC:
                 self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max, p.relax_penalty),
                 self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max, p.relax_penalty),
             )
-        #: the arguments of stages.period after the observation's and the last inputs
+        #: the arguments of period.period after the observation's and the last inputs
         self._period_settings = (
             self._rotation_settings, self._translation_settings, float(p.escape_angle),
             float(p.prohibit_distance), *self._rot_qp.native_arguments,
@@ -205,11 +205,11 @@ class FPMPC:
         segments = self.model.segments(movers, self._times)
         scene = _Scene(obs, movers, segments)
 
-        # 1-4. one compiled call (stages.period): the rotation stage at the poses predicted with
+        # 1-4. one compiled call (period.period): the rotation stage at the poses predicted with
         # the previous inputs and its QP, then the translation stage at the poses re-predicted
         # with the new attitude inputs and its QP; where a QP failed, the code below goes on
         walls = obs.walls
-        rot_out, rot_raw, trans_out, trans_raw = stages.period(
+        rot_out, rot_raw, trans_out, trans_raw = period.period(
             x0, self._omega_r, self._omega_t, obs.goal, movers.positions, movers.velocities,
             movers.radii, *segments, walls.starts, walls.ends, walls.radii, *self._last,
             *self._period_settings)
@@ -240,7 +240,7 @@ class FPMPC:
             solve_time, qp_time = solve_time + trans.solve_time, qp_time + trans.call_time
             relaxation, fallback = max(relaxation, trans.relaxation), "relax"
             if trans.ok:
-                pred = kernels.rollout(x0, rot.omega, trans.omega, self.robot.speed, p.step_time)
+                pred = rollout_unchecked(x0, rot.omega, trans.omega, self.robot.speed, p.step_time)
         diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds, prohibited, segments,
                            rot, trans, obs.obstacles, fallback)
         if not trans.ok:
@@ -270,9 +270,9 @@ class FPMPC:
     ) -> tuple[F, F, F, ProhibitedRanges, ArcTable | None, SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18).
 
-        Everything before the QP is one compiled call (:func:`fpmpc.method.stages.translation_stage`):
+        Everything before the QP is one compiled call (:func:`fpmpc.method.translation.translation_stage`):
         the notches at the re-predicted poses, the references, the allowed arcs and the bounds;
-        ``first`` is the first attempt, stage and QP, if :func:`fpmpc.method.stages.period` made it. The
+        ``first`` is the first attempt, stage and QP, if :func:`fpmpc.method.period.period` made it. The
         allowed arcs form a channel along the horizon (:func:`fpmpc.model.angles.channel`): at pose 0 an
         arc whose link with pose 1, which bounds ``psi_1``, ``psi_1`` can reach this step (within
         ``Ts omega_t_max`` of ``theta_r,1 + theta_t,0``; ``theta_r,1`` is fixed by now), then the
@@ -297,12 +297,12 @@ class FPMPC:
         escape_angle, distance, attempts = p.escape_angle, p.prohibit_distance, 0
         solve_time = call_time = 0.0  # over the attempts
         while True:
-            if first is not None:  # made by stages.period with these settings
+            if first is not None:  # made by period.period with these settings
                 (pred, lo, hi, clearance, prohibits, psi_ref, psi_bounds, widened), trans = first
                 first = None
             else:
                 (pred, lo, hi, clearance, prohibits, psi_ref, psi_bounds, widened,
-                 relative) = stages.translation_stage(
+                 relative) = translation.translation_stage(
                     obs.state, omega_r, self._omega_t, obs.goal, *scene.segments,
                     movers.velocities, movers.radii, walls.starts, walls.ends, walls.radii,
                     *self._translation_settings, escape_angle, distance, passing)
@@ -322,7 +322,7 @@ class FPMPC:
         if attempts > 1:
             trans = dataclasses.replace(trans, solve_time=solve_time, call_time=call_time)
         if trans.ok:
-            pred = kernels.rollout(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
+            pred = rollout_unchecked(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
         prohibited = ProhibitedRanges(lo, hi, prohibits)
         allowed = None if trans.ok else ArcTable(*complement_rows(lo, hi, prohibits))  # fallback
         return pred, psi_ref, psi_bounds, prohibited, allowed, trans

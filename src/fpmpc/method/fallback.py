@@ -25,9 +25,9 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.method import kernels
+from fpmpc.compiled import R1, R2, b1, compiled, f8
 from fpmpc.model.angles import Arc, angular_distance, nearest_arc, unwrap_near
-from fpmpc.model.geometry import closest_point_on_segment
+from fpmpc.model.geometry import ON_CORE, closest_point_on_segment, rectangle_circle
 from fpmpc.model.obstacles import Obstacles, Walls
 from fpmpc.model.robot import RobotSpec
 
@@ -97,6 +97,42 @@ def escape_direction(state: F, obstacles: Obstacles, walls: Walls, allowed: list
     return float(unwrap_near(math.atan2(away[1], away[0]), psi))
 
 
+@compiled(R1, b1, R2, R2, R1, f8, f8, f8, f8, f8)
+def separation_limit(state: np.ndarray, driving: bool, positions: np.ndarray,
+                     velocities: np.ndarray, radii: np.ndarray, half_depth: float,
+                     half_width: float, decel: float, margin: float, moving_speed: float) -> float:
+    """The speed limit [m/s] of :func:`separation_speed`, on arrays (world frame): ``driving``, the
+    robot moves, so its direction of motion ``state[2] + state[3]`` counts."""
+    x, y, psi = state[0], state[1], state[2] + state[3]
+    cos, sin = math.cos(state[2]), math.sin(state[2])
+    dx, dy = math.cos(psi), math.sin(psi)
+    limit = math.inf
+    for j in range(radii.shape[0]):
+        rx, ry = positions[j, 0] - x, positions[j, 1] - y
+        norm = max(math.hypot(rx, ry), ON_CORE)
+        nx, ny = rx / norm, ry / norm
+        vx, vy = velocities[j, 0], velocities[j, 1]
+        u = math.hypot(vx, vy)
+        if u <= moving_speed:
+            continue  # standing: the MPC's constraints hold exactly for it
+        c = rectangle_circle(rx, ry, cos, sin, half_depth, half_width, radii[j]) - margin
+        if c <= 0.0:
+            return 0.0  # a mover within the margin, whichever way it heads
+        closing = vx * nx + vy * ny < 0.0
+        a = max(dx * nx + dy * ny, 0.0) if driving else 0.0
+        if not (closing or a > 0.0):
+            continue  # neither closing in nor driven towards
+        qa, qb = a / (2.0 * decel), (u if closing else 0.0) / decel
+        if qa > 1e-12:
+            root = (-qb + math.sqrt(qb * qb + 4.0 * qa * c)) / (2.0 * qa)
+        elif qb > 1e-12:
+            root = c / qb
+        else:
+            root = math.inf
+        limit = min(limit, root)
+    return limit
+
+
 def separation_speed(robot: RobotSpec, state: F, speed: float, obstacles: Obstacles,
                      decel: float, margin: float, moving_speed: float = 0.0) -> float:
     """Largest speed [m/s] from which the robot can stop, at ``decel``, before an approaching
@@ -117,7 +153,7 @@ def separation_speed(robot: RobotSpec, state: F, speed: float, obstacles: Obstac
     """
     if obstacles.count == 0:
         return math.inf
-    return float(kernels.separation_limit(
+    return float(separation_limit(
         np.ascontiguousarray(state, dtype=float), speed > 0.0, obstacles.positions,
         obstacles.velocities, obstacles.radii, robot.half_depth, robot.half_width, float(decel),
         float(margin), float(moving_speed)))

@@ -33,9 +33,10 @@ from typing import overload
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.method import kernels
-from fpmpc.model import arc_kernels
+from fpmpc.method.rotation import attitude_free, rotational_dips
+from fpmpc.method.translation import half_plane_rules, notches, translational_maximiser
 from fpmpc.model.angles import TWO_PI, Arc, ArcTable, unwrap_near
+from fpmpc.model.arcs import complement_rows
 
 F = NDArray[np.float64]
 
@@ -75,7 +76,7 @@ def translational_notches(
     The clearance is the exact distance between the robot's capsule and the obstacle's capsule.
     The notch is the arc of directions under which the obstacle, grown by the robot's capsule at
     the pose's attitude and by ``margin``, is seen from the pose
-    (:func:`fpmpc.model.geometry.minkowski_with_capsule`, :func:`fpmpc.model.geometry.hull_of_circles_view`).
+    (a hull of four circles seen through exact tangents).
     Within the margin of the grown obstacle no tangent cone exists: the notch is then the
     half-plane of directions towards the obstacle's segment: for a wall or a standing obstacle
     (``fixed`` (J,), none by default; :func:`standing`), the directions in which the capsule gets
@@ -83,7 +84,7 @@ def translational_notches(
     the robot's centre towards the segment's nearest point. ``escape`` [rad] (J,), zero by
     default, widens that half-plane by as much on each side, so that only directions leading out at
     least that steeply remain. Compiled in
-    :func:`fpmpc.method.kernels.notches`.
+    :func:`fpmpc.method.translation.notches`.
     """
     poses = np.asarray(poses, dtype=float)
     starts, ends = np.asarray(starts, dtype=float), np.asarray(ends, dtype=float)
@@ -94,7 +95,7 @@ def translational_notches(
     widen = np.zeros(radii.shape) if escape is None else np.asarray(escape, dtype=float)
     if fixed is None:
         fixed = np.zeros(radii.shape, dtype=bool)
-    lo, hi, depth, clearance, prohibits = kernels.notches(
+    lo, hi, depth, clearance, prohibits = notches(
         poses, starts, ends, radii, widen, np.asarray(fixed, dtype=bool), float(half_length),
         float(capsule_radius),
         float(margin), float(influence), float(prohibit_distance), True)
@@ -104,9 +105,9 @@ def translational_notches(
 def standing(velocities: F, static_speed: float) -> NDArray[np.bool_]:
     """Which obstacles stand (no faster than ``static_speed`` [m/s]): for them the half-plane within
     the margin is across the capsule's closest-point normal (:func:`translational_notches`;
-    :func:`fpmpc.method.kernels.half_plane_rules`)."""
+    :func:`fpmpc.method.translation.half_plane_rules`)."""
     v = np.ascontiguousarray(velocities, dtype=float).reshape(-1, 2)
-    return kernels.half_plane_rules(v, v.shape[0], math.inf, 0.0, float(static_speed))[1]
+    return half_plane_rules(v, v.shape[0], math.inf, 0.0, float(static_speed))[1]
 
 
 def translational_goal_pmf(psi: F, goal_bearing: F, eta: float) -> F:
@@ -133,11 +134,10 @@ def translational_reference(goal_bearing: F, notches: Notches, eta: float) -> F:
     linearly from the goal bearing, so the maximum is at the goal bearing or at a notch edge (taken
     from either side); these candidates are evaluated exactly. Ties go to the goal bearing.
     Obstacles whose notch has no depth at any pose leave the PMF unchanged and are skipped.
-    Compiled in :func:`fpmpc.method.kernels.translational_maximiser`.
+    Compiled in :func:`fpmpc.method.translation.translational_maximiser`.
     """
     goal_bearing = np.asarray(goal_bearing, dtype=float)
-    psi = kernels.translational_maximiser(goal_bearing, notches.lo, notches.hi, notches.depth,
-                                          float(eta))
+    psi = translational_maximiser(goal_bearing, notches.lo, notches.hi, notches.depth, float(eta))
     return unwrap_near(psi, goal_bearing)
 
 
@@ -178,19 +178,9 @@ class ProhibitedRanges(Sequence[list[tuple[float, float]]]):
         return f"ProhibitedRanges({list(self)!r})"
 
 
-def prohibited_ranges(notches: Notches) -> ProhibitedRanges:
-    """Prohibited ranges ``(lo, hi)`` [rad] at every pose (for diagnostics and figures)."""
-    return ProhibitedRanges(notches.lo, notches.hi, notches.prohibits)
-
-
-def allowed_table(notches: Notches) -> ArcTable:
-    """Allowed arcs of directions at every pose: the complement of its prohibited ranges."""
-    return ArcTable(*arc_kernels.complement_rows(notches.lo, notches.hi, notches.prohibits))
-
-
 def allowed_arcs(notches: Notches) -> list[list[Arc]]:
-    """:func:`allowed_table` as lists of arcs."""
-    return allowed_table(notches).lists()
+    """Allowed arcs of directions at every pose: the complement of its prohibited ranges."""
+    return ArcTable(*complement_rows(notches.lo, notches.hi, notches.prohibits)).lists()
 
 
 # ----------------------------------------------------------------------------------- rotation
@@ -221,7 +211,7 @@ def rotation_field(
 ) -> RotationField:
     """Rotational PMF data; ``positions`` (K, J, 2) are the obstacles' positions at each step and
     ``goal_bearing`` (K,) the goal's bearing from each pose [rad]."""
-    bearings, distance, depth = kernels.rotation_field(
+    bearings, distance, depth = rotational_dips(
         np.asarray(poses, dtype=float), np.asarray(positions, dtype=float),
         np.asarray(radii, dtype=float), float(capsule_radius), float(influence))
     return RotationField(bearings, distance, depth, np.asarray(goal_bearing, dtype=float))
@@ -244,45 +234,6 @@ def rotational_pmf(theta: F, rf: RotationField, goal_grade: float, dip_halfwidth
     return np.minimum(g, np.min(dip, axis=-1))
 
 
-def rotational_reference(rf: RotationField, goal_grade: float, theta_pred: F) -> F:
-    """Minimiser of the integrated rotational PMF, on the branch nearest ``theta_pred`` [rad].
-
-    Each part has its minimum at its centre (goal bearing: ``goal_grade``; obstacle j's bearing:
-    ``1 - depth_j``), so the minimiser of their pointwise minimum is the centre of the lowest one.
-    Ties go to the goal.
-    """
-    return kernels.rotational_reference(rf.bearings, rf.depth, rf.goal_bearing, float(goal_grade),
-                                        np.asarray(theta_pred, dtype=float))
-
-
-def slew_limited_reference(theta_ref: F, theta_now: float, rate: float, step_time: float) -> F:
-    """The attitude references ``theta_ref`` (steps 1..N) [rad] reshaped into a ramp that leaves
-    the current attitude ``theta_now`` at no more than ``rate`` [rad/s]: step k moves at most
-    ``rate * step_time`` from step k-1, and the reference is followed exactly where it moves
-    slower. ``rate = inf`` returns the references unchanged (the paper).
-
-    The integrated PMF's minimiser jumps whenever the lowest part switches (goal to obstacle, one
-    obstacle to another); with Table I's absolute-error weights the QP answers a jump at the
-    input limit. The ramp turns such a jump into a planned turn; the attitude bounds (12) stay
-    hard constraints, so whenever an obstacle requires a faster turn the QP still makes it.
-    """
-    if rate == math.inf:
-        return theta_ref
-    return kernels.slew_limited(np.asarray(theta_ref, dtype=float), float(theta_now), rate * step_time)
-
-
-def attitude_free_arcs(
-    rf: RotationField,
-    k: int,
-    radii: F,
-    half_length: float,
-    capsule_radius: float,
-    margin: float,
-) -> list[Arc]:
-    """Free arcs of attitudes at pose ``k`` (see :func:`attitude_free_arcs_all`)."""
-    return attitude_free_arcs_all(rf, radii, half_length, capsule_radius, margin)[k]
-
-
 def attitude_free_table(
     rf: RotationField,
     radii: F,
@@ -294,41 +245,17 @@ def attitude_free_table(
     """Free arcs of attitudes at every pose: the capsule touches no obstacle grown by ``margin``.
 
     The capsule touches obstacle j when its axis lies within the half-width of
-    :func:`fpmpc.model.geometry.capsule_blocked_axis_halfwidth` of the obstacle's bearing; the axis is at
+    :func:`fpmpc.model.geometry.blocked_halfwidth` of the obstacle's bearing; the axis is at
     ``theta_r + pi/2`` and undirected, so each obstacle blocks two opposite arcs of attitudes.
     ``extra = (lo, hi, on)``, each ``(K, M)``, adds blocked intervals ``lo[k, i] .. hi[k, i]`` where
-    ``on[k, i]`` (walls, see :func:`fpmpc.method.walls.blocked_attitude_table`), which are repeated a half
+    ``on[k, i]`` (walls, see :func:`fpmpc.method.walls.blocked_attitudes`), which are repeated a half
     turn later too. A pose without arcs is one at which every attitude touches.
     """
     if extra is None:
         extra = _NO_EXTRA
     reach = np.ascontiguousarray(capsule_radius + radii + margin, dtype=float)
-    return ArcTable(*kernels.attitude_free(rf.bearings, rf.distance, reach, float(half_length), *extra))
+    return ArcTable(*attitude_free(rf.bearings, rf.distance, reach, float(half_length), *extra))
 
 
 #: No further blocked attitude intervals (any number of poses: the kernel reads no column).
 _NO_EXTRA = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros((0, 0), dtype=bool))
-
-
-def attitude_free_arcs_all(
-    rf: RotationField,
-    radii: F,
-    half_length: float,
-    capsule_radius: float,
-    margin: float,
-) -> list[list[Arc]]:
-    """:func:`attitude_free_table` as lists of arcs; an empty list for a pose means that every
-    attitude touches there."""
-    return attitude_free_table(rf, radii, half_length, capsule_radius, margin).lists()
-
-
-def goal_bearings(poses: F, goal: F, reach: float) -> F:
-    """Bearing of the goal from each predicted pose [rad], held once the goal is within ``reach``.
-
-    A constant-speed robot's predicted poses run past the goal; the bearing from a pose beyond it
-    points back and would turn the robot round before it arrives, and the bearing from a pose
-    almost on the goal is ill-conditioned. From the first pose within ``reach`` (one predictive
-    step's travel) of the goal on, every pose keeps the bearing of the pose before it.
-    """
-    return kernels.goal_bearings(np.asarray(poses, dtype=float), np.asarray(goal, dtype=float),
-                                 float(reach))

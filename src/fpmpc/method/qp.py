@@ -29,7 +29,7 @@ from numba import types
 from numpy.typing import NDArray
 
 from fpmpc.compiled import R1, R2, W1, b1, compiled, f8, i8, monotonic_ns
-from fpmpc.method.daqp_native import DaqpWorkspace, solve_in_place
+from fpmpc.method.daqp import DaqpWorkspace, solve_in_place
 
 F = NDArray[np.float64]
 
@@ -191,7 +191,7 @@ class HorizonQP:
             step = np.r_[self.period, np.full(n - 1, dt)] * accel_max
             self._lower[-n:], self._upper[-n:] = -step, step
         #: A backend given by the caller is called from Python; by default DAQP is called from
-        #: compiled code on the vectors above (:mod:`fpmpc.method.daqp_native`), the same solver, faster.
+        #: compiled code on the vectors above (:mod:`fpmpc.method.daqp`), the same solver, faster.
         self._backend: QPBackend | None = backend
         self._native: DaqpWorkspace | None = None
         if backend is None:
@@ -224,7 +224,7 @@ class HorizonQP:
     def native_arguments(self) -> tuple[tuple[object, ...], tuple[object, ...]]:
         """The arguments of :func:`solve_native` that stay the same from period to period, before
         and after the period's own ``(theta0, ref, lo, hi, omega_last)``, for compiled code that
-        solves this QP itself (:func:`fpmpc.method.stages.period`); only without a backend. The first
+        solves this QP itself (:func:`fpmpc.method.period.period`); only without a backend. The first
         three are the addresses of DAQP's workspace, which this object owns: they are valid only
         as long as it is alive (a call through them after it is gone reads freed memory)."""
         if self._native is None:
@@ -358,7 +358,7 @@ def solve_native(work: int, problem: int, result: int, words: F, ints: NDArray[n
                  omega_last: float, dt: float, P: float, soft: bool, reach: float,
                  omega_max: float, violation_limit: float, H: F
                  ) -> tuple[int, F, F, float, float, float, float, int, float]:
-    """:meth:`HorizonQP.solve` on a :class:`~fpmpc.method.daqp_native.DaqpWorkspace` over ``f``,
+    """:meth:`HorizonQP.solve` on a :class:`~fpmpc.method.daqp.DaqpWorkspace` over ``f``,
     ``lower`` and ``upper``, in one compiled call (from Python or from compiled code):
     ``(status code, omega, theta, violation, relaxation, objective, solve time [s], iterations,
     wall time [s])``, the code indexing :data:`_STATUS`. A solution that violates the bounds or the

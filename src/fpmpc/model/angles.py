@@ -2,7 +2,7 @@
 
 All angles are in radians. An *arc* is the set of directions swept counter-clockwise from ``start``
 through ``length`` (``0 < length <= 2*pi``); a list of disjoint arcs is an *arc set*. The algebra of
-arc sets is compiled in :mod:`fpmpc.model.arc_kernels`; this module gives it its list-of-:class:`Arc` form
+arc sets is compiled in :mod:`fpmpc.model.arcs`; this module gives it its list-of-:class:`Arc` form
 and an :class:`ArcTable` of one arc set per predictive step.
 """
 
@@ -14,12 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc.model import arc_kernels
+from fpmpc.model import arcs as _arcs
 
-TWO_PI = arc_kernels.TWO_PI
+TWO_PI = _arcs.TWO_PI
 
 #: Gaps between arcs narrower than this are rounding, not directions [rad].
-ARC_EPS = arc_kernels.ARC_EPS
+ARC_EPS = _arcs.ARC_EPS
 
 
 def wrap(angle: ArrayLike) -> NDArray[np.float64] | float:
@@ -95,7 +95,7 @@ FULL_CIRCLE = Arc(-math.pi, TWO_PI)
 
 @dataclass(frozen=True, slots=True)
 class ArcTable:
-    """One arc set per predictive step, as arrays (the form :mod:`fpmpc.model.arc_kernels` works on).
+    """One arc set per predictive step, as arrays (the form :mod:`fpmpc.model.arcs` works on).
 
     Row ``k`` holds ``count[k]`` disjoint arcs ``(start[k, i], length[k, i])`` sorted by start; the
     rest of the row is padding.
@@ -119,7 +119,7 @@ class ArcTable:
         """Per row, the directions outside the intervals ``[lo, hi]`` (``hi >= lo``) where ``on``."""
         lo2, hi2 = np.atleast_2d(np.asarray(lo, dtype=float)), np.atleast_2d(np.asarray(hi, dtype=float))
         on2 = np.atleast_2d(np.asarray(on, dtype=bool))
-        return ArcTable(*arc_kernels.complement_rows(lo2, hi2, on2))
+        return ArcTable(*_arcs.complement_rows(lo2, hi2, on2))
 
     def full_where_empty(self, first_row: int = 0) -> ArcTable:
         """The table with every empty row from ``first_row`` on replaced by the full circle."""
@@ -151,7 +151,7 @@ def union(arcs: list[Arc]) -> list[Arc]:
 def complement_of_intervals(lo: ArrayLike, hi: ArrayLike) -> list[Arc]:
     """The directions outside every interval ``[lo_i, hi_i]`` (``hi_i >= lo_i``), as sorted arcs.
 
-    One sweep (:func:`fpmpc.model.arc_kernels.complement_into`): with the starts wrapped and sorted, a gap
+    One sweep (:func:`fpmpc.model.arcs.complement_using`): with the starts wrapped and sorted, a gap
     opens before interval ``i`` when its start lies beyond the coverage so far; the coverage starts
     at the largest end minus a turn, which accounts for the intervals that wrap past ``+pi``. An
     interval of a full turn leaves nothing. :func:`complement` and :func:`union` of arcs are built
@@ -172,22 +172,22 @@ def nearest_arc(arcs: list[Arc], angle: float) -> Arc | None:
 
 
 def overlaps(a: Arc, b: Arc) -> bool:
-    """Whether two arcs share more than :data:`fpmpc.model.arc_kernels.ARC_EPS` of directions (arcs
+    """Whether two arcs share more than :data:`fpmpc.model.arcs.ARC_EPS` of directions (arcs
     that only touch end to end do not)."""
-    return bool(arc_kernels.overlaps(a.start, a.length, b.start, b.length))
+    return bool(_arcs.overlaps(a.start, a.length, b.start, b.length))
 
 
 def intersection(a: list[Arc], b: list[Arc]) -> list[Arc]:
     """Directions covered by both arc sets (each a list of disjoint arcs).
 
-    Pairwise (:func:`fpmpc.model.arc_kernels.intersect_pair_into`: two arcs share at most two arcs, when
+    Pairwise (:func:`fpmpc.model.arcs.intersect_pair_into`: two arcs share at most two arcs, when
     together they wrap the circle), then the union of the pieces.
     """
     sa, la = np.array([x.start for x in a]), np.array([x.length for x in a])
     sb, lb = np.array([x.start for x in b]), np.array([x.length for x in b])
     room = max(1, 2 * len(a) * len(b))
     out_s, out_l = np.empty(room), np.empty(room)
-    m = arc_kernels.intersection_into(sa, la, sb, lb, out_s, out_l)
+    m = _arcs.intersection_into(sa, la, sb, lb, out_s, out_l)
     return [Arc(s, n) for s, n in zip(out_s[:m].tolist(), out_l[:m].tolist(), strict=True)]
 
 
@@ -210,7 +210,7 @@ def channel(
     among such links only, unless there is none.
     Where the chain cannot continue, the remaining steps get ``after_break``. Step 0 is ``None``
     only when ``arcs[0]`` is empty. With ``enough``, chains that reach at least that many further
-    steps count as equally long. Compiled in :func:`fpmpc.model.arc_kernels.channel`.
+    steps count as equally long. Compiled in :func:`fpmpc.model.arcs.channel`.
     """
     table = arcs if isinstance(arcs, ArcTable) else ArcTable.from_lists(arcs)
     chosen = channel_indices(table, targets, first_near, enough)
@@ -219,19 +219,19 @@ def channel(
         if i >= 0:
             out.append(arcs[k][i] if isinstance(arcs, list) else table.arcs(k)[i])
         else:
-            out.append(after_break if i == arc_kernels.AFTER_BREAK else None)
+            out.append(after_break if i == _arcs.AFTER_BREAK else None)
     return out
 
 
 def channel_indices(table: ArcTable, targets: ArrayLike, first_near: tuple[float, float] | None = None,
                     enough: int | None = None) -> NDArray[np.int64]:
     """Index of the arc :func:`channel` chooses in each row of ``table``;
-    :data:`fpmpc.model.arc_kernels.NO_ARC` and :data:`fpmpc.model.arc_kernels.AFTER_BREAK` mark the others."""
+    :data:`fpmpc.model.arcs.NO_ARC` and :data:`fpmpc.model.arcs.AFTER_BREAK` mark the others."""
     n = table.count.shape[0]
     t = _vector(targets, n)
     centre, half = (0.0, -1.0) if first_near is None else (float(first_near[0]), float(first_near[1]))
     cap = n if enough is None else int(enough)
-    return arc_kernels.channel(table.start, table.length, table.count, t, centre, half, cap)
+    return _arcs.channel(table.start, table.length, table.count, t, centre, half, cap)
 
 
 def chain_bounds(arcs: list[Arc | None], near: ArrayLike,
@@ -244,13 +244,13 @@ def chain_bounds(arcs: list[Arc | None], near: ArrayLike,
     takes the neighbouring branch instead when only that one meets its reach (a plan can run into
     a prohibited range whose nearer edge is the one out of reach). A full circle gives
     ``(-inf, inf)``; ``None`` (nothing admissible) gives the empty ``(inf, -inf)``. Compiled in
-    :func:`fpmpc.model.arc_kernels.chain_bounds`.
+    :func:`fpmpc.model.arcs.chain_bounds`.
     """
     n = len(arcs)
     start = np.array([0.0 if a is None else a.start for a in arcs])
-    length = np.array([arc_kernels.NONE if a is None else a.length for a in arcs])
+    length = np.array([_arcs.NONE if a is None else a.length for a in arcs])
     lo, hi = (-math.inf, math.inf) if reach is None else reach
-    return arc_kernels.chain_bounds(start, length, _vector(near, n), _vector(lo, n), _vector(hi, n))
+    return _arcs.chain_bounds(start, length, _vector(near, n), _vector(lo, n), _vector(hi, n))
 
 
 def _vector(values: ArrayLike, n: int) -> NDArray[np.float64]:

@@ -1,7 +1,10 @@
-"""Exact planar geometry on circles, segments, capsules and rectangles (vectorised).
+"""Exact planar geometry on circles, segments, capsules and rectangles.
 
-Every function broadcasts over leading axes: points are arrays of shape ``(..., 2)`` [m], angles are
-world angles [rad]. Nothing here knows about robots or controllers.
+Two forms of the same distances: vectorised functions, which broadcast over leading axes (points
+are arrays of shape ``(..., 2)`` [m], angles are world angles [rad]), for setting up scenes and
+checking runs; and scalar helpers on plain floats (world frame, [m] and [rad]), inlined into the
+compiled loops of the control period (:mod:`fpmpc.compiled`). Nothing here knows about robots or
+controllers.
 
 Shapes used by fpmpc:
 
@@ -12,25 +15,24 @@ Shapes used by fpmpc:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fpmpc.method.kernels import DEGENERATE_SQ as _DEGENERATE_SQ  # segments shorter are points
-from fpmpc.method.kernels import blocked_halfwidth_ufunc
+from fpmpc.compiled import helper
 
 F = NDArray[np.float64]
 
+#: Segments shorter than this are treated as points when dividing by their squared length [m^2].
+DEGENERATE_SQ = 1e-18
+#: Distances below this are treated as zero when taking a bearing or dividing by a distance [m].
+TINY = 1e-12
+#: A robot centre closer than this to an obstacle's core segment has no bearing to it [m].
+ON_CORE = 1e-9
 
-def unit(angle: ArrayLike) -> F:
-    """Unit vectors ``(cos, sin)`` of world angles, shape ``(..., 2)``."""
-    a = np.asarray(angle, dtype=float)
-    return np.stack([np.cos(a), np.sin(a)], axis=-1)
+_HALF_PI = 0.5 * math.pi
 
-
-def bearing(frm: ArrayLike, to: ArrayLike) -> F:
-    """World angle of the vector ``to - frm`` [rad]."""
-    d = np.asarray(to, dtype=float) - np.asarray(frm, dtype=float)
-    return np.arctan2(d[..., 1], d[..., 0])
 
 
 def closest_point_on_segment(p: ArrayLike, a: ArrayLike, b: ArrayLike) -> F:
@@ -38,8 +40,8 @@ def closest_point_on_segment(p: ArrayLike, a: ArrayLike, b: ArrayLike) -> F:
     p, a, b = (np.asarray(x, dtype=float) for x in (p, a, b))
     ab = b - a
     den = np.sum(ab * ab, axis=-1)
-    t = np.sum((p - a) * ab, axis=-1) / np.maximum(den, _DEGENERATE_SQ)
-    t = np.clip(np.where(den > _DEGENERATE_SQ, t, 0.0), 0.0, 1.0)
+    t = np.sum((p - a) * ab, axis=-1) / np.maximum(den, DEGENERATE_SQ)
+    t = np.clip(np.where(den > DEGENERATE_SQ, t, 0.0), 0.0, 1.0)
     return a + t[..., None] * ab
 
 
@@ -70,47 +72,6 @@ def segment_segment_distance(p0: ArrayLike, p1: ArrayLike, q0: ArrayLike, q1: Ar
         np.minimum(point_segment_distance(q0, p0, p1), point_segment_distance(q1, p0, p1)),
     )
     return np.where(segments_intersect(p0, p1, q0, q1), 0.0, d)
-
-
-def segment_segment_closest(
-    p0: ArrayLike, p1: ArrayLike, q0: ArrayLike, q1: ArrayLike
-) -> tuple[F, F, F]:
-    """Distance between segments ``[p0, p1]`` and ``[q0, q1]`` and a closest pair ``(on_p, on_q)``.
-
-    In the plane the distance between non-crossing segments is attained at an endpoint of one of
-    them, so it is the least of four point-segment distances; crossing segments are at distance 0
-    (their closest pair is then the crossing region's nearest endpoint pair, only its distance counts).
-    """
-    p0, p1, q0, q1 = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (p0, p1, q0, q1)))
-    cands_p = np.stack([p0, p1, closest_point_on_segment(q0, p0, p1), closest_point_on_segment(q1, p0, p1)])
-    cands_q = np.stack([closest_point_on_segment(p0, q0, q1), closest_point_on_segment(p1, q0, q1), q0, q1])
-    dist = np.linalg.norm(cands_p - cands_q, axis=-1)
-    best = np.argmin(dist, axis=0)
-    take = best[None, ..., None]
-    on_p = np.take_along_axis(cands_p, take, axis=0)[0]
-    on_q = np.take_along_axis(cands_q, take, axis=0)[0]
-    d = np.take_along_axis(dist, best[None], axis=0)[0]
-    d = np.where(segments_intersect(p0, p1, q0, q1), 0.0, d)
-    return d, on_p, on_q
-
-
-def capsule_circle_distance(
-    center: ArrayLike,
-    axis_angle: ArrayLike,
-    half_length: float,
-    radius: float,
-    circle_center: ArrayLike,
-    circle_radius: ArrayLike,
-) -> F:
-    """Signed distance between a capsule and a circle [m] (negative: they overlap).
-
-    The capsule is the segment of half-length ``half_length`` through ``center`` along world angle
-    ``axis_angle``, grown by ``radius``.
-    """
-    c = np.asarray(center, dtype=float)
-    e = unit(axis_angle) * half_length
-    d = point_segment_distance(circle_center, c - e, c + e)
-    return d - radius - np.asarray(circle_radius, dtype=float)
 
 
 def rectangle_circle_distance(
@@ -171,68 +132,79 @@ def rectangle_segment_distance(
     return np.where(inside, 0.0, d)
 
 
-def swept_capsule(
-    position: ArrayLike, velocity: ArrayLike, t0: ArrayLike, t1: ArrayLike
-) -> tuple[F, F]:
-    """Segment ``(start, end)`` swept by a point moving at constant velocity from ``t0`` to ``t1`` [s].
-
-    A circle of radius ``rho`` moving that way covers exactly the capsule of this segment and radius
-    ``rho``.
-    """
-    p = np.asarray(position, dtype=float)
-    v = np.asarray(velocity, dtype=float)
-    return p + v * np.asarray(t0, dtype=float)[..., None], p + v * np.asarray(t1, dtype=float)[..., None]
+# ------------------------------------------------------------------ scalar, for compiled code
 
 
-def minkowski_with_capsule(
-    seg_start: ArrayLike, seg_end: ArrayLike, axis_angle: ArrayLike, half_length: float
-) -> F:
-    """Centres of the hull of circles that is capsule ``[seg_start, seg_end]`` grown by a capsule.
-
-    Growing a capsule (segment S, radius rho) by the robot's capsule (axis at ``axis_angle``,
-    half-length ``half_length``, radius r) gives the convex hull of four circles of radius
-    ``rho + r``, centred at the ends of S shifted by ``+-half_length`` along the axis. Returns shape
-    ``(..., 4, 2)``; for a point obstacle two of them coincide with the other two.
-    """
-    a = np.asarray(seg_start, dtype=float)
-    b = np.asarray(seg_end, dtype=float)
-    e = unit(axis_angle) * half_length
-    e = np.broadcast_to(e, np.broadcast_shapes(a.shape, b.shape, e.shape))
-    return np.stack([a - e, a + e, b + e, b - e], axis=-2)
+@helper
+def closest_on_segment(px: float, py: float, ax: float, ay: float, bx: float,
+                        by: float) -> tuple[float, float, float]:
+    """Distance from ``p`` to segment ``[a, b]`` and the nearest point of the segment."""
+    abx, aby = bx - ax, by - ay
+    den = abx * abx + aby * aby
+    t = 0.0
+    if den > DEGENERATE_SQ:
+        t = min(max(((px - ax) * abx + (py - ay) * aby) / den, 0.0), 1.0)
+    cx, cy = ax + t * abx, ay + t * aby
+    return math.hypot(px - cx, py - cy), cx, cy
 
 
-def hull_of_circles_view(point: ArrayLike, centres: ArrayLike, radius: ArrayLike) -> tuple[F, F]:
-    """Directions under which the convex hull of equal circles is seen from ``point`` outside it.
+@helper
+def closest_pair(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float, q0y: float,
+                 q1x: float, q1y: float) -> tuple[float, float, float, float, float]:
+    """Distance between segments ``[p0, p1]`` and ``[q0, q1]``, and a closest point ``a`` of the
+    first and ``b`` of the second: ``(distance, ax, ay, bx, by)``. Crossing segments give distance
+    0 and ``a = b = p0`` (no closest pair is meaningful there); otherwise the least of the four
+    endpoint-to-segment distances."""
+    ux, uy, vx, vy = p1x - p0x, p1y - p0y, q1x - q0x, q1y - q0y
+    d1 = ux * (q0y - p0y) - uy * (q0x - p0x)
+    d2 = ux * (q1y - p0y) - uy * (q1x - p0x)
+    d3 = vx * (p0y - q0y) - vy * (p0x - q0x)
+    d4 = vx * (p1y - q0y) - vy * (p1x - q0x)
+    if d1 * d2 < 0.0 and d3 * d4 < 0.0:
+        return 0.0, p0x, p0y, p0x, p0y
+    e0, c0x, c0y = closest_on_segment(p0x, p0y, q0x, q0y, q1x, q1y)
+    e1, c1x, c1y = closest_on_segment(p1x, p1y, q0x, q0y, q1x, q1y)
+    f0, g0x, g0y = closest_on_segment(q0x, q0y, p0x, p0y, p1x, p1y)
+    f1, g1x, g1y = closest_on_segment(q1x, q1y, p0x, p0y, p1x, p1y)
+    if e1 < e0:
+        e0, p0x, p0y, c0x, c0y = e1, p1x, p1y, c1x, c1y
+    if f1 < f0:
+        f0, q0x, q0y, g0x, g0y = f1, q1x, q1y, g1x, g1y
+    if f0 < e0:
+        return f0, g0x, g0y, q0x, q0y
+    return e0, p0x, p0y, c0x, c0y
 
-    ``centres`` has shape ``(..., M, 2)``, ``radius`` broadcasts to ``(...)`` [m]. Returns
-    ``(lo, hi)`` [rad] with ``lo <= hi``, ``hi - lo < pi``, ``lo`` unwrapped near the bearing of the
-    centres' mean: every ray from ``point`` with a direction in ``[lo, hi]`` meets the hull, no other
-    does. The edges are the exact tangents ``bearing_i +- asin(radius / d_i)``. The result is only
-    meaningful when ``point`` is outside the hull (test that with a distance first); for a point
-    inside a circle the half-angle saturates at ``pi/2``.
-    """
-    p = np.asarray(point, dtype=float)[..., None, :]
-    c = np.asarray(centres, dtype=float)
-    R = np.asarray(radius, dtype=float)[..., None]
-    rel = c - p
-    d = np.linalg.norm(rel, axis=-1)
-    beta = np.arctan2(rel[..., 1], rel[..., 0])
-    mean = np.mean(c, axis=-2, keepdims=True) - p
-    ref = np.arctan2(mean[..., 1], mean[..., 0])
-    delta = (beta - ref + np.pi) % (2.0 * np.pi) - np.pi
-    half = np.arcsin(np.clip(R / np.maximum(d, 1e-12), 0.0, 1.0))
-    ref = ref[..., 0]
-    return ref + np.min(delta - half, axis=-1), ref + np.max(delta + half, axis=-1)
+
+@helper
+def segment_distance(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float, q0y: float,
+                     q1x: float, q1y: float) -> float:
+    """Distance between segments ``[p0, p1]`` and ``[q0, q1]`` (:func:`closest_pair`)."""
+    return closest_pair(p0x, p0y, p1x, p1y, q0x, q0y, q1x, q1y)[0]
 
 
-def capsule_blocked_axis_halfwidth(distance: ArrayLike, half_length: float, reach: ArrayLike) -> F:
-    """Half-width of the capsule axis directions that bring a point within ``reach`` of the axis.
+@helper
+def rectangle_circle(rx: float, ry: float, cos: float, sin: float, half_depth: float,
+                     half_width: float, radius: float) -> float:
+    """Signed distance [m] from a rectangle to a circle at ``(rx, ry)`` from its centre (negative
+    inside: minus the depth below the nearest side, minus the radius)."""
+    qx = abs(cos * rx + sin * ry) - half_depth
+    qy = abs(-sin * rx + cos * ry) - half_width
+    return math.hypot(max(qx, 0.0), max(qy, 0.0)) + min(max(qx, qy), 0.0) - radius
 
-    A point at ``distance`` from a capsule's centre is within ``reach`` of its axis segment (half-length
-    ``half_length``) exactly when the (undirected) axis is within the returned angle of the bearing
-    to the point [rad]: ``0`` when no orientation reaches it, ``pi/2`` when every one does.
-    Compiled (:func:`fpmpc.method.kernels.blocked_halfwidth`); broadcasts its arguments.
-    """
-    out = blocked_halfwidth_ufunc(np.asarray(distance, dtype=float), float(half_length),
-                                  np.asarray(reach, dtype=float))
-    return out if np.ndim(out) else np.float64(out)
+
+@helper
+def blocked_halfwidth(distance: float, half_length: float, reach: float) -> float:
+    """Half-width [rad] of the capsule axis directions that bring a point at ``distance`` from
+    the capsule's centre within ``reach`` of its axis segment (half-length ``half_length``): ``pi/2``
+    within ``reach`` of the centre; beside the segment the tangent ``asin(reach / d)``; beyond its
+    ends the angle at which the end's circle of radius ``reach`` meets the point (law of cosines);
+    0 when no orientation reaches it."""
+    d, a, r = distance, half_length, reach
+    if d <= r:
+        return _HALF_PI
+    if d * d <= a * a + r * r:
+        return math.asin(min(max(r / max(d, TINY), 0.0), 1.0))
+    cap_cos = (d * d + a * a - r * r) / max(2.0 * a * d, TINY)
+    if cap_cos >= 1.0:
+        return 0.0
+    return math.acos(min(max(cap_cos, -1.0), 1.0))

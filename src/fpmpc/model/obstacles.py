@@ -20,8 +20,8 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fpmpc.compiled import R1, R2, compiled
 from fpmpc.errors import ObservationError
-from fpmpc.method import kernels
 
 F = NDArray[np.float64]
 
@@ -132,8 +132,24 @@ class SweptModel:
     name: ClassVar[str] = "swept"
 
     def segments(self, obstacles: Obstacles, step_times: F) -> tuple[F, F]:
-        # what geometry.swept_capsule gives for each step time and the horizon's end, compiled
-        return kernels.swept_segments(obstacles.positions, obstacles.velocities, step_times)
+        return swept_segments(obstacles.positions, obstacles.velocities, step_times)
+
+
+@compiled(R2, R2, R1)
+def swept_segments(positions: np.ndarray, velocities: np.ndarray,
+                   times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The swept obstacle model's segments (:class:`fpmpc.model.obstacles.SweptModel`): for each step
+    time ``t_k`` (K,) [s], the segment an obstacle at ``positions`` (J, 2) [m] moving at
+    ``velocities`` (J, 2) [m/s] covers from ``t_k`` to the last time; ``(start, end)``, (K, J, 2)."""
+    k, j = times.shape[0], positions.shape[0]
+    start, end = np.empty((k, j, 2)), np.empty((k, j, 2))
+    last = times[k - 1]
+    for i in range(k):
+        for o in range(j):
+            for c in range(2):
+                start[i, o, c] = positions[o, c] + velocities[o, c] * times[i]
+                end[i, o, c] = positions[o, c] + velocities[o, c] * last
+    return start, end
 
 
 @dataclass(frozen=True, slots=True)

@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fpmpc.compiled import R1, compiled, f8
 from fpmpc.errors import ParameterError
-from fpmpc.method import kernels
 from fpmpc.model.geometry import rectangle_circle_distance, rectangle_segment_distance
 
 F = NDArray[np.float64]
@@ -140,12 +140,35 @@ def step(state: ArrayLike, inputs: ArrayLike, speed: float, dt: ArrayLike) -> F:
     )
 
 
+@compiled(R1, R1, R1, f8, f8)
+def rollout_unchecked(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, speed: float,
+                      dt: float) -> np.ndarray:
+    """:func:`rollout` on float64 arrays without its checks, for compiled code: states ``(N + 1, 4)``
+    under piecewise-constant inputs ``omega_r``, ``omega_t`` (N,) [rad/s] at ``speed`` [m/s] for
+    ``dt`` [s] each, each interval integrated exactly:
+    the chord of an arc of turn ``w dt`` is ``speed dt sin(w dt / 2) / (w dt / 2)`` along the mean
+    direction of motion."""
+    n = omega_r.shape[0]
+    out = np.empty((n + 1, 4))
+    out[0, :] = state[:4]
+    for k in range(n):
+        w = omega_r[k] + omega_t[k]
+        half = 0.5 * w * dt
+        chord = speed * dt * (math.sin(half) / half if half != 0.0 else 1.0)
+        mid = out[k, 2] + out[k, 3] + half
+        out[k + 1, 0] = out[k, 0] + chord * math.cos(mid)
+        out[k + 1, 1] = out[k, 1] + chord * math.sin(mid)
+        out[k + 1, 2] = out[k, 2] + omega_r[k] * dt
+        out[k + 1, 3] = out[k, 3] + omega_t[k] * dt
+    return out
+
+
 def rollout(state: ArrayLike, omega_r: ArrayLike, omega_t: ArrayLike, speed: float, dt: float) -> F:
     """States at ``k = 0..N`` from ``state`` under piecewise-constant inputs of length ``N``.
 
     Each interval is integrated exactly, as in :meth:`RobotSpec.step`: the angles grow linearly and
     the position moves along the chord of a circular arc. Returns shape ``(N + 1, 4)``. Compiled
-    in :func:`fpmpc.method.kernels.rollout`.
+    in :func:`rollout_unchecked`.
     """
     x0 = np.ascontiguousarray(state, dtype=float)
     wr = np.ascontiguousarray(omega_r, dtype=float)
@@ -153,7 +176,7 @@ def rollout(state: ArrayLike, omega_r: ArrayLike, omega_t: ArrayLike, speed: flo
     if x0.shape != (4,) or wr.ndim != 1 or wt.shape != wr.shape:
         raise ValueError(f"rollout: state must have shape (4,) and the inputs one shape (N,), got "
                          f"{x0.shape}, {wr.shape} and {wt.shape}")
-    return kernels.rollout(x0, wr, wt, float(speed), float(dt))
+    return rollout_unchecked(x0, wr, wt, float(speed), float(dt))
 
 
 def command_velocity(theta_t: float, speed: float) -> tuple[float, float]:

@@ -51,13 +51,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fpmpc.method.pmf import (
-    goal_bearings,
     rotation_field,
     rotational_pmf,
     standing,
     translational_notches,
     translational_pmf,
 )
+from fpmpc.method.translation import goal_bearings
 from fpmpc.sim.simulate import COLUMNS
 from fpmpc.viz.plots import _obstacle_centres, _obstacle_velocities, _track_times, _walls
 

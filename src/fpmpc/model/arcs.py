@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from fpmpc.compiled import B1, B2, I1, R1, R2, W1, compiled, f8, helper, i8
+from fpmpc.compiled import B2, I1, R1, R2, W1, compiled, f8, helper, i8
 
 #: Gaps between arcs narrower than this are rounding, not directions [rad].
 ARC_EPS = 1e-12
@@ -77,8 +77,15 @@ def overlaps(s1: float, l1: float, s2: float, l2: float) -> bool:
 @helper
 def complement_using(lo: np.ndarray, hi: np.ndarray, on: np.ndarray, s: np.ndarray,
                      ln: np.ndarray, out_start: np.ndarray, out_length: np.ndarray) -> int:
-    """:func:`complement_into` with its sorted intervals kept in the caller's ``s`` and ``ln``
-    (room for ``len(lo)`` each), so that a loop over many rows allocates nothing."""
+    """Write the directions outside every interval ``[lo_i, hi_i]`` with ``on[i]`` as sorted arcs
+    into ``out_*`` (room for ``max(1, len(lo))``) and return their number; the sorted intervals
+    are kept in the caller's ``s`` and ``ln`` (room for ``len(lo)`` each), so that a loop over
+    many rows allocates nothing.
+
+    One sweep: with the starts wrapped and sorted, a gap opens before interval ``i`` when its start
+    lies beyond the coverage so far; the coverage starts at the largest end minus a turn, which
+    accounts for the intervals that wrap past ``+pi``. An interval of a full turn leaves nothing.
+    """
     n = 0
     for i in range(lo.shape[0]):
         if not on[i]:
@@ -106,20 +113,6 @@ def complement_using(lo: np.ndarray, hi: np.ndarray, on: np.ndarray, s: np.ndarr
             m += 1
         cover = max(cover, s[i] + ln[i])
     return m
-
-
-@compiled(R1, R1, B1, W1, W1)
-def complement_into(lo: np.ndarray, hi: np.ndarray, on: np.ndarray, out_start: np.ndarray,
-                    out_length: np.ndarray) -> int:
-    """Write the directions outside every interval ``[lo_i, hi_i]`` with ``on[i]`` as sorted arcs
-    into ``out_*`` (room for ``max(1, len(lo))``) and return their number.
-
-    One sweep: with the starts wrapped and sorted, a gap opens before interval ``i`` when its start
-    lies beyond the coverage so far; the coverage starts at the largest end minus a turn, which
-    accounts for the intervals that wrap past ``+pi``. An interval of a full turn leaves nothing.
-    """
-    return complement_using(lo, hi, on, np.empty(lo.shape[0]), np.empty(lo.shape[0]), out_start,
-                            out_length)
 
 
 @compiled(R2, R2, B2)
