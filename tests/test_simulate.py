@@ -262,8 +262,8 @@ def test_escape_is_dropped_in_a_period_whose_qp_it_would_leave_without_solution(
 
     def first(*args):
         out = period(*args)
-        if out[2][0].shape[0]:  # the period's first translation attempt
-            events.append(("first", out[2][7], out[3][0] == 0))
+        if out.lo.shape[0]:  # the period's first translation attempt
+            events.append(("first", out.widened, out.translation_qp[0] == 0))
         return out
 
     def again(*args):

@@ -69,7 +69,8 @@ def _rotation_from_pieces(scene, p, rb, turn_reach):
     start, length = arcs.chosen_arcs(free.start, free.length, channel_indices(free, theta_pred))
     bounds = arcs.chain_bounds(start, length, theta_pred, state[2] - turn_reach,
                                       state[2] + turn_reach)
-    return pred, theta_ref, bounds, not math.isnan(slim)
+    packed = np.column_stack([rf.bearings, rf.distance, rf.depth, rf.goal_bearing])
+    return pred, theta_ref, bounds, not math.isnan(slim), packed
 
 
 def _rotation_scene(seed, p, rb):
@@ -96,13 +97,14 @@ def _rotation_scene(seed, p, rb):
 
 def _rotation_stage(scene, p, rb, turn_reach):
     state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, walls = scene
-    return rotation.rotation_stage(
-        state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, *walls,
+    settings = rotation.RotationSettings(
         turn_reach, rb.speed, p.step_time, rb.capsule_half_length, rb.capsule_radius, p.margin,
         p.rot_influence, p.rot_goal_grade, p.attitude_ref_rate * p.step_time,
         p.attitude_motion_samples, WALL_ATTITUDE_SAMPLES, p.passage_gain, p.passage_arc_max,
         p.passage_lookahead, p.wall_view_distance, p.static_speed, p.trans_influence,
         p.prohibit_distance)
+    return rotation.rotation_stage(state, omega_r, omega_t, goal, positions, velocities, radii,
+                                   starts, ends, *walls, settings.arguments())
 
 
 def test_rotation_stage_is_the_rotation_pipeline_in_one_call():
@@ -122,7 +124,7 @@ def test_rotation_stage_is_the_rotation_pipeline_in_one_call():
         for g, w in zip(got, want, strict=True):
             np.testing.assert_array_equal(g, w)
         seen["walls"] += scene[-1][2].size > 0
-        seen["passing"] += got[3]
+        seen["passing"] += got.passing
         seen["movers"] += scene[6].size > 0
         seen["empty"] += scene[6].size == 0 and scene[-1][2].size == 0
     assert all(v > 0 for v in seen.values()), seen
@@ -192,12 +194,13 @@ def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
         seen_walls += w_radii.size > 0
         escape, passing = (0.0, False) if seed % 3 else (p.escape_angle, True)
         cap = p.channel_enough if passing else p.steps + 1
+        settings = translation.TranslationSettings(
+            p.wall_view_distance, rb.speed, p.step_time, p.static_speed, rb.capsule_half_length,
+            rb.capsule_radius, p.margin, p.trans_influence, p.trans_goal_opposite,
+            p.step_time * p.omega_t_max, p.channel_enough)
         got = translation.translation_stage(
             state, omega_r, omega_t, goal, starts, ends, velocities, radii, w_starts, w_ends,
-            w_radii, p.wall_view_distance, rb.speed, p.step_time, p.static_speed,
-            rb.capsule_half_length, rb.capsule_radius, p.margin, p.trans_influence,
-            p.trans_goal_opposite, p.step_time * p.omega_t_max, p.channel_enough, escape,
-            p.prohibit_distance, passing)
+            w_radii, settings.arguments(), escape, p.prohibit_distance, passing)
         pred = rollout(state, omega_r, omega_t, rb.speed, p.step_time)
         s, e, r = starts, ends, radii
         if w_radii.size:
@@ -210,9 +213,9 @@ def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
             p.trans_influence, p.prohibit_distance, goal_bearings(pred, goal, rb.speed * p.step_time),
             p.trans_goal_opposite, pred[:, 2] + pred[:, 3], p.step_time * p.omega_t_max, cap)
         theta_r = pred[1:, 2]
-        lo, hi, _, clearance, prohibits, ref, _, _, _, bounds, widened = direction
+        lo, hi, depth, clearance, prohibits, ref, _, _, _, bounds, widened = direction
         relative = np.column_stack([ref - theta_r, bounds[:, 0] - theta_r, bounds[:, 1] - theta_r])
-        want = (pred, lo, hi, clearance, prohibits, ref, bounds, widened, relative)
+        want = (pred, lo, hi, depth, clearance, prohibits, ref, bounds, widened, relative)
         for g, w in zip(got, want, strict=True):
             np.testing.assert_array_equal(g, w)
         # the allowed arcs, left to the caller, are the complement of what is returned
@@ -223,7 +226,8 @@ def test_translation_stage_is_its_inputs_and_the_direction_stage_in_one_call():
 
 def test_period_is_both_stages_and_both_qps_in_one_call():
     """Over random periods, some with a rotation QP without solution: the numbers of the stages
-    and of HorizonQP.solve called one after the other, on twin QPs with the same warm starts."""
+    and of HorizonQP.solve called one after the other, on twin QPs with the same warm starts, and
+    the roll-out with both QPs' inputs."""
     from fpmpc.method.controller import FPMPC
 
     rb, p = RobotSpec(), ControllerParams()
@@ -234,29 +238,34 @@ def test_period_is_both_stages_and_both_qps_in_one_call():
             _rotation_scene(seed, p, rb))
         last = tuple(np.random.default_rng(seed).uniform(-0.3, 0.3, 2))
         args = (state, omega_r, omega_t, goal, positions, velocities, radii, starts, ends, *walls)
-        rot_out, rot_raw, trans_out, trans_raw = period.period(*args, *last,
-                                                               *fused._period_settings)
-        want_rot = rotation.rotation_stage(*args, *chained._rotation_settings)
-        for g, w in zip(rot_out, want_rot, strict=True):
+        got = period.period(*args, *last, fused.settings.arguments())
+        want_rot = rotation.rotation_stage(*args, chained.settings.rotation.arguments())
+        for g, w in zip((got.theta_ref, got.theta_bounds, got.passing, got.rotation_field),
+                        want_rot[1:], strict=True):
             np.testing.assert_array_equal(g, w)
-        _, theta_ref, bounds, passing = want_rot
-        rot = fused._rot_qp.finish(*rot_raw)
-        want = chained._rot_qp.solve(state[2], theta_ref, bounds[:, 0], bounds[:, 1], last[0])
+        rot = fused.rotation_qp.finish(*got.rotation_qp)
+        want = chained.rotation_qp.solve(state[2], want_rot.theta_ref, want_rot.bounds[:, 0],
+                                         want_rot.bounds[:, 1], last[0])
         _assert_same_solution(rot, want)
         if not want.ok:
-            assert trans_out[0].shape == (0, 4)
+            assert got.lo.shape[0] == 0
+            np.testing.assert_array_equal(got.poses, want_rot.poses)
             seen["rotation failed"] += 1
             continue
         want_trans = translation.translation_stage(
             state, want.omega, omega_t, goal, starts, ends, velocities, radii, *walls,
-            *chained._translation_settings, p.escape_angle, p.prohibit_distance, passing)
-        for g, w in zip(trans_out, want_trans[:-1], strict=True):
-            np.testing.assert_array_equal(g, w)
-        relative = want_trans[-1]
-        trans = fused._trans_qp.finish(*trans_raw)
-        want = chained._trans_qp.solve(state[3], relative[:, 0], relative[:, 1], relative[:, 2],
-                                       last[1])
+            chained.settings.translation.arguments(), p.escape_angle, p.prohibit_distance, want_rot.passing)
+        for name in ("lo", "hi", "depth", "clearance", "prohibits", "psi_ref", "psi_bounds",
+                     "widened"):
+            np.testing.assert_array_equal(getattr(got, name), getattr(want_trans, name))
+        relative = want_trans.relative
+        trans = fused.translation_qp.finish(*got.translation_qp)
+        want = chained.translation_qp.solve(state[3], relative[:, 0], relative[:, 1],
+                                            relative[:, 2], last[1])
         _assert_same_solution(trans, want)
+        poses = (rollout(state, rot.omega, trans.omega, rb.speed, p.step_time) if want.ok
+                 else want_trans.poses)
+        np.testing.assert_array_equal(got.poses, poses)
         seen["solved" if want.ok else "translation failed"] += 1
     assert seen["rotation failed"] > 0 and seen["solved"] > 0, seen
 

@@ -35,8 +35,11 @@ from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.method import period, translation
 from fpmpc.method.fallback import escape_direction, safest_attitude, separation_speed
 from fpmpc.method.params import ControllerParams
-from fpmpc.method.pmf import ProhibitedRanges
+from fpmpc.method.period import Period, PeriodSettings
+from fpmpc.method.pmf import Notches, ProhibitedRanges, RotationField
 from fpmpc.method.qp import HorizonQP, HorizonWeights, SolveResult, SolveStatus
+from fpmpc.method.rotation import RotationSettings
+from fpmpc.method.translation import TranslationSettings, TranslationStage
 from fpmpc.method.walls import WALL_ATTITUDE_SAMPLES
 from fpmpc.model.angles import ArcTable
 from fpmpc.model.arcs import complement_rows
@@ -89,6 +92,28 @@ class Diagnostics:
     translation: SolveResult | None
     observed: Obstacles | None = None  # the obstacles as the controller saw them (estimates, covariance)
     fallback: str | None = None  # "brake" or "relax" when this period fell back
+    #: what the translation stage of the period's last attempt computed (a TranslationStage, or
+    #: the Period whose first attempt it was), None if the stage did not run
+    translation_stage: TranslationStage | Period | None = field(default=None, repr=False)
+    #: the rotational PMFs' data of the rotation stage, packed (:attr:`rotation_field`)
+    rotation_data: F | None = field(default=None, repr=False)
+
+    @property
+    def notches(self) -> Notches | None:
+        """The translational notches at poses ``0..N`` that the period used, of the obstacles (as
+        the controller saw them: grown by their uncertainty) and then the walls (clipped to the
+        view), with the escape rule's widening where it applied; ``lo`` and ``hi`` are nan where
+        no notch has depth at any pose and nothing is prohibited (the notch changes nothing
+        there). None when the translation stage did not run."""
+        s = self.translation_stage
+        return None if s is None else Notches(s.lo, s.hi, s.depth, s.clearance, s.prohibits)
+
+    @property
+    def rotation_field(self) -> RotationField | None:
+        """The rotational PMFs' data at poses ``1..N`` that the period used (the rotation stage
+        evaluates no field at pose 0): the obstacles at their step positions, then the walls at
+        their points nearest each pose, and the goal bearing."""
+        return None if self.rotation_data is None else RotationField.unpack(self.rotation_data)
 
 
 @dataclass(frozen=True, slots=True)
@@ -153,32 +178,36 @@ class FPMPC:
         self._one_step_reach = p.margin + ts * (self.robot.speed
                                                 + self.robot.capsule_half_length * p.omega_r_max)
         rb = self.robot
-        #: the arguments of the stages that stay the same from period to period
-        self._rotation_settings = (
-            self._turn_reach, *map(float, (rb.speed, ts, rb.capsule_half_length, rb.capsule_radius,
-                                           p.margin, p.rot_influence, p.rot_goal_grade,
-                                           p.attitude_ref_rate * ts)),
-            int(p.attitude_motion_samples), WALL_ATTITUDE_SAMPLES,
-            *map(float, (p.passage_gain, p.passage_arc_max, p.passage_lookahead,
-                         p.wall_view_distance, p.static_speed, p.trans_influence,
-                         p.prohibit_distance)))
-        self._translation_settings = (*map(float, (
-            p.wall_view_distance, rb.speed, ts, p.static_speed, rb.capsule_half_length,
-            rb.capsule_radius, p.margin, p.trans_influence, p.trans_goal_opposite,
-            ts * p.omega_t_max)), int(p.channel_enough))
-        self._rot_qp = self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max)
-        self._trans_qp = self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max)
+        #: the horizon QPs of the rotation (7)-(12) and the translation (13)-(18)
+        self.rotation_qp = self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max,
+                                            p.alpha_r_max)
+        self.translation_qp = self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max,
+                                               p.alpha_t_max)
         self._soft_qp: tuple[HorizonQP, HorizonQP] | None = None
         if p.fallback == "relax":
             self._soft_qp = (
                 self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max, p.relax_penalty),
                 self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max, p.relax_penalty),
             )
-        #: the arguments of period.period after the observation's and the last inputs
-        self._period_settings = (
-            self._rotation_settings, self._translation_settings, float(p.escape_angle),
-            float(p.prohibit_distance), *self._rot_qp.native_arguments,
-            *self._trans_qp.native_arguments)
+        #: the arguments of the compiled period and stages that stay the same from period to
+        #: period (:func:`fpmpc.method.period.period`)
+        self.settings = PeriodSettings(
+            RotationSettings(self._turn_reach, float(rb.speed), float(ts),
+                             float(rb.capsule_half_length), float(rb.capsule_radius),
+                             float(p.margin), float(p.rot_influence), float(p.rot_goal_grade),
+                             float(p.attitude_ref_rate * ts), int(p.attitude_motion_samples),
+                             WALL_ATTITUDE_SAMPLES, float(p.passage_gain),
+                             float(p.passage_arc_max), float(p.passage_lookahead),
+                             float(p.wall_view_distance), float(p.static_speed),
+                             float(p.trans_influence), float(p.prohibit_distance)),
+            TranslationSettings(float(p.wall_view_distance), float(rb.speed), float(ts),
+                                float(p.static_speed), float(rb.capsule_half_length),
+                                float(rb.capsule_radius), float(p.margin),
+                                float(p.trans_influence), float(p.trans_goal_opposite),
+                                float(ts * p.omega_t_max), int(p.channel_enough)),
+            float(p.escape_angle), float(p.prohibit_distance),
+            *self.rotation_qp.native_arguments, *self.translation_qp.native_arguments)
+        self._arguments = self.settings.arguments()
         self.reset()
 
     def _horizon_qp(self, S: float, Q: float, R: float, P: float, omega_max: float, accel_max: float,
@@ -209,12 +238,12 @@ class FPMPC:
         # the previous inputs and its QP, then the translation stage at the poses re-predicted
         # with the new attitude inputs and its QP; where a QP failed, the code below goes on
         walls = obs.walls
-        rot_out, rot_raw, trans_out, trans_raw = period.period(
+        out = period.period(
             x0, self._omega_r, self._omega_t, obs.goal, movers.positions, movers.velocities,
             movers.radii, *segments, walls.starts, walls.ends, walls.radii, *self._last,
-            *self._period_settings)
-        pred, theta_ref, theta_bounds, passing = rot_out
-        rot = self._rot_qp.finish(*rot_raw)
+            self._arguments)
+        theta_ref, theta_bounds = out.theta_ref, out.theta_bounds
+        rot = self.rotation_qp.finish(*out.rotation_qp)
         relaxation, fallback = 0.0, None
         if not rot.ok and self._soft_qp is not None:
             rot = self._soft_qp[0].solve(x0[2], theta_ref, theta_bounds[:, 0], theta_bounds[:, 1],
@@ -222,15 +251,18 @@ class FPMPC:
             relaxation, fallback = rot.relaxation, "relax"
         if not rot.ok:
             nan = np.full(p.steps, np.nan)
-            diag = Diagnostics(pred, theta_ref, theta_bounds, nan, np.stack([nan, nan], axis=1),
-                               [], segments, rot, None, obs.obstacles)
+            diag = Diagnostics(out.poses, theta_ref, theta_bounds, nan,
+                               np.stack([nan, nan], axis=1), [], segments, rot, None,
+                               obs.obstacles, rotation_data=out.rotation_field)
             return self._failure(scene, rot.status, "rotation", rot.solve_time, diag, rot.call_time,
                                  None, None)
 
         # the compiled call's translation attempt, unless the rotation QP was relaxed
-        first = (trans_out, self._trans_qp.finish(*trans_raw)) if fallback is None else None
-        translation = self._translation(scene, rot.omega, passing, first)
-        pred, psi_ref, psi_bounds, prohibited, allowed, trans = translation
+        first = None
+        if fallback is None:
+            first = (out, self.translation_qp.finish(*out.translation_qp), out.poses)
+        pred, stage, allowed, trans = self._translation(scene, rot.omega, out.passing, first)
+        psi_ref, psi_bounds = stage.psi_ref, stage.psi_bounds
         solve_time = rot.solve_time + trans.solve_time
         qp_time = rot.call_time + trans.call_time
         if not trans.ok and self._soft_qp is not None:
@@ -241,8 +273,9 @@ class FPMPC:
             relaxation, fallback = max(relaxation, trans.relaxation), "relax"
             if trans.ok:
                 pred = rollout_unchecked(x0, rot.omega, trans.omega, self.robot.speed, p.step_time)
-        diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds, prohibited, segments,
-                           rot, trans, obs.obstacles, fallback)
+        diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds,
+                           ProhibitedRanges(stage.lo, stage.hi, stage.prohibits), segments, rot,
+                           trans, obs.obstacles, fallback, stage, out.rotation_field)
         if not trans.ok:
             return self._failure(scene, trans.status, "translation", solve_time, diag, qp_time,
                                  float(rot.omega[0]), allowed)
@@ -259,20 +292,20 @@ class FPMPC:
                 fallback = "brake"
                 diag = _with_fallback(diag, "brake")
         self._speed = _stop_tiny(speed)
-        ux, uy = command_velocity(float(x0[3]), self._speed)
-        return Command(*self._last, ux, uy,
-                       SolveStatus.SOLVED, None, solve_time, qp_time, diag, self._speed, fallback,
-                       relaxation)
+        return self._command(x0, *self._last, SolveStatus.SOLVED, None, solve_time, qp_time,
+                             diag, fallback, relaxation)
 
     def _translation(
         self, scene: _Scene, omega_r: F, passing: bool,
-        first: tuple[tuple[F, F, F, F, NDArray[np.bool_], F, F, bool], SolveResult] | None = None,
-    ) -> tuple[F, F, F, ProhibitedRanges, ArcTable | None, SolveResult]:
+        first: tuple[Period, SolveResult, F] | None = None,
+    ) -> tuple[F, TranslationStage | Period, ArcTable | None, SolveResult]:
         """Translational PMFs, prohibited ranges, direction bounds (18) and the QP (13)-(18).
 
         Everything before the QP is one compiled call (:func:`fpmpc.method.translation.translation_stage`):
         the notches at the re-predicted poses, the references, the allowed arcs and the bounds;
-        ``first`` is the first attempt, stage and QP, if :func:`fpmpc.method.period.period` made it. The
+        ``first`` is the first attempt, stage, QP and predicted poses, if
+        :func:`fpmpc.method.period.period` made it. Returns the predicted poses, the stage of the
+        last attempt, the allowed arcs (only when its QP failed, for the fallback) and its QP. The
         allowed arcs form a channel along the horizon (:func:`fpmpc.model.angles.channel`): at pose 0 an
         arc whose link with pose 1, which bounds ``psi_1``, ``psi_1`` can reach this step (within
         ``Ts omega_t_max`` of ``theta_r,1 + theta_t,0``; ``theta_r,1`` is fixed by now), then the
@@ -296,36 +329,40 @@ class FPMPC:
         movers, walls = scene.movers, obs.walls
         escape_angle, distance, attempts = p.escape_angle, p.prohibit_distance, 0
         solve_time = call_time = 0.0  # over the attempts
+        pred: F | None = None  # the poses predicted by period.period with both QPs' inputs
+        stage: TranslationStage | Period
         while True:
             if first is not None:  # made by period.period with these settings
-                (pred, lo, hi, clearance, prohibits, psi_ref, psi_bounds, widened), trans = first
+                stage, trans, pred = first
                 first = None
             else:
-                (pred, lo, hi, clearance, prohibits, psi_ref, psi_bounds, widened,
-                 relative) = translation.translation_stage(
+                stage = translation.translation_stage(
                     obs.state, omega_r, self._omega_t, obs.goal, *scene.segments,
                     movers.velocities, movers.radii, walls.starts, walls.ends, walls.radii,
-                    *self._translation_settings, escape_angle, distance, passing)
-                trans = self._trans_qp.solve(obs.state[3], relative[:, 0], relative[:, 1],
-                                             relative[:, 2], self._last[1])
+                    self._arguments[1], escape_angle, distance, passing)
+                relative, pred = stage.relative, None
+                trans = self.translation_qp.solve(obs.state[3], relative[:, 0], relative[:, 1],
+                                                  relative[:, 2], self._last[1])
             attempts, solve_time, call_time = (attempts + 1, solve_time + trans.solve_time,
                                                call_time + trans.call_time)
             if trans.ok:
                 break
-            if widened:  # the escape is a preference: the plain half-planes once more
+            if stage.widened:  # the escape is a preference: the plain half-planes once more
                 escape_angle = 0.0
             elif (p.far_prohibitions == "soft" and distance > self._one_step_reach
-                  and np.any(prohibits & (clearance >= self._one_step_reach))):
+                  and np.any(stage.prohibits & (stage.clearance >= self._one_step_reach))):
                 distance = self._one_step_reach  # so is staying clear of the far obstacles
             else:
                 break
         if attempts > 1:
             trans = dataclasses.replace(trans, solve_time=solve_time, call_time=call_time)
-        if trans.ok:
+        if not trans.ok:
+            pred = stage.poses
+        elif pred is None or attempts > 1:
             pred = rollout_unchecked(obs.state, omega_r, trans.omega, rb.speed, p.step_time)
-        prohibited = ProhibitedRanges(lo, hi, prohibits)
-        allowed = None if trans.ok else ArcTable(*complement_rows(lo, hi, prohibits))  # fallback
-        return pred, psi_ref, psi_bounds, prohibited, allowed, trans
+        allowed = None if trans.ok else ArcTable(*complement_rows(stage.lo, stage.hi,
+                                                                  stage.prohibits))  # fallback
+        return pred, stage, allowed, trans
 
     def _failure(self, scene: _Scene, status: SolveStatus, stage: str, solve_time: float,
                  diag: Diagnostics, qp_time: float, omega_r: float | None,
@@ -334,9 +371,7 @@ class FPMPC:
         ``allowed``: the allowed directions along the horizon, if the translation stage ran."""
         p, rb, x0 = self.params, self.robot, scene.obs.state
         if p.fallback == "none":
-            ux, uy = command_velocity(float(x0[3]), self._speed)
-            return Command(0.0, 0.0, ux, uy, status, stage, solve_time, qp_time, diag,
-                           self._speed)
+            return self._command(x0, 0.0, 0.0, status, stage, solve_time, qp_time, diag)
         # brake (also the last resort of relax): slow down, turn to safety, keep computing
         dt = p.control_period
         self._speed = _stop_tiny(self._speed - p.brake_decel * dt)
@@ -350,10 +385,18 @@ class FPMPC:
         self._last = (omega_r, omega_t)
         self._omega_r = np.r_[self._omega_r[1:], 0.0]
         self._omega_t = np.r_[self._omega_t[1:], 0.0]
+        return self._command(x0, omega_r, omega_t, status, stage, solve_time, qp_time,
+                             _with_fallback(diag, "brake"), "brake")
+
+    def _command(self, x0: F, omega_r: float, omega_t: float, status: SolveStatus,
+                 failed_stage: str | None, solve_time: float, qp_time: float, diag: Diagnostics,
+                 fallback: str | None = None, relaxation: float = 0.0) -> Command:
+        """The period's :class:`Command`: the inputs [rad/s], and the body-frame velocity [m/s] at
+        the commanded speed along the direction of motion ``theta_t`` of the measured state
+        ``x0``."""
         ux, uy = command_velocity(float(x0[3]), self._speed)
-        diag = _with_fallback(diag, "brake")
-        return Command(omega_r, omega_t, ux, uy, status, stage, solve_time, qp_time, diag,
-                       self._speed, "brake")
+        return Command(omega_r, omega_t, ux, uy, status, failed_stage, solve_time, qp_time, diag,
+                       self._speed, fallback, relaxation)
 
 
 @dataclass(frozen=True, slots=True)

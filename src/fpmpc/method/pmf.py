@@ -195,6 +195,14 @@ class RotationField:
     depth: F  # [-] (K, J) depth of each obstacle's dip
     goal_bearing: F  # [rad] (K,)
 
+    @classmethod
+    def unpack(cls, packed: F) -> RotationField:
+        """The field from the one array :func:`fpmpc.method.rotation.rotation_stage` packs it
+        into (:attr:`fpmpc.method.rotation.RotationStage.field`): ``(K, 3 J + 1)``, bearings,
+        distances and depths of the J obstacles, then the goal bearing."""
+        j = (packed.shape[1] - 1) // 3
+        return cls(packed[:, :j], packed[:, j:2 * j], packed[:, 2 * j:3 * j], packed[:, 3 * j])
+
     def select(self, obstacles: slice | NDArray) -> RotationField:
         """The field of some obstacles only."""
         return RotationField(self.bearings[:, obstacles], self.distance[:, obstacles],

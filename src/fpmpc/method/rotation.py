@@ -13,8 +13,10 @@ one call (:func:`rotation_stage`). Their Python-level faces, with the PMFs thems
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
+from numba import types
 
 from fpmpc.compiled import B2, R1, R2, R3, compiled, f8, i8
 from fpmpc.method.passage import slim_attitude
@@ -25,6 +27,52 @@ from fpmpc.model.geometry import blocked_halfwidth, closest_on_segment
 from fpmpc.model.robot import rollout_unchecked
 
 _HALF_PI = 0.5 * math.pi
+
+
+class RotationSettings(NamedTuple):
+    """The arguments of :func:`rotation_stage` that stay the same from period to period."""
+
+    turn_reach: np.ndarray  # [rad] (N,) how far the attitude can turn by steps 1..N
+    speed: float  # [m/s] v_c
+    step_time: float  # [s] Ts
+    half_length: float  # [m] the robot's capsule
+    capsule_radius: float  # [m]
+    margin: float  # [m]
+    influence: float  # [m] rot_influence
+    goal_grade: float  # [-] rot_goal_grade
+    ref_step: float  # [rad] attitude_ref_rate * Ts (inf: no ramp)
+    motion_samples: int  # [-] attitude_motion_samples
+    wall_samples: int  # [-] attitude cells of a half turn for walls
+    passage_gain: float  # [rad]
+    passage_arc_max: float  # [rad]
+    passage_lookahead: float  # [m]
+    wall_view: float  # [m] wall_view_distance
+    static_speed: float  # [m/s]
+    trans_influence: float  # [m]
+    prohibit_distance: float  # [m]
+
+    def arguments(self) -> tuple:
+        """The settings as the compiled stages take them, a plain tuple: numba types a named tuple
+        argument anew on every call (microseconds), a plain one from a cached fingerprint."""
+        return tuple(self)
+
+
+#: numba's type of :meth:`RotationSettings.arguments`.
+ROTATION_SETTINGS = types.Tuple((R1, *[f8] * 8, i8, i8, *[f8] * 7))
+
+
+class RotationStage(NamedTuple):
+    """What :func:`rotation_stage` computed (world frame)."""
+
+    poses: np.ndarray  # [m, m, rad, rad] (N+1, 4) rolled out with last period's inputs
+    theta_ref: np.ndarray  # [rad] (N,) rotational references of steps 1..N (ramped)
+    bounds: np.ndarray  # [rad] (N, 2) attitude bounds (12) of steps 1..N
+    passing: bool  # the passage check turned the reference to the slim attitude
+    #: (N, 3 M + 1) the rotational PMFs' data at poses 1..N for the M obstacles (their step
+    #: positions) and walls (their nearest points): bearings [rad], centre distances [m] and dip
+    #: depths [-], M columns each, then the goal bearing [rad]
+    #: (:meth:`fpmpc.method.pmf.RotationField.unpack`)
+    field: np.ndarray
 
 
 @compiled(R2, R3, R1, f8, f8)
@@ -157,24 +205,20 @@ def relative_motion_samples(poses: np.ndarray, positions: np.ndarray, radii: np.
     return points, point_radii
 
 
-@compiled(R1, R1, R1, R1, R2, R2, R1, R3, R3, R2, R2, R1, R1, f8, f8, f8, f8, f8, f8, f8, f8, i8,
-          i8, f8, f8, f8, f8, f8, f8, f8)
+@compiled(R1, R1, R1, R1, R2, R2, R1, R3, R3, R2, R2, R1, ROTATION_SETTINGS)
 def rotation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, goal: np.ndarray,
                    positions: np.ndarray, velocities: np.ndarray, radii: np.ndarray,
                    starts: np.ndarray, ends: np.ndarray, wall_starts: np.ndarray,
-                   wall_ends: np.ndarray, wall_radii: np.ndarray, turn_reach: np.ndarray,
-                   speed: float, step_time: float, half_length: float, capsule_radius: float,
-                   margin: float, rot_influence: float, goal_grade: float, ref_step: float,
-                   motion_samples: int, wall_samples: int, passage_gain: float,
-                   passage_arc_max: float, passage_lookahead: float, wall_view: float,
-                   static_speed: float, trans_influence: float, prohibit_distance: float
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """The rotation stage before its QP: ``(poses, theta_ref, bounds, passing)``.
+                   wall_ends: np.ndarray, wall_radii: np.ndarray,
+                   settings: tuple) -> RotationStage:
+    """The rotation stage before its QP (:class:`RotationStage`), with the ``settings`` of
+    :meth:`RotationSettings.arguments`.
 
     ``poses`` (N+1, 4) are rolled out from ``state`` with last period's ``omega_r`` and
     ``omega_t`` (N,) at ``speed``; ``theta_ref`` (N,) [rad] are the rotational references of steps
     ``1..N`` and ``bounds`` (N, 2) [rad] the attitude bounds (12); ``passing`` tells whether the
-    passage check turned the reference to the slim attitude.
+    passage check turned the reference to the slim attitude; ``field`` is the rotational PMFs'
+    data of step 1..N, the obstacles and then the walls.
 
     The obstacles are at ``positions`` with ``velocities`` (J, 2) now, with ``radii`` (J,) [m], and
     their models' core segments are ``starts``, ``ends`` (N+1, J, 2); the walls are the capsules
@@ -205,6 +249,14 @@ def rotation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, 
        (:func:`fpmpc.model.arcs.channel`), placed on a branch the attitude can reach
        (:func:`fpmpc.model.arcs.chain_bounds`).
     """
+    s = RotationSettings(*settings)
+    turn_reach, speed, step_time = s.turn_reach, s.speed, s.step_time
+    half_length, capsule_radius = s.half_length, s.capsule_radius
+    margin, rot_influence, goal_grade = s.margin, s.influence, s.goal_grade
+    ref_step, motion_samples, wall_samples = s.ref_step, s.motion_samples, s.wall_samples
+    passage_gain, passage_arc_max = s.passage_gain, s.passage_arc_max
+    passage_lookahead, wall_view, static_speed = s.passage_lookahead, s.wall_view, s.static_speed
+    trans_influence, prohibit_distance = s.trans_influence, s.prohibit_distance
     poses = rollout_unchecked(state, omega_r, omega_t, speed, step_time)
     n, n_j, n_w = omega_r.shape[0], radii.shape[0], wall_radii.shape[0]
     later = poses[1:]
@@ -221,6 +273,13 @@ def rotation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, 
                 wall_ends[w, 1])
     bearings, distance, depth = rotational_dips(later, field_at, field_radii, capsule_radius,
                                                rot_influence)
+    m = n_j + n_w
+    field = np.empty((n, 3 * m + 1))  # what the rotational PMFs of this period saw
+    for k in range(n):
+        for j in range(m):
+            field[k, j], field[k, m + j], field[k, 2 * m + j] = (bearings[k, j], distance[k, j],
+                                                                 depth[k, j])
+        field[k, 3 * m] = goal_bearing[k + 1]
     theta_pred = later[:, 2]
     theta_ref = rotational_reference(bearings, depth, goal_bearing[1:], goal_grade, theta_pred)
     passing = False
@@ -263,4 +322,4 @@ def rotation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray, 
     for k in range(n):
         reach_lo[k], reach_hi[k] = state[2] - turn_reach[k], state[2] + turn_reach[k]
     bounds = chain_bounds(s, ln, theta_pred, reach_lo, reach_hi)
-    return poses, theta_ref, bounds, passing
+    return RotationStage(poses, theta_ref, bounds, passing, field)

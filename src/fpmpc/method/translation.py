@@ -14,8 +14,10 @@ pose (:func:`goal_bearings`), and the whole chain in one call each (:func:`direc
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
+from numba import types
 
 from fpmpc.compiled import B1, R1, R2, R3, b1, compiled, f8, helper, i8
 from fpmpc.method.walls import clip_to_disc
@@ -41,6 +43,64 @@ FAR_SLACK = 1e-9
 EDGE_EPS = 1e-9
 
 _HALF_PI = 0.5 * math.pi
+
+
+class TranslationSettings(NamedTuple):
+    """The arguments of :func:`translation_stage` that stay the same from period to period."""
+
+    wall_view: float  # [m] wall_view_distance
+    speed: float  # [m/s] v_c
+    step_time: float  # [s] Ts
+    static_speed: float  # [m/s]
+    half_length: float  # [m] the robot's capsule
+    capsule_radius: float  # [m]
+    margin: float  # [m]
+    influence: float  # [m] trans_influence
+    eta: float  # [-] trans_goal_opposite
+    reach_half: float  # [rad] Ts omega_t_max
+    channel_enough: int  # [-] chain length that counts as long enough while passing
+
+    def arguments(self) -> tuple:
+        """The settings as the compiled stages take them, a plain tuple: numba types a named tuple
+        argument anew on every call (microseconds), a plain one from a cached fingerprint."""
+        return tuple(self)
+
+
+#: numba's type of :meth:`TranslationSettings.arguments`.
+TRANSLATION_SETTINGS = types.Tuple((*[f8] * 10, i8))
+
+
+class DirectionStage(NamedTuple):
+    """What :func:`direction_stage` computed at the poses ``0..N`` (world directions)."""
+
+    lo: np.ndarray  # [rad] (N+1, M) notch edges, nan where nothing reads them
+    hi: np.ndarray  # [rad] (N+1, M)
+    depth: np.ndarray  # [-] (N+1, M) notch depths
+    clearance: np.ndarray  # [m] (N+1, M) exact, or a lower bound for a far obstacle
+    prohibits: np.ndarray  # (N+1, M) whether the notch is a prohibited range
+    ref: np.ndarray  # [rad] (N,) translational references of steps 1..N
+    start: np.ndarray  # [rad] (N+1, >=1) the allowed arcs of every pose: starts
+    length: np.ndarray  # [rad] (N+1, >=1) their lengths
+    count: np.ndarray  # (N+1,) how many
+    bounds: np.ndarray  # [rad] (N, 2) direction bounds (18) of psi_1..psi_N
+    widened: bool  # the escape rule widened a notch
+
+
+class TranslationStage(NamedTuple):
+    """What :func:`translation_stage` computed (world frame)."""
+
+    poses: np.ndarray  # [m, m, rad, rad] (N+1, 4) rolled out with the new attitude inputs
+    lo: np.ndarray  # [rad] (N+1, M) notch edges of the M obstacles and walls
+    hi: np.ndarray  # [rad] (N+1, M)
+    depth: np.ndarray  # [-] (N+1, M) notch depths
+    clearance: np.ndarray  # [m] (N+1, M)
+    prohibits: np.ndarray  # (N+1, M)
+    psi_ref: np.ndarray  # [rad] (N,) translational references of steps 1..N
+    psi_bounds: np.ndarray  # [rad] (N, 2) direction bounds (18)
+    widened: bool  # the escape rule widened a notch
+    #: [rad] (N, 3) the QP's data for theta_t (the direction of motion less theta_r,k): the
+    #: reference, the lower and the upper bound
+    relative: np.ndarray
 
 
 @helper
@@ -248,16 +308,15 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
                     escape: np.ndarray, fixed: np.ndarray,
                     half_length: float, capsule_radius: float, margin: float, influence: float,
                     prohibit_distance: float, goal_bearing: np.ndarray, eta: float,
-                    psi_pred: np.ndarray, reach_half: float, cap: int
-                    ) -> tuple[np.ndarray, ...]:
+                    psi_pred: np.ndarray, reach_half: float, cap: int) -> DirectionStage:
     """The translation stage at the poses ``0..N`` before its QP, in one call.
 
-    Returns ``(lo, hi, depth, clearance, prohibits)`` of :func:`notches` (only what the controller
-    reads: a lower bound for the clearance of a far obstacle, nan edges where nothing reads them);
-    the references for steps
-    ``1..N`` (:func:`translational_maximiser`, on the branch nearest the goal bearing and then
-    nearest ``psi_pred``); the allowed arcs ``(start, length, count)`` of every pose
-    (:func:`fpmpc.model.arcs.complement_rows` of the prohibited notches); the bounds of
+    Returns a :class:`DirectionStage`: ``lo, hi, depth, clearance, prohibits`` of :func:`notches`
+    (only what the controller reads: a lower bound for the clearance of a far obstacle, nan edges
+    where nothing reads them); the references for steps ``1..N`` (:func:`translational_maximiser`,
+    on the branch nearest the goal bearing and then nearest ``psi_pred``); the allowed arcs
+    ``(start, length, count)`` of every pose (:func:`fpmpc.model.arcs.complement_rows` of the
+    prohibited notches); the bounds of
     ``psi_1..psi_N`` from the channel of allowed arcs (:func:`fpmpc.model.arcs.channel`, chains of
     ``cap`` steps long enough) through :func:`fpmpc.model.arcs.consecutive_bounds`, on a branch
     that ``psi_k`` can reach; and whether ``escape`` widened any notch. ``psi_k = theta_r,k +
@@ -287,19 +346,17 @@ def direction_stage(poses: np.ndarray, starts: np.ndarray, ends: np.ndarray, rad
         if escape[j] > 0.0:
             for k in range(clearance.shape[0]):
                 widened = widened or clearance[k, j] < margin
-    return lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds, widened
+    return DirectionStage(lo, hi, depth, clearance, prohibits, ref, start, length, count, bounds,
+                          widened)
 
 
-@compiled(R1, R1, R1, R1, R3, R3, R2, R1, R2, R2, R1, f8, f8, f8, f8, f8, f8, f8, f8, f8, f8, i8,
-          f8, f8, b1)
+@compiled(R1, R1, R1, R1, R3, R3, R2, R1, R2, R2, R1, TRANSLATION_SETTINGS, f8, f8, b1)
 def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarray,
                       goal: np.ndarray, starts: np.ndarray, ends: np.ndarray,
                       velocities: np.ndarray, radii: np.ndarray, wall_starts: np.ndarray,
-                      wall_ends: np.ndarray, wall_radii: np.ndarray, wall_view: float,
-                      speed: float, step_time: float, static_speed: float, half_length: float,
-                      capsule_radius: float, margin: float, influence: float, eta: float,
-                      reach_half: float, channel_enough: int, escape_angle: float,
-                      prohibit_distance: float, passing: bool) -> tuple[np.ndarray, ...]:
+                      wall_ends: np.ndarray, wall_radii: np.ndarray, settings: tuple,
+                      escape_angle: float, prohibit_distance: float,
+                      passing: bool) -> TranslationStage:
     """The translation stage before its QP: the poses, what :func:`direction_stage` returns, and
     the QP's data.
 
@@ -307,17 +364,20 @@ def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarra
     last period's ``omega_t`` (N,). The obstacles' models are the core segments ``starts``,
     ``ends`` (N+1, J, 2) with ``radii`` (J,), moving at ``velocities`` (J, 2) now; the walls
     (``wall_starts``, ``wall_ends`` (W, 2), ``wall_radii``) join them, each clipped to the part
-    within ``wall_view`` of the pose (:func:`fpmpc.method.walls.clip_to_disc`). Which half-planes the
-    escape rule widens by ``escape_angle`` and which are the capsule's exact ones:
-    :func:`half_plane_rules`. While ``passing`` a narrow passage, chains of
-    ``channel_enough`` steps count as long enough (:func:`direction_stage`). Returns ``(poses,
-    lo, hi, clearance, prohibits, ref, bounds, widened, relative)``, of :func:`direction_stage`
-    what the controller reads in every
-    period (each array returned to Python costs about half a microsecond; the allowed arcs are the
-    complement of ``lo .. hi`` where ``prohibits``, if a fallback needs them). ``relative`` (N, 3)
-    holds the QP's data for ``theta_t`` (the direction of motion less the attitude
-    ``theta_r,k``): the reference, the lower and the upper bound.
+    within ``wall_view`` of the pose (:func:`fpmpc.method.walls.clip_to_disc`); the fixed
+    ``settings`` are :meth:`TranslationSettings.arguments`. Which half-planes the escape rule widens by
+    ``escape_angle`` and which are the capsule's exact ones: :func:`half_plane_rules`. While
+    ``passing`` a narrow passage, chains of ``channel_enough`` steps count as long enough
+    (:func:`direction_stage`). Returns a :class:`TranslationStage`: of :func:`direction_stage`
+    what the controller reads in every period (each array returned to Python costs about half a
+    microsecond; the allowed arcs are the complement of ``lo .. hi`` where ``prohibits``, if a
+    fallback needs them), and ``relative``.
     """
+    s = TranslationSettings(*settings)
+    wall_view, speed, step_time = s.wall_view, s.speed, s.step_time
+    static_speed, half_length = s.static_speed, s.half_length
+    capsule_radius, margin, influence = s.capsule_radius, s.margin, s.influence
+    eta, reach_half, channel_enough = s.eta, s.reach_half, s.channel_enough
     poses = rollout_unchecked(state, omega_r, omega_t, speed, step_time)
     n_k, n_j, n_w = poses.shape[0], radii.shape[0], wall_radii.shape[0]
     seg_s, seg_e = np.empty((n_k, n_j + n_w, 2)), np.empty((n_k, n_j + n_w, 2))
@@ -331,13 +391,13 @@ def translation_stage(state: np.ndarray, omega_r: np.ndarray, omega_t: np.ndarra
     psi_pred = np.empty(n_k)
     for k in range(n_k):
         psi_pred[k] = poses[k, 2] + poses[k, 3]
-    lo, hi, _, clearance, prohibits, ref, _, _, _, bounds, widened = direction_stage(
-        poses, seg_s, seg_e, seg_r, escape, fixed, half_length, capsule_radius, margin, influence,
-        prohibit_distance, goal_bearing, eta, psi_pred, reach_half,
-        channel_enough if passing else n_k)
+    d = direction_stage(poses, seg_s, seg_e, seg_r, escape, fixed, half_length, capsule_radius,
+                        margin, influence, prohibit_distance, goal_bearing, eta, psi_pred,
+                        reach_half, channel_enough if passing else n_k)
     relative = np.empty((n_k - 1, 3))
     for k in range(n_k - 1):
         theta_r = poses[k + 1, 2]
-        relative[k, 0] = ref[k] - theta_r
-        relative[k, 1], relative[k, 2] = bounds[k, 0] - theta_r, bounds[k, 1] - theta_r
-    return poses, lo, hi, clearance, prohibits, ref, bounds, widened, relative
+        relative[k, 0] = d.ref[k] - theta_r
+        relative[k, 1], relative[k, 2] = d.bounds[k, 0] - theta_r, d.bounds[k, 1] - theta_r
+    return TranslationStage(poses, d.lo, d.hi, d.depth, d.clearance, d.prohibits, d.ref, d.bounds,
+                            d.widened, relative)
