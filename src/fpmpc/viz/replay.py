@@ -50,13 +50,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.method.pmf import (
-    rotation_field,
-    rotational_pmf,
-    standing,
-    translational_notches,
-    translational_pmf,
-)
+from fpmpc.method.pmf import Notches, RotationField, rotational_pmf, translational_pmf
 from fpmpc.method.translation import goal_bearings
 from fpmpc.sim.simulate import COLUMNS
 from fpmpc.viz.plots import _obstacle_centres, _obstacle_velocities, _track_times, _walls
@@ -141,24 +135,32 @@ def frame_periods(n: int, max_frames: int = MAX_FRAMES) -> NDArray[np.int64]:
 
 
 def pose0_pmfs(traj: Trajectory, diag: Diagnostics, state: F) -> tuple[F, F]:
-    """Translational PMF over ``psi`` and rotational PMF over ``theta_r`` of pose 0.
+    """Translational PMF over ``psi`` and rotational PMF over ``theta_r`` at the start of the
+    period, on the grids ``pmf_grid`` of the page, from what the controller computed.
 
-    Recomputed from the scenario and the period's obstacle model (``diag.obstacle_segments``) at
-    the measured ``state`` (pose 0 of the horizon) on the grids ``pmf_grid`` of the page.
+    The translational PMF is that of pose 0 (the measured ``state``) with the notches the period
+    used (``diag.notches``: the obstacles as the controller saw them, grown by their uncertainty,
+    the walls, the escape rule's widening); without them (the rotation QP failed, so the
+    translation stage did not run) it is the goal's alone. The rotational PMF is that of pose 1,
+    the first pose at which the rotation stage evaluates its field (``diag.rotation_field``, walls
+    included). The goal bearing of pose 0 is the goal's from the measured state, as the
+    controller takes it.
     """
     sc, p, rb = traj.scenario, traj.scenario.controller, traj.scenario.robot
-    radii = sc.obstacles.radii
     pose = np.asarray(state, dtype=float)[None, :4]
-    starts, ends = diag.obstacle_segments
-    seen = sc.obstacles if diag.observed is None else diag.observed
     gb = goal_bearings(pose, sc.goal, rb.speed * p.step_time)
-    notches = translational_notches(pose, starts[:1], ends[:1], radii, rb.capsule_half_length,
-                                    rb.capsule_radius, p.margin, p.trans_influence,
-                                    p.prohibit_distance,
-                                    fixed=standing(seen.velocities, p.static_speed))
-    pmf_t = translational_pmf(_PSI_GRID[None, :], gb, notches, p.trans_goal_opposite)[0]
-    rf = rotation_field(pose, starts[:1], radii, gb, rb.capsule_radius, p.rot_influence)
-    pmf_r = rotational_pmf(_THETA_GRID[None, :], rf, p.rot_goal_grade, p.rot_dip_halfwidth)[0]
+    notches = diag.notches
+    if notches is None:
+        none = np.zeros((1, 0))
+        notches = Notches(none, none, none, none, np.zeros((1, 0), dtype=bool))
+    pmf_t = translational_pmf(_PSI_GRID[None, :], gb, notches.select(slice(0, 1)),
+                              p.trans_goal_opposite)[0]
+    rf = diag.rotation_field
+    if rf is None:  # no field: the goal's part alone
+        none = np.zeros((1, 0))
+        rf = RotationField(none, none, none, gb)
+    first = RotationField(rf.bearings[:1], rf.distance[:1], rf.depth[:1], rf.goal_bearing[:1])
+    pmf_r = rotational_pmf(_THETA_GRID[None, :], first, p.rot_goal_grade, p.rot_dip_halfwidth)[0]
     return pmf_t, pmf_r
 
 
