@@ -1,6 +1,6 @@
 """The compiled loops of the control period against their vectorised NumPy counterparts.
 
-``fpmpc.model.geometry`` keeps NumPy implementations of the exact distances and tangent views; the
+``tests/oracles.py`` keeps NumPy implementations of the exact distances and tangent views; the
 compiled notches must agree with them to rounding. The roll-out must agree with the exact single
 step, the separation limit with its closed form, and the arc tables with the list-of-Arc algebra.
 Every compiled function has a fixed signature: inputs of any layout (broadcast, strided, read-only)
