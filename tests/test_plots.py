@@ -16,7 +16,7 @@ from fpmpc.model.robot import RobotSpec
 from fpmpc.scenarios.generator import generate
 from fpmpc.scenarios.scenario import Scenario, scenario_from_dict
 from fpmpc.sim.simulate import SimulationSettings, Trajectory, simulate
-from fpmpc.viz import plots
+from fpmpc.viz import canvas, draw, figures, trajectory
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -62,7 +62,7 @@ def _check_png(path: Path, width: float, height: tuple[float, float]) -> None:
 
 
 def _px(inches: float) -> float:
-    return inches * plots.DPI
+    return inches * canvas.DPI
 
 
 CASES = ["proposed", "conventional", "no_obstacles", "no_diagnostics", "ended_at_0", "no_rows"]
@@ -70,39 +70,39 @@ CASES = ["proposed", "conventional", "no_obstacles", "no_diagnostics", "ended_at
 
 @pytest.mark.parametrize("case", CASES)
 def test_snapshots(runs, case, tmp_path):
-    out = plots.plot_snapshots(runs[case], tmp_path / "snap.png", every=2.0)
+    out = figures.plot_snapshots(runs[case], tmp_path / "snap.png", every=2.0)
     assert out == tmp_path / "snap.png"
     _check_png(out, _px(10.0), (_px(3.5), _px(11.0)))
 
 
 def test_snapshots_at_given_times_including_after_the_end(runs, tmp_path):
-    out = plots.plot_snapshots(runs["proposed"], tmp_path / "sub" / "snap.png", times=[0, 3.3, 99])
+    out = figures.plot_snapshots(runs["proposed"], tmp_path / "sub" / "snap.png", times=[0, 3.3, 99])
     _check_png(out, _px(10.0), (_px(3.5), _px(11.0)))
 
 
 def test_snapshots_rejects_non_positive_every(runs, tmp_path):
     with pytest.raises(ValueError, match="every"):
-        plots.plot_snapshots(runs["proposed"], tmp_path / "x.png", every=0.0)
+        figures.plot_snapshots(runs["proposed"], tmp_path / "x.png", every=0.0)
 
 
 @pytest.mark.parametrize("case", CASES)
 def test_snapshot_panels(runs, case, tmp_path):
     times = [1.0, 4.0, 6.0, 15.0]  # the last is after the end of every run
-    out = plots.plot_snapshot_panels(runs[case], tmp_path / "panels.png", times)
+    out = figures.plot_snapshot_panels(runs[case], tmp_path / "panels.png", times)
     _check_png(out, _px(16.0), (_px(5.0), _px(5.0)))
 
 
 def test_snapshot_panels_grid_and_whole_scene(runs, tmp_path):
-    out = plots.plot_snapshot_panels(runs["proposed"], tmp_path / "p.png", [1, 2, 3, 4, 5],
-                                     window=None)
+    out = figures.plot_snapshot_panels(runs["proposed"], tmp_path / "p.png", [1, 2, 3, 4, 5],
+                                       window=None)
     _check_png(out, _px(16.0), (_px(9.0), _px(9.0)))
-    out = plots.plot_snapshot_panels(runs["proposed"], tmp_path / "none.png", [])
+    out = figures.plot_snapshot_panels(runs["proposed"], tmp_path / "none.png", [])
     _check_png(out, _px(4.0), (_px(5.0), _px(5.0)))
 
 
 @pytest.mark.parametrize("case", CASES)
 def test_inputs(runs, case, tmp_path):
-    out = plots.plot_inputs(runs[case], tmp_path / "inputs.png")
+    out = figures.plot_inputs(runs[case], tmp_path / "inputs.png")
     _check_png(out, _px(9.0), (_px(6.0), _px(6.0)))
 
 
@@ -110,24 +110,24 @@ def test_inputs(runs, case, tmp_path):
                                   ("ended_at_0", "no_rows")])
 def test_prohibited_ranges(runs, pair, tmp_path):
     trajs = {name: runs[name] for name in pair}
-    out = plots.plot_prohibited_ranges(trajs, 4.0, tmp_path / "ranges.png")
+    out = figures.plot_prohibited_ranges(trajs, 4.0, tmp_path / "ranges.png")
     _check_png(out, _px(5.5 * 2 + 1.2), (_px(7.5), _px(11.5)))
 
 
 def test_prohibited_ranges_single_run_late_time(runs, tmp_path):
-    out = plots.plot_prohibited_ranges({"proposed": runs["proposed"]}, 1e3, tmp_path / "r.png")
+    out = figures.plot_prohibited_ranges({"proposed": runs["proposed"]}, 1e3, tmp_path / "r.png")
     _check_png(out, _px(5.5 + 1.2), (_px(7.5), _px(11.5)))
 
 
 @pytest.mark.parametrize("names", [("proposed", "conventional"), ("no_obstacles",),
                                    ("ended_at_0", "no_rows", "no_diagnostics")])
 def test_comparison(runs, names, tmp_path):
-    out = plots.plot_comparison({n: runs[n] for n in names}, tmp_path / "cmp.png")
+    out = figures.plot_comparison({n: runs[n] for n in names}, tmp_path / "cmp.png")
     _check_png(out, _px(10.0), (_px(3.5), _px(11.0)))
 
 
-@pytest.mark.parametrize("fn", [plots.plot_comparison,
-                                lambda trajs, path: plots.plot_prohibited_ranges(trajs, 1.0, path)])
+@pytest.mark.parametrize("fn", [figures.plot_comparison,
+                                lambda trajs, path: figures.plot_prohibited_ranges(trajs, 1.0, path)])
 def test_empty_mapping_is_an_error(fn, tmp_path):
     with pytest.raises(ValueError, match="trajs"):
         fn({}, tmp_path / "x.png")
@@ -135,7 +135,7 @@ def test_empty_mapping_is_an_error(fn, tmp_path):
 
 def test_wrapped_spans_split_at_the_seam():
     def spans(lo_deg: float, hi_deg: float) -> np.ndarray:
-        return np.array(plots._spans(math.radians(lo_deg), math.radians(hi_deg)))
+        return np.array(draw.arc_spans(math.radians(lo_deg), math.radians(hi_deg)))
 
     np.testing.assert_allclose(spans(-30, 60), [[-30.0, 90.0]])
     np.testing.assert_allclose(spans(150, 250), [[150.0, 30.0], [-180.0, 70.0]])
@@ -147,10 +147,10 @@ def test_state_between_periods_follows_the_recorded_inputs(runs):
     tr = runs["proposed"]
     t = tr.column("t")
     mid = 0.5 * (t[40] + t[41])
-    x = plots._state_at(tr, mid)
+    x = trajectory.state_at(tr, mid)
     a, b = tr.rows[40, 1:3], tr.rows[41, 1:3]
     assert np.linalg.norm(x[:2] - 0.5 * (a + b)) < 1e-3
-    assert np.allclose(plots._state_at(tr, 0.0), tr.rows[0, 1:5])
+    assert np.allclose(trajectory.state_at(tr, 0.0), tr.rows[0, 1:5])
 
 
 # ------------------------------------------------------------------------------ walls, true motion
@@ -171,24 +171,24 @@ def corridor_run() -> Trajectory:
 def test_figures_of_a_run_with_walls(corridor_run, tmp_path):
     tr = corridor_run
     assert tr.scenario.walls.count == 4 and tr.rows.shape[0] > 0
-    _check_png(plots.plot_snapshots(tr, tmp_path / "snap.png", every=1.0), _px(10.0),
+    _check_png(figures.plot_snapshots(tr, tmp_path / "snap.png", every=1.0), _px(10.0),
                (_px(3.5), _px(11.0)))
-    _check_png(plots.plot_snapshot_panels(tr, tmp_path / "panels.png", [0.5, 1.5, 2.5]),
+    _check_png(figures.plot_snapshot_panels(tr, tmp_path / "panels.png", [0.5, 1.5, 2.5]),
                _px(12.0), (_px(5.0), _px(5.0)))
-    _check_png(plots.plot_snapshot_panels(tr, tmp_path / "scene.png", [1.0], window=None),
+    _check_png(figures.plot_snapshot_panels(tr, tmp_path / "scene.png", [1.0], window=None),
                _px(4.0), (_px(5.0), _px(5.0)))
-    _check_png(plots.plot_prohibited_ranges({"proposed": tr}, 1.0, tmp_path / "ranges.png"),
+    _check_png(figures.plot_prohibited_ranges({"proposed": tr}, 1.0, tmp_path / "ranges.png"),
                _px(5.5 + 1.2), (_px(7.5), _px(11.5)))
-    _check_png(plots.plot_comparison({"proposed": tr}, tmp_path / "cmp.png"), _px(10.0),
+    _check_png(figures.plot_comparison({"proposed": tr}, tmp_path / "cmp.png"), _px(10.0),
                (_px(3.5), _px(11.0)))
-    _check_png(plots.plot_inputs(tr, tmp_path / "inputs.png"), _px(9.0), (_px(6.0), _px(6.0)))
+    _check_png(figures.plot_inputs(tr, tmp_path / "inputs.png"), _px(9.0), (_px(6.0), _px(6.0)))
 
 
 def test_walls_are_filled_capsules(corridor_run):
     from matplotlib.figure import Figure
 
     ax = Figure().add_subplot()
-    plots._draw_walls(ax, corridor_run)
+    draw.draw_walls(ax, corridor_run)
     walls = corridor_run.scenario.walls
     assert len(ax.patches) == walls.count
     for patch, a, b, r in zip(ax.patches, walls.starts, walls.ends, walls.radii, strict=True):
@@ -200,7 +200,7 @@ def test_walls_are_filled_capsules(corridor_run):
         np.testing.assert_allclose([xy[:, 0].min(), xy[:, 0].max()], [a[0] - r, b[0] + r], atol=1e-3)
         np.testing.assert_allclose([xy[:, 1].min(), xy[:, 1].max()], [a[1] - r, a[1] + r], atol=1e-9)
     # ... and within the box of a whole-scene view
-    x0, x1, y0, y1 = plots._scene_limits(corridor_run)
+    x0, x1, y0, y1 = trajectory.scene_limits(corridor_run)
     assert x0 < walls.starts[:, 0].min() and x1 > walls.ends[:, 0].max()
     assert y0 < walls.starts[:, 1].min() and y1 > walls.starts[:, 1].max()
 
@@ -208,8 +208,21 @@ def test_walls_are_filled_capsules(corridor_run):
 def test_obstacles_are_drawn_where_they_really_are(corridor_run):
     sc = corridor_run.scenario
     times = np.array([0.0, 1.0, 2.0, 2.9])
-    np.testing.assert_array_equal(plots._obstacle_centres(corridor_run, times), sc.obstacles_at(times))
-    np.testing.assert_array_equal(plots._obstacle_velocities(corridor_run, 2.0), sc.velocities_at(2.0))
+    np.testing.assert_array_equal(trajectory.obstacle_centres(corridor_run, times), sc.obstacles_at(times))
+    np.testing.assert_array_equal(trajectory.obstacle_velocities(corridor_run, 2.0), sc.velocities_at(2.0))
     straight = sc.obstacles.positions + sc.obstacles.velocities * 2.0
-    moved = np.linalg.norm(plots._obstacle_centres(corridor_run, 2.0) - straight, axis=1)
+    moved = np.linalg.norm(trajectory.obstacle_centres(corridor_run, 2.0) - straight, axis=1)
     assert moved[0] > 0.1 and moved[-1] > 0.1  # the weaving and the waypoint obstacles
+
+
+def test_the_viewer_imports_without_loading_matplotlib():
+    """matplotlib is imported only when a figure is drawn."""
+    import subprocess
+    import sys
+
+    modules = ("fpmpc", "fpmpc.viz.trajectory", "fpmpc.viz.canvas", "fpmpc.viz.draw",
+               "fpmpc.viz.figures", "fpmpc.viz.animate", "fpmpc.viz.replay",
+               "fpmpc.experiments.bench", "fpmpc.experiments.perf", "fpmpc.experiments.reproduce")
+    code = f"import sys\nfor m in {modules!r}: __import__(m)\nprint('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

@@ -23,9 +23,10 @@ def write_run(traj: Trajectory, out: Path, figures: bool = True,
         for row in traj.rows:
             w.writerow([f"{v:.9g}" for v in row])
     if figures:
-        from fpmpc.viz import plots
-        plots.plot_snapshots(traj, out / "snapshots.png")
-        plots.plot_inputs(traj, out / "inputs.png")
+        from fpmpc.viz.figures import plot_inputs, plot_snapshots
+
+        plot_snapshots(traj, out / "snapshots.png")
+        plot_inputs(traj, out / "inputs.png")
     if animation:
         from fpmpc.viz.animate import animate
 

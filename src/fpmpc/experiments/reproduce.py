@@ -19,7 +19,8 @@ METHOD_ORDER = ("conventional", "proposed")
 
 def run_case(name: str, out: Path, animate: bool = False) -> tuple[dict[str, Trajectory], list[dict]]:
     """Simulate one built-in case with both methods and write its files."""
-    from fpmpc.viz import plots
+    from fpmpc.viz import figures
+
     scenario = load_scenario(name)
     trajs: dict[str, Trajectory] = {}
     records = []
@@ -28,13 +29,13 @@ def run_case(name: str, out: Path, animate: bool = False) -> tuple[dict[str, Tra
         records.append(write_run(traj, out / name / method, animation=animate))
         trajs[method] = traj
         print(summary_line(records[-1]))
-    plots.plot_comparison(trajs, out / name / "comparison.png")
+    figures.plot_comparison(trajs, out / name / "comparison.png")
     extra = CASES[name]
     for t in extra.get("prohibited_at", []):
-        plots.plot_prohibited_ranges(trajs, t, out / name / f"prohibited_ranges_t{t:g}.png")
+        figures.plot_prohibited_ranges(trajs, t, out / name / f"prohibited_ranges_t{t:g}.png")
     if "panels_at" in extra:
-        plots.plot_snapshot_panels(trajs["proposed"], out / name / "proposed" / "panels.png",
-                                   extra["panels_at"])
+        figures.plot_snapshot_panels(trajs["proposed"], out / name / "proposed" / "panels.png",
+                                     extra["panels_at"])
     return trajs, records
 
 

@@ -7,8 +7,8 @@ far, the horizon poses the controller predicted in the nearest control period (w
 were recorded), the goal with its tolerance circle, a clock and the method; the final frame, held
 for ``hold`` seconds, states the outcome (and marks a collision or infeasibility with a red cross).
 
-The figure is built once on a matplotlib Agg canvas (no pyplot) with the drawing helpers of
-:mod:`fpmpc.viz.plots`; the static part (axes, grid, goal, walls, legend) is rendered once and every
+The figure is built once on a matplotlib Agg canvas (no pyplot) with the drawing primitives of
+:mod:`fpmpc.viz.draw`; the static part (axes, grid, goal, walls, legend) is rendered once and every
 frame only restores it and redraws the moving artists (blitting). The MP4 is written through
 ``imageio-ffmpeg`` (which ships its own ffmpeg binary), the GIF with Pillow.
 """
@@ -23,27 +23,34 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fpmpc.errors import AnimationDependencyError
-from fpmpc.viz import plots
-from fpmpc.viz.plots import (
-    _capsule_outline,
-    _diag_index,
-    _draw_obstacles,
-    _draw_robot,
-    _draw_start_goal,
-    _draw_walls,
-    _failed,
-    _figure,
-    _mark_end,
-    _obstacle_centres,
-    _obstacle_velocities,
-    _path_xy,
-    _robot_capsule,
-    _robot_corners,
-    _scene_limits,
-    _set_box,
-    _state_at,
-    _track_times,
-    _xy_legend,
+from fpmpc.viz.canvas import new_figure, set_box
+from fpmpc.viz.draw import (
+    ARROW_TIME,
+    FAILURE_COLOR,
+    OBSTACLE_COLOR,
+    PREDICTION_COLOR,
+    TRAJECTORY_COLOR,
+    capsule_outline,
+    draw_arrow,
+    draw_obstacles,
+    draw_robot,
+    draw_start_goal,
+    draw_walls,
+    mark_end,
+    robot_capsule,
+    robot_corners,
+    xy_legend,
+)
+from fpmpc.viz.trajectory import (
+    EPS,
+    diag_index,
+    is_failure,
+    obstacle_centres,
+    obstacle_velocities,
+    path_xy,
+    scene_limits,
+    state_at,
+    track_times,
 )
 
 if TYPE_CHECKING:
@@ -145,11 +152,11 @@ def animate(
 
 
 class _Robot:
-    """The artists of one robot drawing by :func:`fpmpc.viz.plots._draw_robot`, movable to a pose."""
+    """The artists of one robot drawing by :func:`fpmpc.viz.draw.draw_robot`, movable to a pose."""
 
     def __init__(self, ax: Axes, spec: RobotSpec, pose: ArrayLike, color: Any, **style: Any):
         n_patches, n_lines = len(ax.patches), len(ax.lines)
-        _draw_robot(ax, spec, pose, color, **style)
+        draw_robot(ax, spec, pose, color, **style)
         new_patches: list[Polygon] = list(ax.patches[n_patches:])
         self.rect = new_patches[0]
         self.capsule = new_patches[1] if len(new_patches) > 1 else None
@@ -162,12 +169,12 @@ class _Robot:
 
     def move(self, pose: ArrayLike) -> None:
         p = np.asarray(pose, dtype=float)
-        self.rect.set_xy(_robot_corners(self.spec, p))
+        self.rect.set_xy(robot_corners(self.spec, p))
         front = p[:2] + self.spec.half_depth * np.array([math.cos(p[2]), math.sin(p[2])])
         self.tick.set_data([p[0], front[0]], [p[1], front[1]])
         if self.capsule is not None:
-            a, b = _robot_capsule(self.spec, p)
-            self.capsule.set_xy(_capsule_outline(a, b, self.spec.capsule_radius))
+            a, b = robot_capsule(self.spec, p)
+            self.capsule.set_xy(capsule_outline(a, b, self.spec.capsule_radius))
 
 
 class _Scene:
@@ -176,12 +183,12 @@ class _Scene:
     def __init__(self, traj: Trajectory):
         self.traj = traj
         spec = traj.scenario.robot
-        x0, x1, y0, y1 = _scene_limits(traj)
-        aspect = (y1 - y0) / max(x1 - x0, plots._EPS)
+        x0, x1, y0, y1 = scene_limits(traj)
+        aspect = (y1 - y0) / max(x1 - x0, EPS)
         width = FRAME_WIDTH
         height = _even(float(np.clip(0.8 * width * aspect + 125.0, 320.0, 1080.0)))
         self.size = (width, height)
-        fig: Figure = _figure(width / DPI, height / DPI)
+        fig: Figure = new_figure(width / DPI, height / DPI)
         fig.set_dpi(DPI)
         self.fig = fig
         ax = fig.add_subplot()
@@ -190,33 +197,33 @@ class _Scene:
         ax.set_xlabel("X [m]")
         ax.set_ylabel("Y [m]")
         ax.set_title(f"{traj.scenario.name}: {traj.method}")
-        _draw_start_goal(ax, traj)
-        _draw_walls(ax, traj)
+        draw_start_goal(ax, traj)
+        draw_walls(ax, traj)
 
         moving: list[Artist] = []
         # Obstacles (circles), then an arrow for each one that moves at some time of the run
         # (hidden in the frames where it stands still).
         n_patches, n_texts = len(ax.patches), len(ax.texts)
-        _draw_obstacles(ax, traj, 0.0, plots.OBSTACLE_COLOR, alpha=0.5)
+        draw_obstacles(ax, traj, 0.0, OBSTACLE_COLOR, alpha=0.5)
         self.circles: list[Circle] = list(ax.patches[n_patches:])
-        speeds = np.linalg.norm(_obstacle_velocities(traj, _track_times(traj.end_time)), axis=-1)
-        self.arrow_of = np.flatnonzero(np.any(speeds > plots._EPS, axis=0))
-        centres = _obstacle_centres(traj, 0.0)
+        speeds = np.linalg.norm(obstacle_velocities(traj, track_times(traj.end_time)), axis=-1)
+        self.arrow_of = np.flatnonzero(np.any(speeds > EPS, axis=0))
+        centres = obstacle_centres(traj, 0.0)
         for j in self.arrow_of:
-            plots._draw_arrow(ax, centres[j], (plots.ARROW_TIME, 0.0), "0.25")
+            draw_arrow(ax, centres[j], (ARROW_TIME, 0.0), "0.25")
         self.arrows: list[Annotation] = list(ax.texts[n_texts:])
         moving += [*self.circles, *self.arrows]
 
         # Path so far.
-        (self.path,) = ax.plot([], [], color=plots.TRAJECTORY_COLOR, lw=1.6, zorder=5)
+        (self.path,) = ax.plot([], [], color=TRAJECTORY_COLOR, lw=1.6, zorder=5)
         moving.append(self.path)
 
         # Predicted horizon: a dotted line of every pose, outlines at every second step.
-        start = _state_at(traj, 0.0)
+        start = state_at(traj, 0.0)
         n_pred = max((d.predicted.shape[0] for d in traj.diagnostics), default=0)
-        self.pred_robots = [_Robot(ax, spec, start, plots.PREDICTION_COLOR, lw=0.7, alpha=0.55,
+        self.pred_robots = [_Robot(ax, spec, start, PREDICTION_COLOR, lw=0.7, alpha=0.55,
                                    capsule=False, zorder=3) for _ in range(2, n_pred, 2)]
-        (self.pred_line,) = ax.plot([], [], "o-", color=plots.PREDICTION_COLOR, ms=2.5, lw=0.8,
+        (self.pred_line,) = ax.plot([], [], "o-", color=PREDICTION_COLOR, ms=2.5, lw=0.8,
                                     zorder=4)
         moving.append(self.pred_line)
         for r in self.pred_robots:
@@ -226,27 +233,27 @@ class _Scene:
         self.robot = _Robot(ax, spec, start, "k", lw=1.8, zorder=6)
         moving += self.robot.artists
 
-        # Clock, outcome banner and (for failures) the red cross of plots._mark_end.
+        # Clock, outcome banner and (for failures) the red cross of mark_end.
         box = {"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.6", "alpha": 0.85}
         self.clock: Text = ax.text(0.015, 0.975, "", transform=ax.transAxes, ha="left", va="top",
                                    fontsize=11, family="monospace", bbox=box, zorder=10)
-        colour = (plots.FAILURE_COLOR if _failed(traj)
+        colour = (FAILURE_COLOR if is_failure(traj)
                   else "darkgreen" if traj.outcome.value == "reached_goal" else "0.3")
         self.banner: Text = ax.text(
             0.985, 0.975, f"{traj.outcome.value.replace('_', ' ')} at {traj.end_time:.2f} s",
             transform=ax.transAxes, ha="right", va="top", fontsize=12, fontweight="bold",
             color=colour, bbox=box | {"ec": colour}, zorder=10)
         n_lines, n_texts = len(ax.lines), len(ax.texts)
-        _mark_end(ax, traj, _state_at(traj, traj.end_time))
+        mark_end(ax, traj, state_at(traj, traj.end_time))
         self.final_marks: list[Artist] = [*ax.lines[n_lines:], *ax.texts[n_texts:]]
         moving += [self.clock, self.banner, *self.final_marks]
 
-        _xy_legend(fig, traj, obstacle_color=plots.OBSTACLE_COLOR, arrows=True,
-                   extra=[("predicted horizon", {"color": plots.PREDICTION_COLOR, "lw": 0.8,
-                                                 "marker": "o", "ms": 3})])
+        xy_legend(fig, traj, obstacle_color=OBSTACLE_COLOR, arrows=True,
+                  extra=[("predicted horizon", {"color": PREDICTION_COLOR, "lw": 0.8,
+                                                "marker": "o", "ms": 3})])
         for a in moving:
             a.set_animated(True)
-        _set_box(ax, (np.array([x0, y0]), np.array([x1, y1])))  # the whole run, equal aspect
+        set_box(ax, (np.array([x0, y0]), np.array([x1, y1])))  # the whole run, equal aspect
         self.moving = sorted(moving, key=lambda a: a.get_zorder())
         # Lay out and render the static part once, then freeze the layout.
         canvas = fig.canvas
@@ -263,20 +270,20 @@ class _Scene:
         """The RGB frame at time ``t``, shape (height, width, 3)."""
         traj = self.traj
         final = t >= traj.end_time - 1e-6
-        pose = _state_at(traj, t)
+        pose = state_at(traj, t)
         self.robot.move(pose)
-        xy = _path_xy(traj, until=t)
+        xy = path_xy(traj, until=t)
         self.path.set_data(xy[:, 0], xy[:, 1])
-        centres = _obstacle_centres(traj, t)
+        centres = obstacle_centres(traj, t)
         for c, centre in zip(self.circles, centres, strict=True):
             c.set_center((float(centre[0]), float(centre[1])))
-        vel = _obstacle_velocities(traj, t)
+        vel = obstacle_velocities(traj, t)
         for arrow, j in zip(self.arrows, self.arrow_of, strict=True):
             arrow.set_position((float(centres[j, 0]), float(centres[j, 1])))  # the tail (xytext)
-            tip = centres[j] + vel[j] * plots.ARROW_TIME
+            tip = centres[j] + vel[j] * ARROW_TIME
             arrow.xy = (float(tip[0]), float(tip[1]))
-            arrow.set_visible(bool(np.hypot(vel[j, 0], vel[j, 1]) > plots._EPS))
-        i = _diag_index(traj, t)
+            arrow.set_visible(bool(np.hypot(vel[j, 0], vel[j, 1]) > EPS))
+        i = diag_index(traj, t)
         pred = None if i is None else traj.diagnostics[i].predicted
         if pred is None:
             self.pred_line.set_data([], [])

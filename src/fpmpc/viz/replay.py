@@ -59,7 +59,7 @@ from fpmpc.method.pmf import (
     translational_pmf,
 )
 from fpmpc.sim.simulate import COLUMNS
-from fpmpc.viz.plots import _obstacle_centres, _obstacle_velocities, _track_times, _walls
+from fpmpc.viz.trajectory import obstacle_centres, obstacle_velocities, track_times, walls_of
 
 if TYPE_CHECKING:
     from fpmpc.method.controller import Diagnostics
@@ -174,7 +174,7 @@ def _run_data(traj: Trajectory, frame_times: F) -> dict[str, Any]:
     index: dict[int, int] = {}  # row -> position in diags
     # the true obstacles at each frame's time, held at the run's end once it is over
     shown = np.minimum(frame_times, max(float(traj.end_time), 0.0))
-    centres, velocities = _obstacle_centres(traj, shown), _obstacle_velocities(traj, shown)
+    centres, velocities = obstacle_centres(traj, shown), obstacle_velocities(traj, shown)
     frames = []
     for f, i in enumerate(row_idx.tolist()):
         if i < n_diag and i not in index:
@@ -184,7 +184,7 @@ def _run_data(traj: Trajectory, frame_times: F) -> dict[str, Any]:
                        "obstacles": _clean(centres[f]), "obstacle_velocities": _clean(velocities[f])})
     sc = traj.scenario
     o = sc.obstacles
-    w = _walls(traj)
+    w = walls_of(traj)
     return {
         "method": traj.method,
         "outcome": traj.outcome.value,
@@ -257,9 +257,9 @@ def _bounds(trajs: list[Trajectory]) -> list[float]:
             pts.append(tr.path)
         o = sc.obstacles
         if o.radii.size:
-            pts.append(_obstacle_centres(tr, _track_times(tr.end_time)).reshape(-1, 2))
+            pts.append(obstacle_centres(tr, track_times(tr.end_time)).reshape(-1, 2))
             reach = max(reach, float(np.max(o.radii)))
-        w = _walls(tr)
+        w = walls_of(tr)
         if w.count:
             pts += [w.starts, w.ends]
             reach = max(reach, float(np.max(w.radii)))
