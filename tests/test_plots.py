@@ -221,7 +221,7 @@ def test_the_viewer_imports_without_loading_matplotlib():
     import sys
 
     modules = ("fpmpc", "fpmpc.viz.trajectory", "fpmpc.viz.canvas", "fpmpc.viz.draw",
-               "fpmpc.viz.figures", "fpmpc.viz.animate", "fpmpc.viz.replay",
+               "fpmpc.viz.figures", "fpmpc.viz.campaign", "fpmpc.viz.animate", "fpmpc.viz.replay",
                "fpmpc.experiments.bench", "fpmpc.experiments.perf", "fpmpc.experiments.reproduce")
     code = f"import sys\nfor m in {modules!r}: __import__(m)\nprint('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -357,72 +357,18 @@ def write_summary(path: Path, out: Path, plots: bool = True) -> list[dict[str, A
     (out / "summary.json").write_text(json.dumps(rows, indent=2) + "\n")
     (out / "summary.md").write_text(summary_markdown(rows) + "\n")
     if plots:
+        from fpmpc.viz.campaign import plot_rates, plot_step_times
+
         plot_rates(rows, out / "rates.png")
-        plot_step_times(path, out / "step_times.png")
+        plot_step_times(median_step_times(path), out / "step_times.png")
     return rows
 
 
-def plot_rates(rows: list[dict[str, Any]], path: Path) -> Path:
-    """Stacked outcome rates per family (groups) and method (bars)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    families = sorted({r["family"] for r in rows})
-
-    def name(r: dict[str, Any]) -> str:
-        return r["method"] if r.get("setting", "-") == "-" else f"{r['method']} ({r['setting']})"
-
-    methods = list(dict.fromkeys(name(r) for r in rows))
-    by = {(r["family"], name(r)): r for r in rows}
-    colours = {"reached_goal": "#2ca02c", "collision": "#d62728", "collision_while_stopped": "#9467bd",
-               "infeasible": "#ff7f0e", "timeout": "#7f7f7f"}
-    fig = Figure(figsize=(min(14.0, max(6.0, 2.0 + 0.38 * len(families) * len(methods))), 5.0))
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    width = 0.8 / max(1, len(methods))
-    for mi, method in enumerate(methods):
-        for fi, family in enumerate(families):
-            r = by.get((family, method))
-            if r is None:
-                continue
-            x, bottom = fi + (mi - (len(methods) - 1) / 2) * width, 0.0
-            for o in OUTCOMES:
-                h = r[f"{o}_rate"]
-                ax.bar(x, h, width * 0.92, bottom=bottom, color=colours[o],
-                       label=o if (mi, fi) == (0, 0) else None, edgecolor="white", linewidth=0.5)
-                bottom += h
-            ax.text(x, 1.01, method, rotation=90, ha="center", va="bottom", fontsize=7)
-    ax.set_xticks(range(len(families)), families)
-    longest = max((len(m) for m in methods), default=0)
-    ax.set_ylim(0, max(1.35, 1.1 + 0.026 * longest))  # room for the rotated bar labels
-    ax.set_ylabel("fraction of runs")
-    ax.set_title("Outcomes per family and method")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncols=5, fontsize=8, frameon=False)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    return path
-
-
-def plot_step_times(records: Path, path: Path) -> Path:
-    """Distribution of the per-run median step time per method (box plot, log scale)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
+def median_step_times(records: Path) -> dict[str, list[float]]:
+    """The per-run median step times [ms] of each method in ``records.csv`` (finite ones)."""
     per: dict[str, list[float]] = {}
     for r in read_records(records):
         v = r["step_time_median_ms"]
         if v is not None and math.isfinite(v):
             per.setdefault(r["method"], []).append(v)
-    fig = Figure(figsize=(6.0, 4.0))
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    if per:
-        names = list(per)
-        ax.boxplot([per[n] for n in names], tick_labels=names)
-        ax.set_yscale("log")
-    ax.set_ylabel("median step time per run [ms]")
-    ax.set_title("Controller.step wall time")
-    ax.grid(True, axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    return path
+    return per

@@ -137,32 +137,7 @@ def run_perf(
               f"alternating runs each: proposed is {result['reference']['speedup']:.1f}x faster",
               flush=True)
     (out / "perf.json").write_text(json.dumps(result, indent=2) + "\n")
+    from fpmpc.viz.campaign import plot_perf
+
     plot_perf(rows, out / "perf.png")
     return result
-
-
-def plot_perf(rows: list[dict[str, Any]], path: Path) -> Path:
-    """Median step time (and p99) against the number of obstacles, one line per horizon length."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(6.5, 4.2))
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    for n_steps in sorted({r["steps"] for r in rows}):
-        sel = sorted((r for r in rows if r["steps"] == n_steps), key=lambda r: r["obstacles"])
-        x = [r["obstacles"] for r in sel]
-        line = ax.plot(x, [r["step_ms"]["median"] for r in sel], marker="o",
-                       label=f"N = {n_steps}: step median")[0]
-        ax.plot(x, [r["step_ms"]["p99"] for r in sel], ls=":", color=line.get_color(),
-                label=f"N = {n_steps}: step p99")
-        ax.plot(x, [r["solver_ms"]["median"] for r in sel], ls="--", color=line.get_color(),
-                alpha=0.6, label=f"N = {n_steps}: QP solvers")
-    ax.set_xlabel("obstacles")
-    ax.set_ylabel("time per control period [ms]")
-    ax.set_title("FPMPC (proposed) step time")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    return path
