@@ -184,10 +184,8 @@ def test_orca_reaches_the_goal_in_free_space(orca):
 def test_orca_avoids_a_static_obstacle_on_the_path(orca):
     sc = scene(STATIC_ON_PATH)
     traj = simulate(sc, controller=orca.make(sc))
-    assert traj.outcome is not Outcome.COLLISION
-    if traj.outcome is Outcome.REACHED_GOAL:
-        assert traj.min_clearance > 0.0
     assert traj.outcome is Outcome.REACHED_GOAL
+    assert traj.min_clearance > 0.0
 
 
 def test_orca_avoids_a_slow_crossing_mover(orca):
@@ -228,9 +226,16 @@ def test_orca_wall_polygon_is_a_counterclockwise_cover_of_the_capsule(orca):
 
 
 def test_orca_radius_is_the_circumscribed_disc_plus_margin(orca):
+    """Without its margin, the agent's disc holds the true rectangle and touches its corners: every
+    point of its circle is outside the rectangle or on it, and the circle shrunk by 1 % cuts it."""
     sc = scene()
-    ctrl = orca.make(sc)
-    assert ctrl.radius == pytest.approx(math.hypot(0.5, 0.2) + sc.controller.margin)
+    r = orca.make(sc).radius - sc.controller.margin
+    angles = np.linspace(-math.pi, math.pi, 3601)
+    circle = np.column_stack([np.cos(angles), np.sin(angles)])
+    gap, cut = (sc.robot.rectangle_clearance(np.zeros(4), k * r * circle, np.zeros(len(circle)))
+                for k in (1.0, 0.99))
+    assert np.min(gap) >= 0.0 and np.min(gap) == pytest.approx(0.0, abs=1e-5)
+    assert np.min(cut) < -1e-3
 
 
 def _closest_approach(p, v_rel, horizon):

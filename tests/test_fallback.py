@@ -11,6 +11,7 @@ from fpmpc.errors import ParameterError, ScenarioError
 from fpmpc.method.controller import FPMPC, Command, Observation
 from fpmpc.method.params import ControllerParams
 from fpmpc.method.qp import SolveStatus
+from fpmpc.methods import make_controller
 from fpmpc.model.obstacles import Obstacles
 from fpmpc.scenarios.generator import generate
 from fpmpc.scenarios.scenario import load_scenario, scenario_from_dict
@@ -44,7 +45,7 @@ def test_none_stops_the_run_as_infeasible(runs):
 def test_brake_keeps_computing_and_decelerates_within_its_limit(runs):
     traj = runs["brake"]
     p = traj.scenario.controller
-    assert traj.outcome not in (Outcome.INFEASIBLE, Outcome.COLLISION)
+    assert traj.outcome is Outcome.REACHED_GOAL and traj.min_clearance > 0.0
     assert traj.end_time > runs["none"].end_time
     speed, code = traj.column("speed"), traj.column("fallback")
     assert np.all((speed >= 0.0) & (speed <= traj.scenario.robot.speed))
@@ -64,7 +65,9 @@ def test_brake_comes_to_a_full_stop_where_the_scene_needs_one():
     assert simulate(_with(scene, fallback="none"), "proposed").outcome is Outcome.INFEASIBLE
     traj = simulate(_with(scene, fallback="brake"), "proposed")
     speed, p = traj.column("speed"), traj.scenario.controller
-    assert traj.outcome not in (Outcome.INFEASIBLE, Outcome.COLLISION)
+    # it computes on to the end of the run, clear of everything (it is still 2 m short of the goal)
+    assert traj.outcome is Outcome.TIMEOUT and traj.end_time == pytest.approx(30.0)
+    assert traj.min_clearance > 0.0
     assert np.min(speed) == 0.0
     assert np.min(np.diff(speed)) >= -p.brake_decel * p.control_period - 1e-12
 
@@ -77,13 +80,32 @@ def test_brake_resumes_when_the_problem_is_feasible_again(runs):
     assert speed[i] > speed[i - 1] or speed[i - 1] == runs["brake"].scenario.robot.speed
 
 
-def test_fallback_metrics_count_the_activations(runs):
+class _Recording:
+    """Passes on the commands of ``inner`` and keeps them."""
+
+    def __init__(self, inner) -> None:
+        self.inner, self.commands = inner, []
+
+    def step(self, obs: Observation) -> Command:
+        cmd = self.inner.step(obs)
+        self.commands.append(cmd)
+        return cmd
+
+
+def test_fallback_metrics_count_the_commands_of_the_fallback(crowd):
+    """The metrics against what the controller did (its commands, not the recorded columns): in
+    this crowd the fallback acts in two periods of 0.05 s, and only relax enters prohibited
+    directions."""
     for fb in ("brake", "relax"):
-        traj = runs[fb]
-        m = metrics(traj)
-        n = int(np.count_nonzero(traj.column("fallback")))
-        assert m["fallback_steps"] == n > 0
-        assert m["fallback_time"] == pytest.approx(n * traj.control_period)
+        sc = _with(crowd, fallback=fb)
+        recording = _Recording(make_controller(sc, "proposed"))
+        m = metrics(simulate(sc, controller=recording))
+        given = [c for c in recording.commands if c.fallback == fb]
+        assert m["fallback_steps"] == len(given) == 2
+        assert m["fallback_time"] == pytest.approx(0.1)
+        deepest = max(c.relaxation for c in given)
+        assert m["max_relaxation"] == pytest.approx(deepest)
+        assert (deepest > 0.1) if fb == "relax" else (deepest == 0.0)
 
 
 def test_relax_reports_the_violation_and_keeps_the_speed(runs):
@@ -92,7 +114,6 @@ def test_relax_reports_the_violation_and_keeps_the_speed(runs):
     assert np.any(code == FALLBACK_CODES["relax"])
     assert np.all(relax[code == 0] == 0.0)
     assert np.all(relax >= 0.0)
-    assert metrics(traj)["max_relaxation"] == pytest.approx(float(np.max(relax)))
     # relax drives on; only its last resort (a failed soft QP) brakes
     relaxed = code == FALLBACK_CODES["relax"]
     assert np.all(traj.column("speed")[relaxed] == traj.scenario.robot.speed)
@@ -257,6 +278,7 @@ def test_contacts_are_counted_when_the_run_goes_on():
         "obstacles": [{"position": [3.0, 0.0], "radius": 0.3}], "duration": 12.0,
     })
     traj = simulate(sc, controller=_Parked(0.5), settings=SimulationSettings(stop_at_collision=False))
-    assert traj.outcome is Outcome.TIMEOUT or traj.outcome is Outcome.REACHED_GOAL
+    # the robot drives through the obstacle and on, and is 4 m short of the goal at the end
+    assert traj.outcome is Outcome.TIMEOUT and traj.end_time == pytest.approx(12.0)
     assert (traj.contacts_moving, traj.contacts_stopped) == (1, 0)  # one contact, however long
     assert metrics(traj)["contacts_moving"] == 1

@@ -6,6 +6,7 @@ import dataclasses
 import math
 
 import numpy as np
+import pytest
 
 from fpmpc.scenarios.scenario import scenario_from_dict
 from fpmpc.sim.simulate import Outcome, simulate
@@ -38,8 +39,10 @@ def test_without_the_passage_rule_the_robot_does_not_get_through():
     sc = _wall_with_gap(0.85)
     plain = dataclasses.replace(sc, controller=sc.controller.replace(passage_gain=math.inf))
     traj = simulate(plain, "proposed")
-    assert traj.outcome is not Outcome.REACHED_GOAL
+    # it stays in front of the wall (at x = 5 m, 5.3 m to either side) until the run times out
+    assert traj.outcome is Outcome.TIMEOUT and traj.end_time == pytest.approx(40.0)
     assert traj.min_clearance > 0.0
+    assert np.max(traj.column("X")) < 5.0 - 0.3
 
 
 def _two_post_gap(lookahead: float):
@@ -73,7 +76,8 @@ def test_the_look_ahead_leaves_time_for_the_quarter_turn_at_the_ramp_rate():
     sc = _wall_with_gap(0.6)
     short = simulate(dataclasses.replace(sc, controller=sc.controller.replace(passage_lookahead=1.75)),
                      "proposed")
-    assert short.outcome is not Outcome.REACHED_GOAL and short.min_clearance > 0.0
+    assert short.outcome is Outcome.TIMEOUT and short.min_clearance > 0.0
+    assert np.max(short.column("X")) < 5.0 - 0.3  # never in the gap
     traj = simulate(sc, "proposed")
     assert traj.outcome is Outcome.REACHED_GOAL and traj.min_clearance > 0.0
     x, y, theta = traj.column("X"), traj.column("Y"), traj.column("theta_r")

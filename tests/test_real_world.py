@@ -84,7 +84,8 @@ def test_weaving_obstacles_are_where_the_sinusoid_says():
     p = sc.obstacles_at(2.0)[0]
     np.testing.assert_allclose(p, [6.0 - 0.4, -1.0])  # the normal of -x is -y; sin(pi/2) = 1
     traj = simulate(sc, "proposed")
-    assert traj.outcome is not Outcome.COLLISION
+    assert traj.outcome is Outcome.REACHED_GOAL
+    assert traj.min_clearance > 0.0
 
 
 def test_streaming_sink_sees_every_period_without_recording():

@@ -35,7 +35,8 @@ def test_case1_proposed_reaches_goal_with_clearance(case1):
 
 def test_case1_conventional_fails_before_second_obstacle(case1):
     traj = case1["conventional"]
-    assert traj.outcome in (Outcome.INFEASIBLE, Outcome.COLLISION)
+    assert traj.outcome is Outcome.INFEASIBLE  # its optimisation fails, as in the paper
+    assert traj.min_clearance > 0.0  # without touching anything
     assert 8.0 <= traj.event_time <= 18.0
     o2_x = traj.scenario.obstacles.positions[1, 0]
     assert traj.column("X")[-1] < o2_x  # it has not passed the second obstacle
@@ -64,8 +65,9 @@ def test_case1_proposed_passes_behind_the_second_obstacle(case1):
 
 def test_case2_outcomes(case2):
     assert case2["proposed"].outcome is Outcome.REACHED_GOAL
+    assert case2["proposed"].min_clearance > 0.0
     conv = case2["conventional"]
-    assert conv.outcome in (Outcome.INFEASIBLE, Outcome.COLLISION)
+    assert conv.outcome is Outcome.INFEASIBLE and conv.min_clearance > 0.0
     o1_o2_x = conv.scenario.obstacles.positions[:2, 0].max()
     assert conv.column("X")[-1] > o1_o2_x  # it failed after passing O1 and O2
 
@@ -120,11 +122,11 @@ def test_free_space_goes_straight():
     [{"position": [3.0, 0.4], "radius": 0.3}, {"position": [5.0, -0.5], "radius": 0.3},
      {"position": [7.0, 0.6], "radius": 0.4}],  # static clutter
 ])
-def test_proposed_never_runs_into_an_obstacle(obstacles):
+def test_proposed_reaches_the_goal_clear_of_simple_obstacles(obstacles):
     traj = simulate(_scene(obstacles), "proposed")
-    assert traj.outcome is not Outcome.COLLISION
-    if traj.outcome is Outcome.REACHED_GOAL:
-        assert traj.min_clearance > 0.0
+    assert traj.outcome is Outcome.REACHED_GOAL
+    assert traj.min_clearance > 0.0
+    assert traj.end_time < 25.0  # 19.4 s straight; a detour, not a stall
 
 
 def test_collision_is_detected_on_the_true_rectangle():

@@ -98,13 +98,18 @@ def test_proposed_drives_down_an_empty_aisle():
     assert traj.min_clearance > 0.0
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "the robot never waits (no fallback period): it backs out of the aisle ahead of the person, "
+    "round the walls' end at x = -1 m, and drives along the outside of the wall until the 60 s "
+    "timeout, 1.8 m beside a goal it cannot reach from there"))
 def test_proposed_passes_a_person_in_the_aisle_without_touching_a_wall():
     # The person's swept capsule closes every forward direction that the walls leave open, so the
     # robot has to wait for it: with the brake fallback it does, and then drives on.
     person = {"position": [8.0, 0.2], "velocity": [-0.4, 0.0], "radius": 0.3}
     traj = simulate(_corridor([person], controller={"fallback": "brake"}), "proposed")
-    assert traj.outcome in (Outcome.REACHED_GOAL, Outcome.TIMEOUT)
     assert traj.min_clearance > 0.0
+    assert np.all(np.abs(traj.column("Y")) < 1.4 - 0.1)  # in the aisle all along
+    assert traj.outcome is Outcome.REACHED_GOAL
 
 
 def test_a_diagonal_wall_is_avoided_like_an_obstacle():
