@@ -191,6 +191,7 @@ def test_bounds_near_midpoint_branch(arc, ref):
 # ----------------------------------------------------------------------------- union / complement
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(arc_lists)
 def test_union_covers_same_directions_and_is_disjoint(arcs):
@@ -209,6 +210,7 @@ def test_union_covers_same_directions_and_is_disjoint(arcs):
     np.testing.assert_array_equal(_covered(out)[~skip], _covered(arcs)[~skip])
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(arc_lists)
 def test_complement_covers_exactly_the_rest(arcs):
@@ -224,6 +226,7 @@ def test_complement_covers_exactly_the_rest(arcs):
                 assert (b.start - a.start) % TWO_PI >= a.length - 1e-12
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(arc_lists)
 def test_complement_of_complement_is_union(arcs):

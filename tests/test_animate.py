@@ -53,6 +53,7 @@ def test_frame_times(short_run: Trajectory) -> None:
         frame_times(short_run, 0)
 
 
+@pytest.mark.slow
 def test_animate_writes_mp4_and_gif(short_run: Trajectory, tmp_path: Path) -> None:
     paths = animate(short_run, tmp_path / "anim", fps=FPS)
 

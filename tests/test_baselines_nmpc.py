@@ -66,12 +66,14 @@ def test_free_space_goes_straight_to_the_goal() -> None:
     assert traj.event_time == pytest.approx(3.7 / 0.5, abs=0.06)
 
 
+@pytest.mark.slow
 def test_static_obstacle_on_the_path_is_avoided(static_run: Trajectory) -> None:
     assert static_run.outcome is Outcome.REACHED_GOAL
     assert static_run.min_clearance > 0.0
     assert np.max(np.abs(static_run.path[:, 1])) > 0.3  # it went round, not through
 
 
+@pytest.mark.slow
 def test_crossing_mover_is_avoided() -> None:
     # Reaches the straight path at (3, 0) after 6 s, when the robot would be there too.
     scenario = _scenario([6.0, 0.0], [{"position": [3.0, 3.0], "velocity": [0.0, -0.5], "radius": 0.3}])
@@ -80,6 +82,7 @@ def test_crossing_mover_is_avoided() -> None:
     assert traj.min_clearance > 0.0
 
 
+@pytest.mark.slow
 def test_inputs_respect_the_limits() -> None:
     limits = {"omega_r_max": 0.3, "omega_t_max": 0.6}
     scenario = _scenario([6.0, 0.0], [{"position": [3.0, 0.15], "radius": 0.3}], **limits)
@@ -90,6 +93,7 @@ def test_inputs_respect_the_limits() -> None:
     assert np.max(np.abs(traj.column("omega_t"))) > 0.1  # the limits were actually exercised
 
 
+@pytest.mark.slow
 def test_rate_limits_are_respected() -> None:
     scenario = _scenario([6.0, 0.0], [{"position": [3.0, 0.15], "radius": 0.3}],
                          alpha_r_max=1.0, alpha_t_max=2.0)
@@ -102,6 +106,7 @@ def test_rate_limits_are_respected() -> None:
     assert steps[1] <= 2.0 * dt + 1e-7
 
 
+@pytest.mark.slow
 def test_runs_are_deterministic(static_run: Trajectory) -> None:
     again = _run(static_run.scenario)
     assert again.outcome is static_run.outcome
@@ -159,6 +164,7 @@ def test_constraints_hold_on_the_plan() -> None:
         assert np.all(axis_gap >= rb.capsule_radius + obstacles.radii[j] + p.margin - 1e-5)
 
 
+@pytest.mark.slow
 def test_walls_are_avoided() -> None:
     """A wall slanting across the straight path: the plan keeps the capsule inside each wall's
     half-plane, and the closed loop goes round the wall's end."""

@@ -35,6 +35,7 @@ def _without_timings(path: Path) -> list[dict]:
     return [{k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in read_records(path)]
 
 
+@pytest.mark.slow
 def test_records_stream_in_task_order_and_do_not_depend_on_workers(tmp_path):
     tasks = _tasks()
     one = run_campaign(tasks, LocalExecutor(1), tmp_path / "w1", progress=False)
@@ -48,6 +49,7 @@ def test_records_stream_in_task_order_and_do_not_depend_on_workers(tmp_path):
     assert all(r["outcome"] in OUTCOMES for r in rows)
 
 
+@pytest.mark.slow
 def test_dask_executor_gives_the_local_records(tmp_path):
     distributed = pytest.importorskip("distributed")
     from fpmpc.experiments.bench import DaskExecutor

@@ -59,6 +59,7 @@ def test_unknown_scenario_exits_2_and_suggests(capsys):
     assert len(err) == 1 and "case1" in err[0]
 
 
+@pytest.mark.slow
 def test_generate_and_bench_from_the_command_line(tmp_path, capsys):
     scen = tmp_path / "scen"
     assert main(["scenarios", "generate", "--family", "static", "--count", "2", "--seed", "3",
@@ -85,6 +86,7 @@ def test_bench_rejects_an_unknown_method(capsys):
     assert "methods" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_bench_set_overrides_a_controller_parameter_in_every_run(tmp_path):
     """The Case 2 scene with the paper's unshaped attitude reference turns at the input limit."""
     out = {}
@@ -110,6 +112,7 @@ def test_bench_set_rejects_bad_overrides_before_running(item, field, tmp_path, c
     assert not (tmp_path / "b").exists()
 
 
+@pytest.mark.slow
 def test_simulate_html_and_compare(tmp_path, capsys):
     out = tmp_path / "one"
     assert main(["simulate", "case1", "--no-figures", "--html", "--out", str(out)]) == 0

@@ -57,6 +57,7 @@ def test_brake_keeps_computing_and_decelerates_within_its_limit(runs):
     assert np.all(dv[braking] <= 0.0)  # every fallback period slows down (or stays stopped)
 
 
+@pytest.mark.slow
 def test_brake_comes_to_a_full_stop_where_the_scene_needs_one():
     """A generated corridor whose proposed run fails at 14.85 s without a fallback; with ``brake``
     the robot stops completely, within the deceleration limit, and computes on."""

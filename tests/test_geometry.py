@@ -74,6 +74,7 @@ def _brute_segment_segment(p0, p1, q0, q1, n=1001):
     return d, float(err)
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(point, point, point, point)
 @example(*(np.array(x) for x in ([0.0, 0.0], [0.0, 0.0], [1.0, 1.0], [1.0, 1.0])))  # two points

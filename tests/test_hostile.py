@@ -247,6 +247,7 @@ def fuzz_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return tmp_path_factory.mktemp("fuzz") / "s.yaml"
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(data=st.data())
 def test_fuzzed_files_give_a_scenario_or_a_scenario_error(data: st.DataObject, fuzz_file: Path) -> None:
@@ -384,7 +385,9 @@ def assert_cli_refuses(capsys: pytest.CaptureFixture[str], argv: list[str], expe
     return lines[0]
 
 
-@pytest.mark.parametrize(("text", "expected"), [c[1:] for c in MALFORMED], ids=[c[0] for c in MALFORMED])
+@pytest.mark.parametrize(("text", "expected"), [
+    pytest.param(*c[1:], id=c[0], marks=pytest.mark.slow if c[0] == "deep-nesting" else ())
+    for c in MALFORMED])
 def test_malformed_file_names_the_field(tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str,
                                         expected: str) -> None:
     path = _write(tmp_path, text)

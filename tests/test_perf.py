@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from fpmpc.experiments.perf import run_perf, scene
 from fpmpc.scenarios.scenario import scenario_from_dict
 
@@ -15,6 +17,7 @@ def test_scene_is_reproducible_and_valid():
     assert sc.obstacles.count == 10 and sc.controller.steps == 10
 
 
+@pytest.mark.slow
 def test_perf_writes_every_configuration_and_the_reference(tmp_path):
     result = run_perf([0, 2], [10, 20], tmp_path, samples=15, reference="fpm",
                       reference_rounds=2)

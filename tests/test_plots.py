@@ -92,6 +92,7 @@ def test_snapshot_panels(runs, case, tmp_path):
     _check_png(out, _px(16.0), (_px(5.0), _px(5.0)))
 
 
+@pytest.mark.slow
 def test_snapshot_panels_grid_and_whole_scene(runs, tmp_path):
     out = figures.plot_snapshot_panels(runs["proposed"], tmp_path / "p.png", [1, 2, 3, 4, 5],
                                        window=None)
@@ -106,6 +107,7 @@ def test_inputs(runs, case, tmp_path):
     _check_png(out, _px(9.0), (_px(6.0), _px(6.0)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pair", [("conventional", "proposed"), ("no_obstacles", "no_diagnostics"),
                                   ("ended_at_0", "no_rows")])
 def test_prohibited_ranges(runs, pair, tmp_path):
@@ -168,6 +170,7 @@ def corridor_run() -> Trajectory:
     return simulate(scenario, "proposed")
 
 
+@pytest.mark.slow
 def test_figures_of_a_run_with_walls(corridor_run, tmp_path):
     tr = corridor_run
     assert tr.scenario.walls.count == 4 and tr.rows.shape[0] > 0
@@ -215,6 +218,7 @@ def test_obstacles_are_drawn_where_they_really_are(corridor_run):
     assert moved[0] > 0.1 and moved[-1] > 0.1  # the weaving and the waypoint obstacles
 
 
+@pytest.mark.slow
 def test_the_viewer_imports_without_loading_matplotlib():
     """matplotlib is imported only when a figure is drawn."""
     import subprocess

@@ -106,6 +106,7 @@ def _in_arc(angle, lo, hi, tol=1e-9):
 # ----------------------------------------------------------------------------- translational notches
 
 
+@pytest.mark.slow
 @settings(max_examples=30, deadline=None)
 @given(vec, attitude, obstacle_sets(), robot_shapes(), st.floats(0.0, 0.1))
 def test_notches_are_the_views_of_the_grown_obstacles(p, theta, obst, shape, margin):
@@ -141,6 +142,7 @@ def test_notches_are_the_views_of_the_grown_obstacles(p, theta, obst, shape, mar
     assume(checked > 0)
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None)
 @given(vec, attitude, obstacle_sets(), robot_shapes(), st.floats(0.01, 0.1))
 def test_notch_inside_margin_is_the_approaching_half_plane(p, theta, obst, shape, margin):

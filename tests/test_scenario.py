@@ -397,6 +397,7 @@ random_values = st.one_of(
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(data=st.data())
 def test_random_mutations_raise_only_scenario_error(data: st.DataObject) -> None:

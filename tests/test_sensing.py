@@ -265,6 +265,7 @@ def test_covariances_stay_symmetric_positive_definite(gaps, sigma, q, v0, seed):
         _assert_spd(cov)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("latency", [0.0, 0.1])
 def test_nees_is_consistent_with_chi_square_4(latency):
     """Truth drawn from the filter's own model: the NEES of the reported state is chi-square(4)."""

@@ -249,6 +249,7 @@ def test_escape_angle_gets_out_of_the_way_of_a_faster_mover_from_behind():
     assert escaping.outcome is Outcome.REACHED_GOAL and escaping.min_clearance > 0.0
 
 
+@pytest.mark.slow
 def test_escape_is_dropped_in_a_period_whose_qp_it_would_leave_without_solution(monkeypatch):
     """In this aisle a walker faster than the robot comes within its margin where the walls leave
     no direction that leads out at ``escape_angle``: with the widening required, the run ended

@@ -98,6 +98,7 @@ def test_proposed_drives_down_an_empty_aisle():
     assert traj.min_clearance > 0.0
 
 
+@pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
     "the robot never waits (no fallback period): it backs out of the aisle ahead of the person, "
     "round the walls' end at x = -1 m, and drives along the outside of the wall until the 60 s "
