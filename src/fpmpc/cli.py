@@ -66,9 +66,19 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--count", type=int, required=True)
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--out", type=Path, required=True)
+    ft = sc_sub.add_parser("from-tracks", help="write scenarios cut out of a recorded pedestrian file")
+    ft.add_argument("file", type=Path, help="a track file of rows 'frame person_id x y' (ETH/UCY format)")
+    ft.add_argument("--count", type=int, required=True)
+    ft.add_argument("--seed", type=int, default=0)
+    ft.add_argument("--out", type=Path, required=True)
+    ft.add_argument("--window", type=float, default=None,
+                    help="seconds of recording per scenario (default 60)")
+    ft.add_argument("--frame-period", type=float, default=None,
+                    help="seconds between a person's consecutive rows, 10 frames (default 0.4)")
     b = sub.add_parser("bench", help="every scenario with every method; records, summary, plots")
     b.add_argument("--families", type=_csv, default=None,
-                   help="comma-separated generator families (default: all)")
+                   help="comma-separated families: generated ones (default: all of those) or "
+                        "recorded ones (eth, zara01, students)")
     b.add_argument("--count", type=int, default=None,
                    help=f"scenarios per family (default: {DEFAULT_COUNT}; with --scenarios and no "
                         "--families: 0, only the files)")
@@ -144,6 +154,8 @@ def main(argv: list[str] | None = None) -> int:
             paths = write_scenarios(args.family, args.count, args.seed, args.out)
             print(f"wrote {len(paths)} {args.family} scenarios to {args.out}/")
             return 0
+        if args.action == "from-tracks":
+            return _from_tracks(args)
         for name, desc in builtin_scenarios().items():
             print(f"{name}\t{desc}")
         return 0
@@ -255,6 +267,19 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _from_tracks(args: argparse.Namespace) -> int:
+    from fpmpc.scenarios import tracks
+
+    window = tracks.WINDOW if args.window is None else args.window
+    period = tracks.FRAME_PERIOD if args.frame_period is None else args.frame_period
+    _check_out(args.out)
+    mappings = tracks.scenarios_from_tracks(tracks.read_tracks(args.file, period), args.count, args.seed,
+                                            window=window)
+    paths = tracks.write_track_scenarios(mappings, args.out)
+    print(f"wrote {len(paths)} scenarios from {args.file} to {args.out}/")
+    return 0
+
+
 def _perf(args: argparse.Namespace) -> int:
     from fpmpc.experiments.perf import run_perf
 
@@ -282,6 +307,7 @@ def _bench(args: argparse.Namespace) -> int:
         LocalExecutor,
         Setting,
         campaign_tasks,
+        family_names,
         run_campaign,
         scenario_files,
         write_summary,
@@ -291,7 +317,7 @@ def _bench(args: argparse.Namespace) -> int:
 
     # Every flag is checked before the first scenario is generated or anything is written.
     families = list(FAMILIES) if args.families is None else _check_names("families", args.families,
-                                                                          list(FAMILIES))
+                                                                          family_names())
     _check_names("methods", args.methods, list(METHODS))
     if args.fallbacks is not None:
         _check_names("fallbacks", args.fallbacks, FALLBACKS)

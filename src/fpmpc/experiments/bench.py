@@ -135,7 +135,6 @@ def campaign_tasks(
     the scenario's own ``controller:`` mapping; a setting's fallback goes over both)."""
     import yaml
 
-    from fpmpc.scenarios.generator import generate
     from fpmpc.scenarios.scenario import load_scenario, scenario_to_dict
 
     def with_overrides(mapping: dict[str, Any]) -> dict[str, Any]:
@@ -144,7 +143,7 @@ def campaign_tasks(
         return {**mapping, "controller": {**(mapping.get("controller") or {}), **controller}}
 
     for family in families:
-        for i, mapping in enumerate(generate(family, count, seed)):
+        for i, mapping in enumerate(family_scenarios(family, count, seed)):
             mapping = with_overrides(mapping)
             for setting in settings:
                 for method in methods:
@@ -155,6 +154,24 @@ def campaign_tasks(
         for setting in settings:
             for method in methods:
                 yield Task("file", None, i, method, mapping, setting)
+
+
+def family_names() -> list[str]:
+    """The families ``--families`` accepts: the generator's, then the recorded ones."""
+    from fpmpc.scenarios.generator import FAMILIES
+    from fpmpc.scenarios.tracks import RECORDED_FAMILIES
+
+    return [*FAMILIES, *RECORDED_FAMILIES]
+
+
+def family_scenarios(family: str, count: int, seed: int) -> list[dict[str, Any]]:
+    """``count`` scenario mappings of a generator family or a recorded one (``eth``, ...)."""
+    from fpmpc.scenarios.generator import generate
+    from fpmpc.scenarios.tracks import RECORDED_FAMILIES, recorded_scenarios
+
+    if family in RECORDED_FAMILIES:
+        return recorded_scenarios(family, count, seed)
+    return generate(family, count, seed)
 
 
 def scenario_files(paths: Sequence[Path]) -> list[Path]:
