@@ -101,6 +101,15 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--no-progress", action="store_true")
+    rc = sub.add_parser("reachability", help="what was achievable in scenarios, knowing the future")
+    rc.add_argument("scenarios", type=Path, nargs="+", help="scenario files or folders of them")
+    rc.add_argument("--shapes", type=_csv, default=["conservative", "optimistic"],
+                    help="comma-separated robot shapes: conservative (covering disc), optimistic "
+                         "(inscribed disc)")
+    rc.add_argument("--cell", type=float, default=None, help="grid cell [m] (default 0.05)")
+    rc.add_argument("--time-step", type=float, default=None, help="time step [s] (default 0.1)")
+    rc.add_argument("--workers", type=int, default=1)
+    rc.add_argument("--out", type=Path, default=None, help="CSV file to write (default: print it)")
     pf = sub.add_parser("perf", help="time Controller.step on a fixed scene")
     pf.add_argument("--obstacles", type=_ints, default=[0, 1, 2, 5, 10, 20, 50])
     pf.add_argument("--steps", type=_ints, default=[10, 20, 40])
@@ -147,6 +156,8 @@ def main(argv: list[str] | None = None) -> int:
             return _bench(args)
         if args.command == "perf":
             return _perf(args)
+        if args.command == "reachability":
+            return _reachability(args)
         if args.action == "generate":
             from fpmpc.scenarios.generator import MAX_SEED, write_scenarios
 
@@ -277,6 +288,38 @@ def _from_tracks(args: argparse.Namespace) -> int:
                                             window=window)
     paths = tracks.write_track_scenarios(mappings, args.out)
     print(f"wrote {len(paths)} scenarios from {args.file} to {args.out}/")
+    return 0
+
+
+def _reachability(args: argparse.Namespace) -> int:
+    import time
+
+    from fpmpc.experiments import reachability as reach
+    from fpmpc.experiments.bench import LocalExecutor, scenario_files
+
+    _check_names("shapes", args.shapes, list(reach.SHAPES))
+    _check_range("workers", args.workers, 1, MAX_WORKERS)
+    cell = reach.CELL if args.cell is None else reach._check("cell", args.cell, "m")
+    step = reach.TIME_STEP if args.time_step is None else reach._check("time_step", args.time_step, "s")
+    if args.out is not None and args.out.is_dir():
+        raise ParameterError(f"out: {args.out} is a folder; give a CSV file")
+    scenarios = [load_scenario(str(p)) for p in scenario_files(args.scenarios)]
+    t0 = time.perf_counter()
+    items = [(s, shape, cell, step) for s in scenarios for shape in args.shapes]
+    rows = list(LocalExecutor(args.workers).map(reach.reach_item, items))
+    text = reach.rows_csv(rows)
+    if args.out is None:
+        print(text, end="")
+    else:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text)
+        counts = {(r["shape"], r["verdict"]): 0 for r in rows}
+        for r in rows:
+            counts[(r["shape"], r["verdict"])] += 1
+        parts = [f"{shape}: " + ", ".join(f"{counts.get((shape, v), 0)} {v}" for v in reach.VERDICTS)
+                 for shape in args.shapes]
+        print(f"{len(scenarios)} scenarios in {time.perf_counter() - t0:.1f} s; " + "; ".join(parts)
+              + f" -> {args.out}")
     return 0
 
 
