@@ -1,13 +1,16 @@
-"""The reachability reference on analytic cases."""
+"""The reachability reference on analytic cases, and the crowd metrics and their summary."""
 
 from __future__ import annotations
 
+import csv
 import math
 
+import numpy as np
 import pytest
 
 from fpmpc.cli import main
 from fpmpc.errors import ParameterError
+from fpmpc.experiments.bench import REACH_FILE, RECORD_FIELDS, summarize
 from fpmpc.experiments.reachability import (
     SHAPES,
     VERDICTS,
@@ -18,6 +21,8 @@ from fpmpc.experiments.reachability import (
 from fpmpc.model.robot import RobotSpec
 from fpmpc.scenarios.generator import generate
 from fpmpc.scenarios.scenario import scenario_from_dict
+from fpmpc.sim.metrics import CLOSE_DISTANCE, close_time, metrics, stopped_time
+from fpmpc.sim.simulate import COLUMNS, Outcome, SimulationSettings, Trajectory
 
 
 def _scene(obstacles=(), walls=(), goal=(5.0, 0.0), duration=30.0):
@@ -101,3 +106,70 @@ def test_cli_writes_the_table(tmp_path, capsys):
     assert lines[0] == "scenario,shape,radius,verdict,time,cells,steps"
     assert [line.split(",")[3] for line in lines[1:]] == ["reachable", "reachable"]
     assert main(["reachability", str(path), "--shapes", "round"]) == 2
+
+
+# --------------------------------------------------------------------------- crowd metrics
+
+
+def _trajectory(clearances, speeds, outcome=Outcome.TIMEOUT):
+    n = len(clearances)
+    rows = np.zeros((n, len(COLUMNS)))
+    rows[:, COLUMNS.index("t")] = 0.1 * np.arange(n)
+    rows[:, COLUMNS.index("clearance")] = clearances
+    rows[:, COLUMNS.index("speed")] = speeds
+    return Trajectory(_scene(), "proposed", SimulationSettings(), 0.1, rows, outcome, 0.1 * n, None,
+                      float(min(clearances)), np.zeros((0, 2)))
+
+
+def test_close_and_stopped_time_on_a_hand_made_trajectory():
+    traj = _trajectory([1.0, 0.5, 0.19, 0.05, 0.3, 0.1], [0.5, 0.0, 0.0, 0.2, 0.5, 0.0])
+    m = metrics(traj)
+    assert m["close_time"] == pytest.approx(0.3)  # three periods began within 0.2 m
+    assert m["stopped_time"] == pytest.approx(0.3)  # three periods commanded speed 0
+    assert close_time(traj.rows, 0.1, distance=0.06) == pytest.approx(0.1)
+    assert stopped_time(traj.rows[:0], 0.1) == 0.0
+    assert CLOSE_DISTANCE == 0.2
+    # the failed period of an infeasible run applied nothing and is not counted
+    bad = metrics(_trajectory([1.0, 0.1], [0.5, 0.0], Outcome.INFEASIBLE))
+    assert bad["stopped_time"] == 0.0 and bad["close_time"] == 0.0
+
+
+def test_summary_joins_the_reference(tmp_path):
+    outcomes = ["reached_goal", "collision", "collision_while_stopped", "timeout"]
+    verdicts = [("reachable", "reachable"), ("survivable", "reachable"), ("doomed", "doomed"),
+                ("reachable", "reachable")]
+    with (tmp_path / "records.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=RECORD_FIELDS)
+        w.writeheader()
+        for i, o in enumerate(outcomes):
+            w.writerow({**dict.fromkeys(RECORD_FIELDS, ""), "family": "eth", "seed": 1, "index": i,
+                        "scenario": f"eth-s1-{i:03d}", "method": "proposed", "outcome": o,
+                        "time_to_goal": 20.0, "path_length": 10.0,
+                        "max_abs_omega_r": 0.1, "mean_abs_domega_r_dt": 0.0, "mean_abs_domega_t_dt": 0.0,
+                        "close_time": 1.0 * i, "stopped_time": 2.0})
+    with (tmp_path / REACH_FILE).open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["family", "scenario", "shape", "verdict"])
+        for i, (c, o) in enumerate(verdicts):
+            w.writerow(["eth", f"eth-s1-{i:03d}", "conservative", c])
+            w.writerow(["eth", f"eth-s1-{i:03d}", "optimistic", o])
+    (plain,) = summarize(tmp_path / "records.csv")
+    assert plain["reachable_conservative"] is None and plain["close_time_mean"] == pytest.approx(1.5)
+    (s,) = summarize(tmp_path / "records.csv", tmp_path / REACH_FILE)
+    assert s["collision_rate"] == s["collision_while_stopped_rate"] == 0.25  # unchanged meaning
+    assert (s["reachable_conservative"], s["reachable_optimistic"]) == (2, 3)
+    assert s["reached_of_reachable"] == 0.5 and s["reached_of_reachable_optimistic"] == pytest.approx(1 / 3)
+    assert s["avoidable"] == 3
+    assert s["avoidable_collision_rate"] == pytest.approx(1 / 3)
+    assert s["avoidable_collision_while_stopped_rate"] == 0.0
+    assert s["stopped_time_mean"] == 2.0
+
+
+def test_campaign_reference_file(tmp_path):
+    from fpmpc.experiments.bench import LocalExecutor, campaign_reach
+
+    path = campaign_reach(["zara01"], 1, 1, LocalExecutor(1), tmp_path, shapes=["optimistic"])
+    assert path == tmp_path / REACH_FILE
+    (row,) = csv.DictReader(path.open())
+    assert (row["family"], row["scenario"], row["shape"]) == ("zara01", "zara01-s1-000", "optimistic")
+    assert row["verdict"] in VERDICTS

@@ -96,6 +96,9 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a controller parameter in every scenario (repeatable), e.g. "
                         "--set attitude_ref_rate=inf")
+    b.add_argument("--reachability", choices=["recorded", "all", "none"], default="recorded",
+                   help="also judge which scenes were reachable (fpmpc reachability), for the recorded "
+                        "families (default), every scene, or none; joined into the summary")
     b.add_argument("--workers", type=int, default=2)
     b.add_argument("--executor", choices=["local", "dask"], default="local")
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
@@ -393,6 +396,14 @@ def _bench(args: argparse.Namespace) -> int:
                            files, settings, overrides)  # lazy: generated as workers take them
     total = (len(families) * count + len(files)) * len(args.methods) * len(settings)
     records = run_campaign(tasks, executor, args.out, total=total, progress=not args.no_progress)
+    from fpmpc.experiments.bench import REACH_FILE, campaign_reach
+    from fpmpc.scenarios.tracks import RECORDED_FAMILIES
+
+    (args.out / REACH_FILE).unlink(missing_ok=True)  # never join a previous campaign's reference
+    judged = [f for f in (families if count else []) if args.reachability == "all" or f in RECORDED_FAMILIES]
+    if args.reachability != "none" and (judged or (files and args.reachability == "all")):
+        campaign_reach(judged, count, args.seed, executor, args.out,
+                       files if args.reachability == "all" else ())
     from fpmpc.experiments.bench import summary_markdown
 
     rows = write_summary(records, args.out)

@@ -32,10 +32,14 @@ RECORD_FIELDS = (
     "path_length", "max_abs_omega_r", "max_abs_omega_t", "mean_abs_domega_r_dt",
     "mean_abs_domega_t_dt", "fallback_steps", "fallback_time", "max_relaxation", "steps",
     "control_period", "step_time_median_ms", "step_time_p95_ms", "step_time_max_ms",
+    "close_time", "stopped_time",
 )
 #: Columns that hold wall-clock measurements (they differ from run to run).
 TIMING_FIELDS = ("step_time_median_ms", "step_time_p95_ms", "step_time_max_ms")
 OUTCOMES = ("reached_goal", "collision", "collision_while_stopped", "infeasible", "timeout")
+
+#: Reachability reference of a campaign's scenes (fpmpc.experiments.reachability), in the output folder
+REACH_FILE = "reachability.csv"
 
 WEAVE_AMPLITUDE = 0.5  # [m] ``motion="weave"``: every mover's sideways swing ...
 WEAVE_PERIOD = 4.0  # [s] ... and its period (the controller still predicts constant velocity)
@@ -263,6 +267,27 @@ def run_campaign(
     return path
 
 
+def campaign_reach(
+    families: Sequence[str], count: int, seed: int, executor: Executor, out: Path,
+    scenario_paths: Sequence[Path] = (), shapes: Sequence[str] | None = None,
+) -> Path:
+    """The reachability reference (both shapes by default) of every scenario of ``families`` and of
+    the files, as ``out/reachability.csv`` (columns ``family`` and those of
+    :data:`fpmpc.experiments.reachability.FIELDS`); the scenes as generated, before any setting."""
+    from fpmpc.experiments.reachability import FIELDS, SHAPES, reach_mapping, rows_csv
+    from fpmpc.scenarios.scenario import load_scenario, scenario_to_dict
+
+    items = [(m, family, shape) for family in families for m in family_scenarios(family, count, seed)
+             for shape in (shapes or SHAPES)]
+    items += [(scenario_to_dict(load_scenario(str(p))), "file", shape) for p in scenario_files(scenario_paths)
+              for shape in (shapes or SHAPES)]
+    rows = list(executor.map(reach_mapping, items))
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / REACH_FILE
+    path.write_text(rows_csv(rows, ("family", *FIELDS)))
+    return path
+
+
 def read_records(path: Path) -> Iterator[dict[str, Any]]:
     """Records of ``records.csv`` with numbers parsed (empty cells are None)."""
     with path.open(newline="") as fh:
@@ -286,14 +311,24 @@ def _quantiles(values: list[float], qs: Sequence[float]) -> list[float | None]:
     return [float(np.percentile(values, 100 * q)) for q in qs]
 
 
-def summarize(path: Path) -> list[dict[str, Any]]:
-    """Per family and method: outcome rates, successes' time and length, inputs, clearance, step time."""
+def summarize(path: Path, reach: Path | None = None) -> list[dict[str, Any]]:
+    """Per family and method: outcome rates, successes' time and length, inputs, clearance, step time;
+    with ``reach`` (a ``reachability.csv``), outcomes among the scenes the reference found reachable
+    or contact-free possible (:func:`reach_summary`)."""
+    from fpmpc.experiments.reachability import read_reach
+
+    verdicts = read_reach(reach) if reach is not None and Path(reach).is_file() else None
     groups: dict[tuple[str, str, str], dict[str, list]] = {}
     for r in read_records(path):
         setting = setting_label(r)
         g = groups.setdefault((r["family"], r["method"], setting), {k: [] for k in (
-            "outcome", "ttg", "length", "wr", "dwr", "dwt", "clear", "st_med", "st_p95", "fbt")})
+            "outcome", "ttg", "length", "wr", "dwr", "dwt", "clear", "st_med", "st_p95", "fbt",
+            "close", "stopped", "reach")})
         g["outcome"].append(r["outcome"])
+        g["close"].append(r.get("close_time") or 0.0)
+        g["stopped"].append(r.get("stopped_time") or 0.0)
+        if verdicts is not None:
+            g["reach"].append(verdicts.get((r["family"], r["scenario"]), {}))
         g["fbt"].append(r.get("fallback_time") or 0.0)
         if r["outcome"] == "reached_goal":
             g["ttg"].append(r["time_to_goal"])
@@ -324,8 +359,40 @@ def summarize(path: Path) -> list[dict[str, Any]]:
             "fallback_time_mean": float(np.mean(g["fbt"])),
             "step_time_median_ms": _quantiles(g["st_med"], (0.5,))[0],
             "step_time_p95_ms": _quantiles(g["st_p95"], (0.5,))[0],
+            "close_time_mean": float(np.mean(g["close"])),
+            "stopped_time_mean": float(np.mean(g["stopped"])),
+            **reach_summary(g["outcome"], g["reach"] if verdicts is not None else None),
         })
     return rows
+
+
+def reach_summary(outcomes: Sequence[str], verdicts: Sequence[Mapping[str, str]] | None) -> dict[str, Any]:
+    """Outcomes against the reachability reference (fpmpc.experiments.reachability), per run's scene
+    verdicts ``{shape: verdict}`` (None: no reference, every value None).
+
+    ``reachable_conservative`` / ``reachable_optimistic``: runs whose scene was reachable for that
+    shape; ``reached_of_reachable`` (``_optimistic``): success among them; ``avoidable``: runs whose
+    scene was not doomed for the conservative shape (contact-free was possible for the rectangle at
+    any attitude), and ``avoidable_collision_rate`` / ``avoidable_collision_while_stopped_rate``
+    the outcomes ``collision`` / ``collision_while_stopped`` among them.
+    """
+    keys = ("reachable_conservative", "reachable_optimistic", "reached_of_reachable",
+            "reached_of_reachable_optimistic", "avoidable", "avoidable_collision_rate",
+            "avoidable_collision_while_stopped_rate")
+    if verdicts is None:
+        return dict.fromkeys(keys)
+
+    def among(shape: str, verdict: str, negate: bool = False) -> list[str]:
+        return [o for o, v in zip(outcomes, verdicts, strict=True)
+                if shape in v and (v[shape] != verdict if negate else v[shape] == verdict)]
+
+    def rate(runs: list[str], outcome: str) -> float | None:
+        return runs.count(outcome) / len(runs) if runs else None
+
+    rc, ro = among("conservative", "reachable"), among("optimistic", "reachable")
+    ok = among("conservative", "doomed", negate=True)
+    return dict(zip(keys, (len(rc), len(ro), rate(rc, "reached_goal"), rate(ro, "reached_goal"), len(ok),
+                           rate(ok, "collision"), rate(ok, "collision_while_stopped")), strict=True))
 
 
 def setting_label(record: dict[str, Any]) -> str:
@@ -354,6 +421,15 @@ SUMMARY_COLUMNS = (
     ("fallback_time_mean", "fallback [s]", "{:.1f}"),
     ("step_time_median_ms", "step median [ms]", "{:.2f}"),
     ("step_time_p95_ms", "step p95 [ms]", "{:.2f}"),
+    ("close_time_mean", "close [s]", "{:.1f}"),
+    ("stopped_time_mean", "stopped [s]", "{:.1f}"),
+    ("reachable_conservative", "reachable (conservative)", None),
+    ("reached_of_reachable", "success of reachable", "{:.0%}"),
+    ("reachable_optimistic", "reachable (optimistic)", None),
+    ("reached_of_reachable_optimistic", "success of reachable (optimistic)", "{:.0%}"),
+    ("avoidable", "contact avoidable", None),
+    ("avoidable_collision_rate", "collision where avoidable", "{:.0%}"),
+    ("avoidable_collision_while_stopped_rate", "hit while stopped where avoidable", "{:.0%}"),
 )
 
 
@@ -370,7 +446,7 @@ def summary_markdown(rows: list[dict[str, Any]]) -> str:
 
 def write_summary(path: Path, out: Path, plots: bool = True) -> list[dict[str, Any]]:
     """``summary.json``, ``summary.md`` and (optionally) the plots, from ``records.csv``."""
-    rows = summarize(path)
+    rows = summarize(path, out / REACH_FILE)
     (out / "summary.json").write_text(json.dumps(rows, indent=2) + "\n")
     (out / "summary.md").write_text(summary_markdown(rows) + "\n")
     if plots:

@@ -9,6 +9,10 @@ import numpy as np
 
 from fpmpc.sim.simulate import COLUMNS, Outcome, Trajectory
 
+#: [m] "close": the true rectangle within this distance of an obstacle or a wall (among recorded
+#: people, of a person), judged on the clearance recorded at the start of each control period
+CLOSE_DISTANCE = 0.2
+
 
 def path_length(traj: Trajectory) -> float:
     """Length of the robot centre's path [m] (sum over the collision-check samples)."""
@@ -32,6 +36,20 @@ def mean_abs_rate(values: np.ndarray, period: float) -> float:
     if values.size < 2:
         return 0.0
     return float(np.mean(np.abs(np.diff(values))) / period)
+
+
+def close_time(applied: np.ndarray, period: float, distance: float = CLOSE_DISTANCE) -> float:
+    """Time [s] of the applied periods that began with a clearance below ``distance`` [m]."""
+    if not applied.size:
+        return 0.0
+    return float(np.count_nonzero(applied[:, COLUMNS.index("clearance")] < distance) * period)
+
+
+def stopped_time(applied: np.ndarray, period: float) -> float:
+    """Time [s] of the applied periods whose commanded speed was 0."""
+    if not applied.size:
+        return 0.0
+    return float(np.count_nonzero(applied[:, COLUMNS.index("speed")] <= 0.0) * period)
 
 
 def metrics(traj: Trajectory) -> dict[str, Any]:
@@ -63,6 +81,8 @@ def metrics(traj: Trajectory) -> dict[str, Any]:
         "goals_reached": traj.goals_reached,
         "contacts_moving": traj.contacts_moving,
         "contacts_stopped": traj.contacts_stopped,
+        "close_time": close_time(applied, traj.control_period),
+        "stopped_time": stopped_time(applied, traj.control_period),
         "steps": int(traj.rows.shape[0]),
         "control_period": traj.control_period,
         "step_time_ms": step_time_summary(traj),
