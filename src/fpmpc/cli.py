@@ -66,9 +66,19 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--count", type=int, required=True)
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--out", type=Path, required=True)
+    ft = sc_sub.add_parser("from-tracks", help="write scenarios cut out of a recorded pedestrian file")
+    ft.add_argument("file", type=Path, help="a track file of rows 'frame person_id x y' (ETH/UCY format)")
+    ft.add_argument("--count", type=int, required=True)
+    ft.add_argument("--seed", type=int, default=0)
+    ft.add_argument("--out", type=Path, required=True)
+    ft.add_argument("--window", type=float, default=None,
+                    help="seconds of recording per scenario (default 60)")
+    ft.add_argument("--frame-period", type=float, default=None,
+                    help="seconds between a person's consecutive rows, 10 frames (default 0.4)")
     b = sub.add_parser("bench", help="every scenario with every method; records, summary, plots")
     b.add_argument("--families", type=_csv, default=None,
-                   help="comma-separated generator families (default: all)")
+                   help="comma-separated families: generated ones (default: all of those) or "
+                        "recorded ones (eth, zara01, students)")
     b.add_argument("--count", type=int, default=None,
                    help=f"scenarios per family (default: {DEFAULT_COUNT}; with --scenarios and no "
                         "--families: 0, only the files)")
@@ -86,11 +96,23 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a controller parameter in every scenario (repeatable), e.g. "
                         "--set attitude_ref_rate=inf")
+    b.add_argument("--reachability", choices=["recorded", "all", "none"], default="recorded",
+                   help="also judge which scenes were reachable (fpmpc reachability), for the recorded "
+                        "families (default), every scene, or none; joined into the summary")
     b.add_argument("--workers", type=int, default=2)
     b.add_argument("--executor", choices=["local", "dask"], default="local")
     b.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     b.add_argument("--out", type=Path, default=Path("out/bench"))
     b.add_argument("--no-progress", action="store_true")
+    rc = sub.add_parser("reachability", help="what was achievable in scenarios, knowing the future")
+    rc.add_argument("scenarios", type=Path, nargs="+", help="scenario files or folders of them")
+    rc.add_argument("--shapes", type=_csv, default=["conservative", "optimistic"],
+                    help="comma-separated robot shapes: conservative (covering disc), optimistic "
+                         "(inscribed disc)")
+    rc.add_argument("--cell", type=float, default=None, help="grid cell [m] (default 0.05)")
+    rc.add_argument("--time-step", type=float, default=None, help="time step [s] (default 0.1)")
+    rc.add_argument("--workers", type=int, default=1)
+    rc.add_argument("--out", type=Path, default=None, help="CSV file to write (default: print it)")
     pf = sub.add_parser("perf", help="time Controller.step on a fixed scene")
     pf.add_argument("--obstacles", type=_ints, default=[0, 1, 2, 5, 10, 20, 50])
     pf.add_argument("--steps", type=_ints, default=[10, 20, 40])
@@ -137,6 +159,8 @@ def main(argv: list[str] | None = None) -> int:
             return _bench(args)
         if args.command == "perf":
             return _perf(args)
+        if args.command == "reachability":
+            return _reachability(args)
         if args.action == "generate":
             from fpmpc.scenarios.generator import MAX_SEED, write_scenarios
 
@@ -144,6 +168,8 @@ def main(argv: list[str] | None = None) -> int:
             paths = write_scenarios(args.family, args.count, args.seed, args.out)
             print(f"wrote {len(paths)} {args.family} scenarios to {args.out}/")
             return 0
+        if args.action == "from-tracks":
+            return _from_tracks(args)
         for name, desc in builtin_scenarios().items():
             print(f"{name}\t{desc}")
         return 0
@@ -255,6 +281,51 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _from_tracks(args: argparse.Namespace) -> int:
+    from fpmpc.scenarios import tracks
+
+    window = tracks.WINDOW if args.window is None else args.window
+    period = tracks.FRAME_PERIOD if args.frame_period is None else args.frame_period
+    _check_out(args.out)
+    mappings = tracks.scenarios_from_tracks(tracks.read_tracks(args.file, period), args.count, args.seed,
+                                            window=window)
+    paths = tracks.write_track_scenarios(mappings, args.out)
+    print(f"wrote {len(paths)} scenarios from {args.file} to {args.out}/")
+    return 0
+
+
+def _reachability(args: argparse.Namespace) -> int:
+    import time
+
+    from fpmpc.experiments import reachability as reach
+    from fpmpc.experiments.bench import LocalExecutor, scenario_files
+
+    _check_names("shapes", args.shapes, list(reach.SHAPES))
+    _check_range("workers", args.workers, 1, MAX_WORKERS)
+    cell = reach.CELL if args.cell is None else reach._check("cell", args.cell, "m")
+    step = reach.TIME_STEP if args.time_step is None else reach._check("time_step", args.time_step, "s")
+    if args.out is not None and args.out.is_dir():
+        raise ParameterError(f"out: {args.out} is a folder; give a CSV file")
+    scenarios = [load_scenario(str(p)) for p in scenario_files(args.scenarios)]
+    t0 = time.perf_counter()
+    items = [(s, shape, cell, step) for s in scenarios for shape in args.shapes]
+    rows = list(LocalExecutor(args.workers).map(reach.reach_item, items))
+    text = reach.rows_csv(rows)
+    if args.out is None:
+        print(text, end="")
+    else:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text)
+        counts = {(r["shape"], r["verdict"]): 0 for r in rows}
+        for r in rows:
+            counts[(r["shape"], r["verdict"])] += 1
+        parts = [f"{shape}: " + ", ".join(f"{counts.get((shape, v), 0)} {v}" for v in reach.VERDICTS)
+                 for shape in args.shapes]
+        print(f"{len(scenarios)} scenarios in {time.perf_counter() - t0:.1f} s; " + "; ".join(parts)
+              + f" -> {args.out}")
+    return 0
+
+
 def _perf(args: argparse.Namespace) -> int:
     from fpmpc.experiments.perf import run_perf
 
@@ -282,6 +353,7 @@ def _bench(args: argparse.Namespace) -> int:
         LocalExecutor,
         Setting,
         campaign_tasks,
+        family_names,
         run_campaign,
         scenario_files,
         write_summary,
@@ -291,7 +363,7 @@ def _bench(args: argparse.Namespace) -> int:
 
     # Every flag is checked before the first scenario is generated or anything is written.
     families = list(FAMILIES) if args.families is None else _check_names("families", args.families,
-                                                                          list(FAMILIES))
+                                                                          family_names())
     _check_names("methods", args.methods, list(METHODS))
     if args.fallbacks is not None:
         _check_names("fallbacks", args.fallbacks, FALLBACKS)
@@ -324,6 +396,14 @@ def _bench(args: argparse.Namespace) -> int:
                            files, settings, overrides)  # lazy: generated as workers take them
     total = (len(families) * count + len(files)) * len(args.methods) * len(settings)
     records = run_campaign(tasks, executor, args.out, total=total, progress=not args.no_progress)
+    from fpmpc.experiments.bench import REACH_FILE, campaign_reach
+    from fpmpc.scenarios.tracks import RECORDED_FAMILIES
+
+    (args.out / REACH_FILE).unlink(missing_ok=True)  # never join a previous campaign's reference
+    judged = [f for f in (families if count else []) if args.reachability == "all" or f in RECORDED_FAMILIES]
+    if args.reachability != "none" and (judged or (files and args.reachability == "all")):
+        campaign_reach(judged, count, args.seed, executor, args.out,
+                       files if args.reachability == "all" else ())
     from fpmpc.experiments.bench import summary_markdown
 
     rows = write_summary(records, args.out)
