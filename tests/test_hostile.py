@@ -334,7 +334,7 @@ MALFORMED = [
      "controller.escape_angle: must be <= pi/2 rad"),
     ("escape-negative", with_(controller={"escape_angle": -0.1}), "controller.escape_angle: must be >= 0"),
     ("control-period-tiny", with_(controller={"control_period": 1e-300}),
-     "controller.control_period: must be at least"),
+     "controller.control_period: must be >= 1e-3 s (a shorter period makes a run of millions"),
     ("qp-iter-limit-huge", with_(controller={"qp_iter_limit": 2**62}), "controller.qp_iter_limit: must be"),
     ("weight-huge", with_(controller={"Q_t": 1e300}), "controller.Q_t: must be <="),
     ("horizon-huge", with_(controller={"horizon": 1e300}), "controller.horizon: must be <="),
