@@ -166,13 +166,13 @@ class FPMPC:
             p.wall_view_distance, rb.speed, ts, p.static_speed, rb.capsule_half_length,
             rb.capsule_radius, p.margin, p.trans_influence, p.trans_goal_opposite,
             ts * p.omega_t_max)), int(p.channel_enough))
-        self._rot_qp = self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max)
-        self._trans_qp = self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max)
+        self._rot_qp = self._horizon_qp(p.rotation_weights, p.omega_r_max, p.alpha_r_max)
+        self._trans_qp = self._horizon_qp(p.translation_weights, p.omega_t_max, p.alpha_t_max)
         self._soft_qp: tuple[HorizonQP, HorizonQP] | None = None
         if p.fallback == "relax":
             self._soft_qp = (
-                self._horizon_qp(p.S_r, p.Q_r, p.R_r, p.P_r, p.omega_r_max, p.alpha_r_max, p.relax_penalty),
-                self._horizon_qp(p.S_t, p.Q_t, p.R_t, p.P_t, p.omega_t_max, p.alpha_t_max, p.relax_penalty),
+                self._horizon_qp(p.rotation_weights, p.omega_r_max, p.alpha_r_max, p.relax_penalty),
+                self._horizon_qp(p.translation_weights, p.omega_t_max, p.alpha_t_max, p.relax_penalty),
             )
         #: the arguments of stages.period after the observation's and the last inputs
         self._period_settings = (
@@ -181,10 +181,10 @@ class FPMPC:
             *self._trans_qp.native_arguments)
         self.reset()
 
-    def _horizon_qp(self, S: float, Q: float, R: float, P: float, omega_max: float, accel_max: float,
+    def _horizon_qp(self, weights: HorizonWeights, omega_max: float, accel_max: float,
                     soft_penalty: float | None = None) -> HorizonQP:
         p = self.params
-        return HorizonQP(p.steps, p.step_time, HorizonWeights(S, Q, R, P), omega_max,
+        return HorizonQP(p.steps, p.step_time, weights, omega_max,
                          tolerance=p.qp_tolerance, iter_limit=p.qp_iter_limit, accel_max=accel_max,
                          period=p.control_period, soft_penalty=soft_penalty)
 
