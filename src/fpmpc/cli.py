@@ -13,7 +13,7 @@ from typing import Any, NoReturn
 
 from fpmpc.errors import FpmpcError, ParameterError
 from fpmpc.experiments.report import summary_line, write_run
-from fpmpc.method.params import FALLBACKS, brief
+from fpmpc.method.params import FALLBACKS, brief, parameter_table
 from fpmpc.methods import method_names
 from fpmpc.model.obstacles import MAX_OBSTACLES
 from fpmpc.scenarios.scenario import builtin_scenarios, load_scenario
@@ -97,6 +97,7 @@ def _parser() -> argparse.ArgumentParser:
     pf.add_argument("--samples", type=int, default=400, help="timed steps per configuration")
     pf.add_argument("--reference", default="nmpc", help="method timed beside it ('' for none)")
     pf.add_argument("--out", type=Path, default=Path("out/perf"))
+    sub.add_parser("params", help="the controller parameters as Markdown (docs/parameters.md)")
     return p
 
 
@@ -137,6 +138,9 @@ def main(argv: list[str] | None = None) -> int:
             return _bench(args)
         if args.command == "perf":
             return _perf(args)
+        if args.command == "params":
+            print(parameter_table(), end="")
+            return 0
         if args.action == "generate":
             from fpmpc.scenarios.generator import MAX_SEED, write_scenarios
 
