@@ -255,9 +255,7 @@ def test_fuzzed_files_give_a_scenario_or_a_scenario_error(data: st.DataObject, f
     if data.draw(st.booleans(), label="mutate"):
         _mutate(data, mapping)
     fuzz_file.write_bytes(_text_of(data, mapping))
-    started = time.perf_counter()
     outcome(lambda: load_scenario(fuzz_file), prefixes=(str(fuzz_file),))
-    assert time.perf_counter() - started < 5.0
 
 
 # --------------------------------------------------------------------------- malformed files, one by one

@@ -32,6 +32,7 @@ def _conventional(scenario: Scenario) -> Controller:
 METHODS: dict[str, Factory | str] = {
     "proposed": _proposed,
     "conventional": _conventional,
+    "crowd": "fpmpc.method.crowd:make",
     "fpm": "fpmpc.baselines.fpm:make",
     "orca": "fpmpc.baselines.orca:make",
     "nmpc": "fpmpc.baselines.nmpc:make",

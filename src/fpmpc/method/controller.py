@@ -91,7 +91,7 @@ class Diagnostics:
     rotation: SolveResult
     translation: SolveResult | None
     observed: Obstacles | None = None  # the obstacles as the controller saw them (estimates, covariance)
-    fallback: str | None = None  # "brake" or "relax" when this period fell back
+    fallback: str | None = None  # "brake", "relax" or "hold" when this period fell back
     #: what the translation stage of the period's last attempt computed (a TranslationStage, or
     #: the Period whose first attempt it was), None if the stage did not run
     translation_stage: TranslationStage | Period | None = field(default=None, repr=False)
@@ -130,7 +130,7 @@ class Command:
     qp_time: float = 0.0  # [s] wall time of both QP solver calls (SolveResult.call_time)
     diagnostics: Diagnostics | None = field(default=None, repr=False)
     speed: float = math.nan  # [m/s] commanded speed v <= v_c for the period (nan: the robot's v_c)
-    fallback: str | None = None  # "brake" or "relax" when the command comes from the fallback
+    fallback: str | None = None  # "brake", "relax", "hold" or "dodge" when the command comes from a fallback
     relaxation: float = 0.0  # [rad] relax only: how far the plan enters prohibited directions
 
     @property
@@ -158,8 +158,13 @@ class FPMPC:
         robot: RobotSpec | None = None,
         params: ControllerParams | None = None,
         model: str | ObstacleModel = "swept",
+        hold_attitude: bool = False,
     ) -> None:
         self.robot = robot or RobotSpec()
+        #: when the rotation QP has no solution, hold the attitude over the horizon and plan the
+        #: translation with it (the command's fallback is then "hold") instead of failing; off in
+        #: the paper's methods
+        self.hold_attitude = hold_attitude
         self.params = params or ControllerParams()
         if isinstance(model, str):
             if model not in OBSTACLE_MODELS:
@@ -223,6 +228,25 @@ class FPMPC:
         self._last = (0.0, 0.0)  # [rad/s] the inputs applied last, omega_r and omega_t
         self._speed = self.robot.speed
 
+    @property
+    def plan(self) -> tuple[F, F, tuple[float, float]]:
+        """What the next period starts from: the kept input sequences ``omega_r``, ``omega_t``
+        (N,) [rad/s] and the inputs applied last (copies)."""
+        return self._omega_r.copy(), self._omega_t.copy(), self._last
+
+    def adopt(self, plan: tuple[F, F, tuple[float, float]]) -> None:
+        """Start the next period from ``plan`` (another controller's :attr:`plan`), driving at
+        this controller's robot speed."""
+        self._omega_r, self._omega_t, self._last = plan[0].copy(), plan[1].copy(), plan[2]
+        self._speed = self.robot.speed
+
+    def coast(self) -> None:
+        """A period passed without this controller's command: its sequences shift by one step
+        and the inputs applied last are taken as zero."""
+        self._omega_r = np.r_[self._omega_r[1:], 0.0]
+        self._omega_t = np.r_[self._omega_t[1:], 0.0]
+        self._last = (0.0, 0.0)
+
     def step(self, obs: Observation) -> Command:
         """Compute the inputs for the next control period."""
         if not isinstance(obs, Observation):
@@ -247,7 +271,8 @@ class FPMPC:
             rot = self._soft_qp[0].solve(x0[2], theta_ref, theta_bounds[:, 0], theta_bounds[:, 1],
                                          self._last[0])
             relaxation, fallback = rot.relaxation, "relax"
-        if not rot.ok:
+        held = not rot.ok and self.hold_attitude
+        if not rot.ok and not held:
             nan = np.full(p.steps, np.nan)
             diag = Diagnostics(out.poses, theta_ref, theta_bounds, nan,
                                np.stack([nan, nan], axis=1), [], segments, rot, None,
@@ -257,9 +282,12 @@ class FPMPC:
 
         # the compiled call's translation attempt, unless the rotation QP was relaxed
         first = None
-        if fallback is None:
+        if fallback is None and not held:
             first = (out, self.translation_qp.finish(*out.translation_qp), out.poses)
-        pred, stage, allowed, trans = self._translation(scene, rot.omega, out.passing, first)
+        omega_r = np.zeros(p.steps) if held else rot.omega
+        if held:
+            fallback = "hold"
+        pred, stage, allowed, trans = self._translation(scene, omega_r, out.passing and not held, first)
         psi_ref, psi_bounds = stage.psi_ref, stage.psi_bounds
         solve_time = rot.solve_time + trans.solve_time
         qp_time = rot.call_time + trans.call_time
@@ -270,17 +298,17 @@ class FPMPC:
             solve_time, qp_time = solve_time + trans.solve_time, qp_time + trans.call_time
             relaxation, fallback = max(relaxation, trans.relaxation), "relax"
             if trans.ok:
-                pred = rollout_unchecked(x0, rot.omega, trans.omega, self.robot.speed, p.step_time)
+                pred = rollout_unchecked(x0, omega_r, trans.omega, self.robot.speed, p.step_time)
         diag = Diagnostics(pred, theta_ref, theta_bounds, psi_ref, psi_bounds,
                            ProhibitedRanges(stage.lo, stage.hi, stage.prohibits), segments, rot,
                            trans, obs.obstacles, fallback, stage, out.rotation_field)
         if not trans.ok:
             return self._failure(scene, trans.status, "translation", solve_time, diag, qp_time,
-                                 float(rot.omega[0]), allowed)
+                                 float(omega_r[0]), allowed)
 
         # 5. keep the sequences for the next period and apply the first inputs
-        self._omega_r, self._omega_t = rot.omega, trans.omega
-        self._last = (float(rot.omega[0]), float(trans.omega[0]))
+        self._omega_r, self._omega_t = omega_r, trans.omega
+        self._last = (float(omega_r[0]), float(trans.omega[0]))
         speed = min(self.robot.speed, self._speed + p.resume_accel * p.control_period)
         if p.separation == "monitor" and p.fallback != "none":  # speed and separation monitoring
             limit = separation_speed(self.robot, x0, self._speed, scene.movers, p.brake_decel,

@@ -1,0 +1,312 @@
+"""FPMPC for crowds: the controller that a user puts on a robot among people (method ``crowd``).
+
+The paper's controller drives at the constant speed ``v_c`` and prohibits, at every predictive
+step, the whole region that each obstacle will sweep until the end of the horizon. Among people
+walking at 1-3 m/s that region covers every direction within a few periods, and the QPs have no
+solution: the robot freezes, or brakes and is walked into. This controller keeps the paper's
+mechanism (PMFs, prohibited ranges as hard constraints, the two QPs, the narrow side turned into
+gaps, smooth inputs) and changes three things around it:
+
+1. **Time-indexed sweeps** (:class:`IntervalModel`): at step ``k`` an obstacle is the capsule it
+   sweeps from step ``k`` to step ``k + sweep_span`` only (the paper: to the horizon's end). With
+   ``sweep_span >= 2`` the pose the plan reaches at step ``k + 1`` lies on a direction allowed at
+   step ``k``, so it is outside where the obstacle is during the next step too; the paper's sweep
+   also forbids where the obstacle will be long after the robot has passed.
+2. **A speed chosen every period** from a ladder of ``speed_levels`` speeds in ``(0, v_max]``: the
+   period is planned at the speed one level above, at and below the current one (fastest first)
+   and the first plan that is solved and passes the checks below is applied, so the robot slows
+   down, waits for a gap and goes on. Each plan assumes the speed that is commanded. Where no
+   level has a plan, the same levels are tried once more with only the people that could reach
+   the robot within ``near_time`` constraining the plan.
+3. **The attitude is held** (``FPMPC(hold_attitude=True)``) in a period whose rotation QP has no
+   solution, and the translation is planned with it, rather than failing: a held attitude sweeps
+   nothing, and the translation constraints are built at the held attitude.
+4. **Checks of the plan** before it is applied, on the robot's capsule against the people
+   predicted at constant velocity: its predicted path stays clear for ``plan_check_time``, and
+   braking along it at ``brake_decel`` from now on stays clear until the robot stands.
+5. **Braking and dodging** when no plan passes (:meth:`CrowdFPMPC._stand_or_dodge`): among
+   braking to a stop and ``dodge_directions`` x ``dodge_speeds`` motions (the direction of
+   motion turning at ``omega_t_max``, the speed changing at ``accel`` or ``brake_decel``), the one
+   that stays clear longest over ``dodge_time``; braking unless a dodge stays clear longer and
+   for at least ``dodge_min_time``.
+
+People far from the robot cannot matter within the horizon: only those that could come within
+``prohibit_distance`` of it (at their speed plus the robot's, over the horizon) are passed to the
+stages, at most ``max_obstacles`` of them, nearest first.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fpmpc.errors import ObservationError, ParameterError
+from fpmpc.method.controller import FPMPC, Command, Observation
+from fpmpc.method.params import ControllerParams
+from fpmpc.model.geometry import closest_point_on_segment
+from fpmpc.model.obstacles import Obstacles
+from fpmpc.model.robot import RobotSpec, command_velocity
+
+F = NDArray[np.float64]
+
+if TYPE_CHECKING:
+    from fpmpc.scenarios.scenario import Scenario
+
+
+@dataclass(frozen=True, slots=True)
+class IntervalModel:
+    """Time-indexed sweeps: at step ``k`` the capsule an obstacle sweeps from step ``k`` to step
+    ``k + span`` (the horizon's end at the latest).
+
+    ``span = 1`` keeps the robot's motion during interval ``k`` out of where the obstacle is during
+    that interval, but not the pose it arrives at out of where the obstacle goes next; from
+    ``span = 2`` on, the pose of step ``k + 1`` lies on a direction allowed at step ``k`` and so
+    outside the obstacle's region of step ``k + 1`` too. ``span = N`` is the paper's sweep.
+    """
+
+    span: int = 2  # [steps]
+    name: ClassVar[str] = "interval"
+
+    def segments(self, obstacles: Obstacles, step_times: F) -> tuple[F, F]:
+        p, v = obstacles.positions, obstacles.velocities
+        n = step_times.shape[0]
+        ends = step_times[np.minimum(np.arange(n) + self.span, n - 1)]
+        return p + v * step_times[:, None, None], p + v * ends[:, None, None]
+
+
+@dataclass(frozen=True, slots=True)
+class CrowdParams:
+    """Parameters of :class:`CrowdFPMPC` beyond the controller's own (``ControllerParams``)."""
+
+    speed_levels: int = 10  # [-] speeds v_max / n, 2 v_max / n, ..., v_max; one level per period
+    #                         up or down (0.05 m/s per 0.05 s period at 0.5 m/s: 1 m/s^2)
+    near_time: float = 1.0  # [s] second attempt: only people that could reach the robot's
+    #                         margin within this time (closing at their speed plus v_max) constrain
+    plan_check_time: float = 1.0  # [s] a plan is taken only if its path stays clear this long
+    accel: float = 1.0  # [m/s^2] fastest speed-up (the levels: one per period at 0.05 s)
+    dodge_time: float = 2.0  # [s] how far ahead a dodge (and braking) is checked
+    dodge_min_time: float = 0.6  # [s] a dodge must stay clear at least this long, else stop
+    dodge_directions: int = 24  # [-] directions of motion tried by a dodge, over a full turn
+    dodge_speeds: int = 2  # [-] speeds tried by a dodge: v_max / n, ..., v_max
+    dodge_sample_time: float = 0.1  # [s] time between the clearance checks of a dodge
+    max_obstacles: int = 40  # [-] most people passed to the stages (the nearest)
+    sweep_span: int = 2  # [steps] each obstacle's region at step k: its sweep to step k + span
+
+    def __post_init__(self) -> None:
+        for name in ("speed_levels", "dodge_directions", "dodge_speeds", "max_obstacles", "sweep_span"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ParameterError(f"crowd.{name}: must be an integer >= 1, got {v!r}")
+        for name in ("near_time", "plan_check_time", "accel", "dodge_time", "dodge_min_time",
+                     "dodge_sample_time"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0):
+                raise ParameterError(f"crowd.{name}: must be a finite number > 0 s, got {v!r}")
+
+
+class CrowdFPMPC:
+    """FPMPC with time-indexed sweeps, a speed chosen each period, standing and dodging."""
+
+    def __init__(self, robot: RobotSpec | None = None, params: ControllerParams | None = None,
+                 crowd: CrowdParams | None = None) -> None:
+        self.robot = robot or RobotSpec()
+        self.params = (params or ControllerParams()).replace(fallback="none")
+        self.crowd = crowd or CrowdParams()
+        n = self.crowd.speed_levels
+        self._speeds = self.robot.speed * np.arange(1, n + 1) / n  # [m/s] level i: speeds[i]
+        self._levels = [FPMPC(dataclasses.replace(self.robot, speed=float(s)), self.params,
+                              IntervalModel(self.crowd.sweep_span), hold_attitude=True)
+                        for s in self._speeds]
+        #: [m] the robot's capsule (half-length, radius), which holds the rectangle: the path checks
+        self._capsule = (self.robot.capsule_half_length, self.robot.capsule_radius)
+        #: [m, m/s] the margin kept from moving people in the path checks, and what counts as moving
+        self._keep = (self.params.margin, self.params.static_speed)
+        #: [m] the robot's covering disc (any attitude): which people can matter
+        self._disc = math.hypot(self.robot.half_width, self.robot.half_depth)
+        self.reset()
+
+    def reset(self) -> None:
+        for level in self._levels:
+            level.reset()
+        self._level = len(self._levels) - 1  # start at v_max, as the paper's robot does
+        self._speed = float(self._speeds[-1])  # [m/s] the speed commanded last
+
+    def step(self, obs: Observation) -> Command:
+        if not isinstance(obs, Observation):
+            raise ObservationError(f"observation: expected an fpmpc.Observation (got {type(obs).__name__})")
+        p, c = self.params, self.crowd
+        near = self._relevant(obs, p.horizon, p.prohibit_distance)
+        start = self._level if self._speed > 0.0 else -1
+        tried = [i for i in (start + 1, start, start - 1) if 0 <= i < len(self._levels)]
+        solve_time = qp_time = 0.0
+        cmd = None
+        for scene in (near, self._relevant(obs, c.near_time, p.margin)):
+            for i in tried:
+                cmd = self._levels[i].step(scene)
+                solve_time, qp_time = solve_time + cmd.solve_time, qp_time + cmd.qp_time
+                if cmd.ok and self._plan_clear(near, cmd):
+                    self._adopt(i)
+                    return dataclasses.replace(cmd, solve_time=solve_time, qp_time=qp_time)
+        assert cmd is not None
+        return self._stand_or_dodge(near, cmd, solve_time, qp_time)
+
+    def _plan_clear(self, obs: Observation, cmd: Command) -> bool:
+        """Whether the plan's predicted path stays clear of the predicted people for
+        ``plan_check_time`` (the robot's covering disc, constant-velocity people)."""
+        c = self.crowd
+        if cmd.diagnostics is None or obs.obstacles.count == 0:
+            return True
+        pred = cmd.diagnostics.predicted
+        times = c.dodge_sample_time * np.arange(1, math.ceil(c.plan_check_time / c.dodge_sample_time) + 1)
+        knots = self.params.step_time * np.arange(pred.shape[0])
+        path = np.stack([np.interp(times, knots, pred[:, 0]), np.interp(times, knots, pred[:, 1])], axis=-1)
+        attitude = np.interp(times, knots, pred[:, 2])
+        clear = path_clear_time(obs, path[None], attitude[None], times, *self._capsule, *self._keep)
+        if clear[0] < times[-1]:
+            return False
+        # and braking along it from now on stays clear until the robot stands
+        x, speed, decel = obs.state, float(cmd.speed), self.params.brake_decel
+        stop = c.dodge_sample_time * np.arange(1, math.ceil(speed / decel / c.dodge_sample_time) + 2)
+        psi = float(x[2] + x[3])
+        brake = motion_paths(x[:2], psi, speed, np.array([psi]), np.zeros(1), stop, 0.0, c.accel, decel)[0]
+        return bool(path_clear_time(obs, brake, np.full((1, stop.shape[0]), x[2]), stop,
+                                    *self._capsule, *self._keep)[0] >= stop[-1])
+
+    def _adopt(self, i: int) -> None:
+        """Level ``i``'s plan becomes every level's starting point for the next period."""
+        plan = self._levels[i].plan
+        for level in self._levels:
+            level.adopt(plan)
+        self._level, self._speed = i, float(self._speeds[i])
+
+    def _relevant(self, obs: Observation, time: float, distance: float) -> Observation:
+        """The observation with only the people that could come within ``distance`` of the
+        robot's covering disc within ``time``, at most ``max_obstacles`` of them, nearest first."""
+        o = obs.obstacles
+        if o.count == 0:
+            return obs
+        gap = np.linalg.norm(o.positions - obs.state[:2], axis=1) - o.radii - self._disc
+        reach = time * (np.linalg.norm(o.velocities, axis=1) + self.robot.speed) + distance
+        keep = np.flatnonzero(gap <= reach)
+        if keep.size > self.crowd.max_obstacles:
+            keep = keep[np.argsort(gap[keep], kind="stable")[:self.crowd.max_obstacles]]
+        if keep.size == o.count:
+            return obs
+        cov = None if o.covariance is None else o.covariance[keep]
+        return Observation(obs.state, obs.goal,
+                           Obstacles(o.positions[keep], o.velocities[keep], o.radii[keep], cov), obs.walls)
+
+    def _stand_or_dodge(self, obs: Observation, failed: Command, solve_time: float,
+                        qp_time: float) -> Command:
+        """No plan: brake towards a stop where that stays clear (or nothing does), else dodge."""
+        c, p, x = self.crowd, self.params, obs.state
+        for level in self._levels:
+            level.coast()
+        psi0 = float(x[2] + x[3])
+        times = c.dodge_sample_time * np.arange(1, math.ceil(c.dodge_time / c.dodge_sample_time) + 1)
+        dirs = psi0 + np.linspace(-math.pi, math.pi, c.dodge_directions, endpoint=False)
+        targets = np.concatenate([[psi0], np.repeat(dirs, c.dodge_speeds)])
+        speeds = np.concatenate([[0.0], np.tile(self.robot.speed * np.arange(1, c.dodge_speeds + 1)
+                                                / c.dodge_speeds, c.dodge_directions)])
+        paths, psis, vs = motion_paths(x[:2], psi0, self._speed, targets, speeds, times,
+                                       p.omega_t_max, c.accel, p.brake_decel)
+        attitude = np.full(paths.shape[:2], x[2])
+        free = path_clear_time(obs, paths, attitude, times, *self._capsule, *self._keep)
+        # a dodge must leave a clear way to stop: braking from where it is after the first sample
+        stop = times[0] + c.dodge_sample_time * np.arange(
+            1, math.ceil(self.robot.speed / p.brake_decel / c.dodge_sample_time) + 2)
+        brake = motion_paths(paths[:, 0], psis[:, 0], vs[:, 0], psis[:, 0], np.zeros_like(speeds),
+                             stop - times[0], 0.0, c.accel, p.brake_decel)[0]
+        stoppable = path_clear_time(obs, brake, attitude[:, :stop.shape[0]], stop, *self._capsule,
+                                    *self._keep) >= stop[-1]
+        free = np.where(stoppable, free, 0.0)
+        free[0] = path_clear_time(obs, paths[:1], attitude[:1], times, *self._capsule, *self._keep)[0]
+        goal = math.atan2(obs.goal[1] - x[1], obs.goal[0] - x[0])
+        off_goal = np.abs((targets - goal + math.pi) % (2 * math.pi) - math.pi)
+        best = int(np.lexsort((off_goal, -speeds, -free))[0])
+        if free[0] >= times[-1] or free[best] < c.dodge_min_time or free[best] <= free[0]:
+            best = 0  # braking stays clear, or no dodge is clear long enough: stop
+        dt = p.control_period
+        target, v = float(targets[best]), float(speeds[best])
+        step = c.accel * dt if v > self._speed else p.brake_decel * dt
+        speed = float(np.clip(v, self._speed - step, self._speed + step))
+        speed = 0.0 if speed < 1e-6 else speed
+        omega_t = float(np.clip((target - psi0) / dt, -p.omega_t_max, p.omega_t_max)) if best else 0.0
+        ux, uy = command_velocity(float(x[3]), speed)
+        self._speed = speed
+        self._level = int(np.clip(round(speed / self._speeds[0]) - 1, 0, len(self._levels) - 1))
+        return Command(0.0, omega_t, ux, uy, failed.status, failed.failed_stage, solve_time, qp_time,
+                       failed.diagnostics, speed, "dodge" if best else "brake")
+
+
+def motion_paths(start: F, psi0: float | F, speed0: float | F, targets: F, speeds: F, times: F,
+                 turn_rate: float, accel: float, decel: float) -> tuple[F, F, F]:
+    """The robot's centre (M, T, 2) [m], direction of motion (M, T) [rad] and speed (M, T)
+    [m/s] at ``times`` (T,) [s] after now, from ``start`` ((2,) or (M, 2)), its direction turning
+    from ``psi0`` towards each of ``targets`` (M,) at ``turn_rate`` [rad/s] and its speed going
+    from ``speed0`` towards each of ``speeds`` (M,) at ``accel`` or ``decel`` [m/s^2]
+    (``psi0``, ``speed0``: one for all or one each; integrated on the grid of ``times``)."""
+    dt = np.diff(np.concatenate([[0.0], times]))
+    psi0, speed0 = np.asarray(psi0, dtype=float)[..., None], np.asarray(speed0, dtype=float)[..., None]
+    delta = targets[:, None] - psi0
+    psi = psi0 + np.sign(delta) * np.minimum(np.abs(delta), turn_rate * times[None])
+    rate = np.where(speeds[:, None] >= speed0, accel, decel)
+    v = speed0 + np.clip(speeds[:, None] - speed0, -rate * times[None], rate * times[None])
+    step = v * dt[None]
+    path = np.asarray(start, dtype=float)[..., None, :] + np.cumsum(
+        step[..., None] * np.stack([np.cos(psi), np.sin(psi)], axis=-1), axis=1)
+    return path, psi, v
+
+
+def path_clear_time(obs: Observation, paths: F, attitudes: F, times: F, half_length: float,
+                    radius: float, margin: float = 0.0, static_speed: float = 0.0) -> F:
+    """How long [s] the robot's capsule (axis half-length ``half_length``, ``radius`` [m])
+    following each of ``paths`` (M, T, 2) at ``attitudes`` (M, T) [rad], sampled
+    at ``times`` (T,) [s], stays clear of the predicted people (constant velocity) and the walls:
+    the last clear sample time before the first contact (``times[-1]`` if none). People moving
+    faster than ``static_speed`` [m/s] are kept ``margin`` [m] further away (their motion is a
+    prediction; standing obstacles and walls are where they are)."""
+    axis = attitudes + 0.5 * math.pi
+    e = half_length * np.stack([np.cos(axis), np.sin(axis)], axis=-1)[:, :, None, :]  # (M, T, 1, 2)
+    a, b = paths[:, :, None, :] - e, paths[:, :, None, :] + e
+    clear = np.ones(paths.shape[:2], dtype=bool)
+    o = obs.obstacles
+    if o.count:
+        people = (o.positions[None] + o.velocities[None] * times[:, None, None])[None]  # (1, T, J, 2)
+        q = closest_point_on_segment(people, a, b)
+        moving = np.linalg.norm(o.velocities, axis=1) > static_speed
+        gap = np.linalg.norm(people - q, axis=-1) - o.radii - radius - np.where(moving, margin, 0.0)
+        clear &= np.all(gap > 0.0, axis=2)
+    w = obs.walls
+    for k in range(w.count):  # the capsule's axis against each wall's segment, at its nearest points
+        gap = _segment_gap(a[:, :, 0], b[:, :, 0], w.starts[k], w.ends[k]) - w.radii[k] - radius
+        clear &= gap > 0.0
+    first = np.where(np.any(~clear, axis=1), np.argmin(clear, axis=1), times.shape[0])
+    return np.concatenate([[0.0], times])[first]
+
+
+def _segment_gap(a: F, b: F, c: F, d: F) -> F:
+    """Distance [m] between segments ``[a, b]`` (..., 2) and ``[c, d]`` (2,) when they do not
+    cross (the least of the four end-to-segment distances; crossing segments give 0)."""
+    ends = np.stack([np.linalg.norm(a - closest_point_on_segment(a, c, d), axis=-1),
+                     np.linalg.norm(b - closest_point_on_segment(b, c, d), axis=-1),
+                     np.linalg.norm(c - closest_point_on_segment(c, a, b), axis=-1),
+                     np.linalg.norm(d - closest_point_on_segment(d, a, b), axis=-1)])
+    gap = np.min(ends, axis=0)
+    cross = (_side(a, b, c) * _side(a, b, d) < 0.0) & (_side(c, d, a) * _side(c, d, b) < 0.0)
+    return np.where(cross, 0.0, gap)
+
+
+def _side(a: F, b: F, p: F) -> F:
+    return ((b[..., 0] - a[..., 0]) * (p[..., 1] - a[..., 1])
+            - (b[..., 1] - a[..., 1]) * (p[..., 0] - a[..., 0]))
+
+
+def make(scenario: Scenario) -> CrowdFPMPC:
+    """The ``crowd`` method for ``scenario``: its robot and controller parameters."""
+    return CrowdFPMPC(scenario.robot, scenario.controller)

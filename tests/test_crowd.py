@@ -1,0 +1,115 @@
+"""Tests of the crowd method (fpmpc.method.crowd): its obstacle model, its path checks, and runs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fpmpc import Observation, Obstacles, Outcome, ParameterError, scenario_from_dict, simulate
+from fpmpc.method.crowd import CrowdFPMPC, CrowdParams, IntervalModel, motion_paths, path_clear_time
+from fpmpc.model.obstacles import SweptModel, Walls
+from fpmpc.model.robot import RobotSpec
+from fpmpc.scenarios.tracks import read_tracks, scenarios_from_tracks
+from fpmpc.sim.simulate import COLUMNS, TIMING_COLUMNS
+
+TIMES = 0.35 * np.arange(11)
+MOVERS = Obstacles(np.array([[1.0, 2.0], [-3.0, 0.5]]), np.array([[0.4, -1.3], [0.0, 0.0]]),
+                   np.array([0.25, 0.3]))
+
+
+def test_interval_model_sweeps_from_each_step_to_span_steps_later() -> None:
+    start, end = IntervalModel(2).segments(MOVERS, TIMES)
+    for k in range(11):
+        later = min(k + 2, 10)
+        np.testing.assert_allclose(start[k], MOVERS.positions + MOVERS.velocities * TIMES[k])
+        np.testing.assert_allclose(end[k], MOVERS.positions + MOVERS.velocities * TIMES[later])
+
+
+def test_interval_model_over_the_whole_horizon_is_the_papers_sweep() -> None:
+    ours, paper = IntervalModel(10).segments(MOVERS, TIMES), SweptModel().segments(MOVERS, TIMES)
+    for a, b in zip(ours, paper, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize(("field", "value"), [("speed_levels", 0), ("sweep_span", 1.5),
+                                              ("plan_check_time", math.nan), ("accel", -1.0),
+                                              ("dodge_time", True)])
+def test_bad_crowd_parameters_name_the_field(field: str, value: object) -> None:
+    with pytest.raises(ParameterError, match=f"crowd.{field}"):
+        CrowdParams(**{field: value})
+
+
+def _observation(positions: list[list[float]], velocities: list[list[float]]) -> Observation:
+    return Observation(np.zeros(4), np.array([10.0, 0.0]),
+                       Obstacles(np.array(positions, dtype=float), np.array(velocities, dtype=float),
+                                 np.full(len(positions), 0.25)), Walls.empty())
+
+
+def test_path_clear_time_of_a_straight_drive_at_a_standing_person() -> None:
+    # the capsule's axis is along body y (attitude 0: world y); its front reaches x = r first
+    robot = RobotSpec()
+    obs = _observation([[3.0, 0.0]], [[0.0, 0.0]])
+    times = 0.1 * np.arange(1, 101)
+    path = np.stack([0.5 * times, np.zeros_like(times)], axis=-1)[None]
+    free = path_clear_time(obs, path, np.zeros((1, times.size)), times, robot.capsule_half_length,
+                           robot.capsule_radius)
+    contact = (3.0 - 0.25 - robot.capsule_radius) / 0.5  # [s]
+    assert contact - 0.1 <= free[0] < contact
+
+
+def test_path_clear_time_keeps_the_margin_from_movers_only() -> None:
+    times = 0.1 * np.arange(1, 21)
+    still = np.zeros((1, times.size, 2))
+    attitude = np.zeros((1, times.size))
+    # a person walking past 0.1 m from the capsule: clear without a margin, not with 0.2 m
+    walker = _observation([[-5.0, 0.25 + 0.2 + 0.1]], [[5.0, 0.0]])
+    assert path_clear_time(walker, still, attitude, times, 0.0, 0.2)[0] == times[-1]
+    assert path_clear_time(walker, still, attitude, times, 0.0, 0.2, 0.2, 0.1)[0] < times[-1]
+    # the same gap to a person standing there is left as it is
+    stander = _observation([[0.0, 0.25 + 0.2 + 0.1]], [[0.0, 0.0]])
+    assert path_clear_time(stander, still, attitude, times, 0.0, 0.2, 0.2, 0.1)[0] == times[-1]
+
+
+def test_motion_paths_turn_at_the_rate_and_change_speed_at_the_limits() -> None:
+    times = 0.05 * np.arange(1, 41)
+    path, psi, v = motion_paths(np.zeros(2), 0.0, 0.5, np.array([0.0, math.pi / 2]), np.array([0.5, 0.0]),
+                                times, math.pi, 1.0, 1.0)
+    np.testing.assert_allclose(path[0, :, 0], 0.5 * times)  # straight on at 0.5 m/s
+    np.testing.assert_allclose(psi[1], np.minimum(math.pi * times, math.pi / 2))
+    np.testing.assert_allclose(v[1], np.maximum(0.5 - times, 0.0))  # braking at 1 m/s^2
+    assert np.all(np.diff(path[1, 20:], axis=0) == 0.0)  # stands after 0.5 s
+
+
+def _deterministic(rows: np.ndarray) -> np.ndarray:
+    return rows[:, [k for k, c in enumerate(COLUMNS) if c not in TIMING_COLUMNS]]
+
+
+def test_crowd_reaches_the_goal_past_a_person_crossing_its_path() -> None:
+    # a person crossing the path at 1.3 m/s timed to meet a robot driving on at v_c
+    scenario = scenario_from_dict({
+        "name": "crossing-person", "start": {"position": [0.0, 0.0]}, "goal": {"position": [8.0, 0.0]},
+        "obstacles": [{"position": [3.0, -7.8], "velocity": [0.0, 1.3], "radius": 0.25}],
+        "duration": 40.0})
+    traj = simulate(scenario, "crowd")
+    assert traj.outcome is Outcome.REACHED_GOAL
+    assert traj.min_clearance > 0.0
+    again = simulate(scenario, "crowd")
+    np.testing.assert_array_equal(_deterministic(traj.rows), _deterministic(again.rows))
+
+
+def test_crowd_never_moves_into_a_person_in_recorded_scenes() -> None:
+    # the excerpt's scenes: whatever the outcome, no contact happens while the robot moves
+    tracks = read_tracks("tests/data/zara01_excerpt.txt")
+    outcomes = set()
+    for mapping in scenarios_from_tracks(tracks, 6, 1, window=20.0):
+        traj = simulate(scenario_from_dict(mapping), "crowd")
+        outcomes.add(traj.outcome)
+        assert traj.outcome is not Outcome.COLLISION, mapping["name"]
+    assert Outcome.REACHED_GOAL in outcomes
+
+
+def test_crowd_controller_validates_its_observation() -> None:
+    with pytest.raises(Exception, match="observation"):
+        CrowdFPMPC().step("not an observation")  # type: ignore[arg-type]
