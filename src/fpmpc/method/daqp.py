@@ -6,7 +6,7 @@ dictionary is built for every result. The daqp extension module also exports DAQ
 functions (``setup_daqp_main``, ``daqp_update_ldp``, ``daqp_solve``, ...). :class:`DaqpWorkspace`
 sets up a workspace through them with ``ctypes``, over vectors that its owner rewrites in place;
 :func:`solve_in_place`, compiled, re-solves it. It is the same solver on the same data with the
-same settings and warm start as ``daqp.Model``, so the results are identical (``tests/test_qp.py``).
+same settings and warm start as ``daqp.Model``, so the results are identical (``tests/method/test_qp.py``).
 
 The structures below mirror DAQP 0.11's ``types.h`` and ``api.h`` (the dependency is pinned to
 0.11). :func:`check_layout` verifies the mirror against the installed library at import, and a

@@ -114,7 +114,7 @@ def test_the_readme_scenario_example_loads():
 
     import yaml
 
-    text = (Path(__file__).parents[1] / "README.md").read_text()
+    text = (Path(__file__).parents[2] / "README.md").read_text()
     block = text.split("### Scenario files (schema version 1)")[1].split("```yaml")[1].split("```")[0]
     sc = scenario_from_dict(yaml.safe_load(block))
     assert sc.walls.count == 1 and sc.true_motion.kinds == ("constant", "weave", "waypoints")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -101,7 +102,7 @@ def test_crowd_reaches_the_goal_past_a_person_crossing_its_path() -> None:
 
 def test_crowd_never_moves_into_a_person_in_recorded_scenes() -> None:
     # the excerpt's scenes: whatever the outcome, no contact happens while the robot moves
-    tracks = read_tracks("tests/data/zara01_excerpt.txt")
+    tracks = read_tracks(Path(__file__).parents[1] / "data" / "zara01_excerpt.txt")
     outcomes = set()
     for mapping in scenarios_from_tracks(tracks, 6, 1, window=20.0):
         traj = simulate(scenario_from_dict(mapping), "crowd")

@@ -30,7 +30,7 @@ from fpmpc.method.params import (
 from fpmpc.method.qp import HorizonWeights
 from fpmpc.scenarios.scenario import scenario_from_dict
 
-DOCS = Path(__file__).resolve().parents[1] / "docs" / "parameters.md"
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "parameters.md"
 FIELDS = dataclasses.fields(ControllerParams)
 NUMERIC = [f for f in FIELDS if f.metadata["fpmpc.spec"].bounds is not None]
 CHOICE = [f for f in FIELDS if f.metadata["fpmpc.spec"].choices is not None]

@@ -14,7 +14,7 @@ from fpmpc.errors import ScenarioError
 from fpmpc.scenarios import tracks
 from fpmpc.scenarios.scenario import load_scenario, scenario_from_dict
 
-EXCERPT = Path(__file__).parent / "data" / "zara01_excerpt.txt"
+EXCERPT = Path(__file__).parents[1] / "data" / "zara01_excerpt.txt"
 WINDOW = 20.0  # [s] the excerpt holds 28 s
 
 
