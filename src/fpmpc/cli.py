@@ -287,13 +287,14 @@ def _compare(args: argparse.Namespace) -> int:
 
 def _from_tracks(args: argparse.Namespace) -> int:
     from fpmpc.scenarios import tracks
+    from fpmpc.scenarios.generator import write_mappings
 
     window = tracks.WINDOW if args.window is None else args.window
     period = tracks.FRAME_PERIOD if args.frame_period is None else args.frame_period
     _check_out(args.out)
     mappings = tracks.scenarios_from_tracks(tracks.read_tracks(args.file, period), args.count, args.seed,
                                             window=window)
-    paths = tracks.write_track_scenarios(mappings, args.out)
+    paths = write_mappings(mappings, args.out)
     print(f"wrote {len(paths)} scenarios from {args.file} to {args.out}/")
     return 0
 

@@ -583,7 +583,12 @@ def write_scenarios(
     ``out`` is created if needed; existing files of the same names are replaced. Everything is
     generated and validated before the first file is written. Returns the paths in index order.
     """
-    mappings = generate(family, count, seed, length)
+    return write_mappings(generate(family, count, seed, length), out)
+
+
+def write_mappings(mappings: list[dict[str, Any]], out: Path) -> list[Path]:
+    """Write each scenario mapping as ``out/<name>.yaml`` (:func:`scenario_yaml`), creating
+    ``out`` if needed; returns the paths in order."""
     out = Path(out)
     paths = []
     try:

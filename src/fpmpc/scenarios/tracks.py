@@ -42,7 +42,6 @@ from fpmpc.errors import ScenarioError
 from fpmpc.method.params import brief
 from fpmpc.model.obstacles import MAX_OBSTACLES
 from fpmpc.model.robot import RobotSpec
-from fpmpc.scenarios.generator import scenario_yaml
 from fpmpc.scenarios.scenario import MAX_FILE_BYTES, SCHEMA_VERSION, scenario_from_dict
 
 F = NDArray[np.float64]
@@ -333,18 +332,3 @@ def scenarios_from_tracks(
 def recorded_scenarios(family: str, count: int, seed: int) -> list[dict[str, Any]]:
     """``count`` scenarios of a recorded family (:data:`RECORDED_FAMILIES`) with the defaults."""
     return scenarios_from_tracks(read_tracks(recorded_file(family)), count, seed, name=family)
-
-
-def write_track_scenarios(mappings: list[dict[str, Any]], out: Path) -> list[Path]:
-    """Write each mapping as ``out/<name>.yaml`` (the generator's file format); returns the paths."""
-    out = Path(out)
-    paths = []
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        for mapping in mappings:
-            path = out / f"{mapping['name']}.yaml"
-            path.write_text(scenario_yaml(mapping), encoding="utf-8")
-            paths.append(path)
-    except OSError as exc:
-        raise ScenarioError(f"out: cannot write to {out}: {exc.strerror or exc}") from None
-    return paths
