@@ -119,6 +119,12 @@ def _parser() -> argparse.ArgumentParser:
     pf.add_argument("--samples", type=int, default=400, help="timed steps per configuration")
     pf.add_argument("--reference", default="nmpc", help="method timed beside it ('' for none)")
     pf.add_argument("--out", type=Path, default=Path("out/perf"))
+    pf.add_argument("--recorded", default=None,
+                    help="a recorded family (eth, zara01, students): step time against the number "
+                         "of people, instead of the perf scene")
+    pf.add_argument("--count", type=int, default=5, help="--recorded: scenes")
+    pf.add_argument("--seed", type=int, default=1, help="--recorded: seed of the scenes")
+    pf.add_argument("--methods", type=_csv, default=["proposed", "crowd"], help="--recorded: methods")
     sub.add_parser("params", help="the controller parameters as Markdown (docs/parameters.md)")
     return p
 
@@ -332,8 +338,23 @@ def _reachability(args: argparse.Namespace) -> int:
 
 
 def _perf(args: argparse.Namespace) -> int:
-    from fpmpc.experiments.perf import run_perf
+    from fpmpc.experiments.perf import run_perf, run_recorded
 
+    if args.recorded is not None:
+        from fpmpc.scenarios.tracks import RECORDED_FAMILIES
+
+        if args.recorded not in RECORDED_FAMILIES:
+            raise ParameterError(f"recorded: unknown recorded family {brief(args.recorded)}; use one of "
+                                 f"{', '.join(RECORDED_FAMILIES)}")
+        _check_range("count", args.count, 1, 1000)
+        for m in args.methods:
+            if m not in method_names():
+                raise ParameterError(f"methods: unknown method {brief(m)}; use one of "
+                                     f"{', '.join(method_names())}")
+        _check_out(args.out)
+        run_recorded(args.recorded, args.count, args.seed, args.methods, args.out)
+        print(f"wrote {args.out}/perf_recorded.json")
+        return 0
     if not args.obstacles:
         raise ParameterError("obstacles: expected at least one count")
     for n in args.obstacles:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -37,3 +38,16 @@ def test_perf_writes_every_configuration_and_the_reference(tmp_path):
     assert ref["proposed_step_ms_median"] == ref["proposed"]["step_ms"]["median"]
     assert ref["speedup"] == ref["step_ms"]["median"] / ref["proposed_step_ms_median"]
     assert (tmp_path / "perf.png").stat().st_size > 0
+
+
+def test_recorded_step_times_bin_every_period_by_the_people_near(tmp_path: Path) -> None:
+    from fpmpc.experiments.perf import NEAR_BIN, run_recorded
+
+    result = run_recorded("zara01", 1, 1, ["proposed"], tmp_path)
+    scene = result["scenes"][0]
+    assert scene["people"] > 0 and scene["periods"] > 0
+    assert sum(row["periods"] for row in result["by_near_people"]) == scene["periods"]
+    for row in result["by_near_people"]:
+        assert row["near_to"] - row["near_from"] == NEAR_BIN - 1
+        assert 0.0 < row["step_ms_median"] <= row["step_ms_p99"]
+    assert json.loads((tmp_path / "perf_recorded.json").read_text()) == result

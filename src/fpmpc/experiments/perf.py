@@ -141,3 +141,55 @@ def run_perf(
 
     plot_perf(rows, out / "perf.png")
     return result
+
+
+#: [m] people within this distance of the robot's centre count as "near" in :func:`run_recorded`
+NEAR_DISTANCE = 10.0
+#: [-] width of the bins of near people in :func:`run_recorded`
+NEAR_BIN = 10
+
+
+def run_recorded(family: str, count: int, seed: int, methods: Sequence[str], out: Path) -> dict[str, Any]:
+    """Step time against the number of people on ``count`` scenes of a recorded family.
+
+    Each scene is run once in closed loop with each method; every period's step time is binned by
+    how many people are within :data:`NEAR_DISTANCE` of the robot then (bins of
+    :data:`NEAR_BIN`). Per method and bin: periods, median and p99 step time [ms]; per scene:
+    the people in its window and its median and p99. Written to ``out/perf_recorded.json``.
+    """
+    from fpmpc.scenarios.scenario import scenario_from_dict
+    from fpmpc.scenarios.tracks import recorded_scenarios
+    from fpmpc.sim.simulate import SimulationSettings, simulate
+
+    out.mkdir(parents=True, exist_ok=True)
+    settings = SimulationSettings(record_diagnostics=False, record_path=False)
+    scenes, bins = [], {}
+    for mapping in recorded_scenarios(family, count, seed):
+        sc = scenario_from_dict(mapping)
+        for method in methods:
+            traj = simulate(sc, method, settings)
+            step = traj.column("step_time_ms")
+            people = sc.obstacles_at(traj.column("t"))  # (T, J, 2)
+            near = np.sum(np.linalg.norm(people - traj.rows[:, None, 1:3], axis=-1) <= NEAR_DISTANCE,
+                          axis=1)
+            scenes.append({"scenario": mapping["name"], "method": method, "people": sc.obstacles.count,
+                           "outcome": traj.outcome.value, "periods": int(step.size),
+                           "step_ms_median": float(np.median(step)),
+                           "step_ms_p99": float(np.percentile(step, 99))})
+            for b, t in zip(near // NEAR_BIN, step, strict=True):
+                bins.setdefault((method, int(b)), []).append(float(t))
+            print(f"{mapping['name']} {method}: {sc.obstacles.count} people, step median "
+                  f"{np.median(step):.3f} ms, p99 {np.percentile(step, 99):.3f} ms", flush=True)
+    table = [{"method": m, "near_from": b * NEAR_BIN, "near_to": (b + 1) * NEAR_BIN - 1,
+              "periods": len(t), "step_ms_median": float(np.median(t)),
+              "step_ms_p99": float(np.percentile(t, 99))} for (m, b), t in sorted(bins.items())]
+    every = {m: [t for (mm, _), ts in bins.items() if mm == m for t in ts] for m in methods}
+    result = {"family": family, "count": count, "seed": seed, "near_distance_m": NEAR_DISTANCE,
+              "by_near_people": table, "scenes": scenes,
+              "overall": {m: {"periods": len(t), "step_ms_median": float(np.median(t)),
+                              "step_ms_p99": float(np.percentile(t, 99))} for m, t in every.items()}}
+    (out / "perf_recorded.json").write_text(json.dumps(result, indent=2) + "\n")
+    for m, o in result["overall"].items():
+        print(f"{family} {m}: {o['periods']} periods, step median {o['step_ms_median']:.3f} ms, "
+              f"p99 {o['step_ms_p99']:.3f} ms")
+    return result
