@@ -14,7 +14,7 @@ from fpmpc.method.params import ControllerParams
 from fpmpc.model.obstacles import Obstacles
 from fpmpc.model.robot import RobotSpec
 from fpmpc.scenarios.generator import generate
-from fpmpc.scenarios.scenario import Scenario, scenario_from_dict
+from fpmpc.scenarios.scenario import Scenario, load_scenario, scenario_from_dict
 from fpmpc.sim.simulate import SimulationSettings, Trajectory, simulate
 from fpmpc.viz import canvas, draw, figures, trajectory
 
@@ -230,3 +230,18 @@ def test_the_viewer_imports_without_loading_matplotlib():
     code = f"import sys\nfor m in {modules!r}: __import__(m)\nprint('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_figures_frame_the_robots_surroundings_not_every_walk() -> None:
+    from fpmpc.viz.trajectory import SURROUNDINGS, has_far_obstacles, scene_limits
+
+    far = scenario_from_dict({
+        "name": "far-walker", "start": {"position": [0.0, 0.0]}, "goal": {"position": [6.0, 0.0]},
+        "obstacles": [{"position": [3.0, 4.0], "velocity": [0.0, 0.0], "radius": 0.3},
+                      {"position": [60.0, 0.0], "velocity": [0.0, 0.5], "radius": 0.3}]})
+    traj = simulate(far, "proposed")
+    assert has_far_obstacles(traj)
+    _, x1, _, y1 = scene_limits(traj)
+    assert x1 < 60.0 - SURROUNDINGS  # the far walker is left out ...
+    assert y1 >= 4.0  # ... the near obstacle is in
+    assert not has_far_obstacles(simulate(load_scenario("case1"), "proposed"))

@@ -61,6 +61,7 @@ from fpmpc.viz.draw import (
 from fpmpc.viz.trajectory import (
     common_periods,
     diag_index,
+    has_far_obstacles,
     is_failure,
     obstacle_centres,
     path_xy,
@@ -121,6 +122,9 @@ def plot_snapshots(
     mark_end(ax, traj, final)
 
     style_xy(ax, run_title(traj))
+    if has_far_obstacles(traj):  # a crowd's whole walk would make the robot a dot
+        x0, x1, y0, y1 = scene_limits(traj)
+        set_box(ax, (np.array([x0, y0]), np.array([x1, y1])))
     if skipped:
         note(ax, f"{skipped} requested time(s) after the end ({end:.2f} s) skipped", "upper left")
     if traj.scenario.obstacles.count == 0:

@@ -83,6 +83,10 @@ def walls_of(traj: Trajectory) -> Walls:
     return traj.scenario.walls
 
 
+#: [m] figures frame the obstacles only while they are this close to the robot
+SURROUNDINGS = 12.0
+
+
 def track_times(end: float) -> F:
     """Times from 0 to ``end`` [s] at most ``TRACK_STEP`` apart (both ends included)."""
     end = max(float(end), 0.0)
@@ -118,11 +122,15 @@ def common_periods(trajs: Mapping[str, Trajectory], time: float) -> dict[str, in
 
 
 def scene_limits(traj: Trajectory) -> tuple[float, float, float, float]:
-    """A box holding the path, start, goal, the obstacles over the run and the walls."""
+    """A box holding the path, start, goal, the walls and the obstacles over the run where they
+    are within :data:`SURROUNDINGS` of the robot (a recorded crowd's whole walk would make the
+    robot a dot)."""
     pts = [path_xy(traj), np.asarray(traj.scenario.goal, dtype=float)[None]]
     ob = traj.scenario.obstacles
     if ob.count:
-        pts.append(obstacle_centres(traj, track_times(traj.end_time)).reshape(-1, 2))
+        times = track_times(traj.end_time)
+        centres = obstacle_centres(traj, times)  # (M, J, 2)
+        pts.append(centres[_near(traj, times, centres)].reshape(-1, 2))
     walls = walls_of(traj)
     if walls.count:
         pts += [walls.starts, walls.ends]
@@ -130,6 +138,22 @@ def scene_limits(traj: Trajectory) -> tuple[float, float, float, float]:
     pad = 1.0 + float(np.max(np.concatenate([ob.radii, walls.radii]), initial=0.0))
     lo, hi = allp.min(axis=0) - pad, allp.max(axis=0) + pad
     return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
+
+
+def _near(traj: Trajectory, times: F, centres: F) -> NDArray[np.bool_]:
+    """Which obstacle centres (M, J, 2) at ``times`` (M,) lie within :data:`SURROUNDINGS` of the
+    robot then."""
+    robot = np.array([state_at(traj, float(t))[:2] for t in times])
+    return np.linalg.norm(centres - robot[:, None, :], axis=-1) <= SURROUNDINGS
+
+
+def has_far_obstacles(traj: Trajectory) -> bool:
+    """Whether some obstacle is ever farther than :data:`SURROUNDINGS` from the robot during the
+    run (a recorded crowd): its figures then frame :func:`scene_limits`, not every walk."""
+    if traj.scenario.obstacles.count == 0:
+        return False
+    times = track_times(traj.end_time)
+    return not bool(np.all(_near(traj, times, obstacle_centres(traj, times))))
 
 
 def run_title(traj: Trajectory) -> str:
