@@ -48,6 +48,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--no-figures", action="store_true", help="write metrics and trajectory only")
     s.add_argument("--animate", action="store_true", help="also write animation.mp4 and .gif")
     s.add_argument("--html", action="store_true", help="also write replay.html (interactive replay)")
+    s.add_argument("--mcap", action="store_true",
+                   help="also write run.mcap for Foxglove (needs: pip install 'fpmpc[foxglove]')")
     s.add_argument("--fallback", choices=FALLBACKS, default=None,
                    help="what to do when a QP has no solution (default: the scenario's, else none)")
     cmp = sub.add_parser("compare", help="two runs of one scenario side by side")
@@ -263,6 +265,10 @@ def _simulate(args: argparse.Namespace) -> int:
         from fpmpc.viz.replay import write_replay
 
         write_replay([traj], out / "replay.html")
+    if args.mcap:
+        from fpmpc.viz.foxglove import write_mcap
+
+        write_mcap(traj, out / "run.mcap")
     print(f"{summary_line(record)} -> {out}/")
     return 0
 
