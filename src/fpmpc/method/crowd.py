@@ -144,15 +144,16 @@ class CrowdFPMPC:
         start = self._level if self._speed > 0.0 else -1
         tried = [i for i in (start + 1, start, start - 1) if 0 <= i < len(self._levels)]
         solve_time = qp_time = 0.0
-        cmd = None
-        for scene in (near, self._relevant(obs, c.near_time, p.margin)):
+        scene = near
+        for attempt in range(2):
+            if attempt:  # only the people that could reach the robot soon constrain the plan
+                scene = self._relevant(obs, c.near_time, p.margin)
             for i in tried:
                 cmd = self._levels[i].step(scene)
                 solve_time, qp_time = solve_time + cmd.solve_time, qp_time + cmd.qp_time
                 if cmd.ok and self._plan_clear(near, cmd):
                     self._adopt(i)
                     return dataclasses.replace(cmd, solve_time=solve_time, qp_time=qp_time)
-        assert cmd is not None
         return self._stand_or_dodge(near, cmd, solve_time, qp_time)
 
     def _plan_clear(self, obs: Observation, cmd: Command) -> bool:
