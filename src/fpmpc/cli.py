@@ -14,7 +14,7 @@ from typing import Any, NoReturn
 from fpmpc.errors import FpmpcError, ParameterError
 from fpmpc.experiments.report import summary_line, write_run
 from fpmpc.method.params import FALLBACKS, brief, parameter_table
-from fpmpc.methods import method_names
+from fpmpc.methods import factory, method_names
 from fpmpc.model.obstacles import MAX_OBSTACLES
 from fpmpc.scenarios.scenario import builtin_scenarios, load_scenario
 from fpmpc.sim.metrics import metrics
@@ -354,9 +354,7 @@ def _perf(args: argparse.Namespace) -> int:
                                  f"{', '.join(RECORDED_FAMILIES)}")
         _check_range("count", args.count, 1, 1000)
         for m in args.methods:
-            if m not in method_names():
-                raise ParameterError(f"methods: unknown method {brief(m)}; use one of "
-                                     f"{', '.join(method_names())}")
+            factory(m)  # an unknown method, or a baseline's missing package, is refused here
         _check_out(args.out)
         run_recorded(args.recorded, args.count, args.seed, args.methods, args.out)
         print(f"wrote {args.out}/perf_recorded.json")

@@ -8,7 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fpmpc import Observation, Obstacles, Outcome, ParameterError, scenario_from_dict, simulate
+from fpmpc import (
+    Observation,
+    ObservationError,
+    Obstacles,
+    Outcome,
+    ParameterError,
+    scenario_from_dict,
+    simulate,
+)
 from fpmpc.method.crowd import CrowdFPMPC, CrowdParams, IntervalModel, motion_paths, path_clear_time
 from fpmpc.model.obstacles import SweptModel, Walls
 from fpmpc.model.robot import RobotSpec
@@ -112,5 +120,5 @@ def test_crowd_never_moves_into_a_person_in_recorded_scenes() -> None:
 
 
 def test_crowd_controller_validates_its_observation() -> None:
-    with pytest.raises(Exception, match="observation"):
+    with pytest.raises(ObservationError, match=r"observation: expected an fpmpc\.Observation"):
         CrowdFPMPC().step("not an observation")  # type: ignore[arg-type]

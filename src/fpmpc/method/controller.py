@@ -243,9 +243,13 @@ class FPMPC:
     def coast(self) -> None:
         """A period passed without this controller's command: its sequences shift by one step
         and the inputs applied last are taken as zero."""
+        self._shift()
+        self._last = (0.0, 0.0)
+
+    def _shift(self) -> None:
+        """The kept input sequences move on by one step, the last input repeated as zero."""
         self._omega_r = np.r_[self._omega_r[1:], 0.0]
         self._omega_t = np.r_[self._omega_t[1:], 0.0]
-        self._last = (0.0, 0.0)
 
     def step(self, obs: Observation) -> Command:
         """Compute the inputs for the next control period."""
@@ -409,8 +413,7 @@ class FPMPC:
         turn = (psi_target - (x0[2] + x0[3])) / dt - omega_r
         omega_t = float(np.clip(turn, -p.omega_t_max, p.omega_t_max))
         self._last = (omega_r, omega_t)
-        self._omega_r = np.r_[self._omega_r[1:], 0.0]
-        self._omega_t = np.r_[self._omega_t[1:], 0.0]
+        self._shift()
         return self._command(x0, omega_r, omega_t, status, stage, solve_time, qp_time,
                              _with_fallback(diag, "brake"), "brake")
 

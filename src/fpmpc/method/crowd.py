@@ -24,7 +24,7 @@ gaps, smooth inputs) and changes three things around it:
 4. **Checks of the plan** before it is applied, on the robot's capsule against the people
    predicted at constant velocity: its predicted path stays clear for ``plan_check_time``, and
    braking along it at ``brake_decel`` from now on stays clear until the robot stands.
-5. **Braking and dodging** when no plan passes (:meth:`CrowdFPMPC._stand_or_dodge`): among
+5. **Braking and dodging** when no plan passes (:meth:`CrowdFPMPC._brake_or_dodge`): among
    braking to a stop and ``dodge_directions`` x ``dodge_speeds`` motions (the direction of
    motion turning at ``omega_t_max``, the speed changing at ``accel`` or ``brake_decel``), the one
    that stays clear longest over ``dodge_time``; braking unless a dodge stays clear longer and
@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.method.controller import FPMPC, Command, Observation
 from fpmpc.method.params import ControllerParams
-from fpmpc.model.geometry import closest_point_on_segment
+from fpmpc.model.geometry import closest_point_on_segment, segment_segment_distance
 from fpmpc.model.obstacles import Obstacles
 from fpmpc.model.robot import RobotSpec, command_velocity
 
@@ -154,7 +154,7 @@ class CrowdFPMPC:
                 if cmd.ok and self._plan_clear(near, cmd):
                     self._adopt(i)
                     return dataclasses.replace(cmd, solve_time=solve_time, qp_time=qp_time)
-        return self._stand_or_dodge(near, cmd, solve_time, qp_time)
+        return self._brake_or_dodge(near, cmd, solve_time, qp_time)
 
     def _plan_clear(self, obs: Observation, cmd: Command) -> bool:
         """Whether the plan's predicted path stays clear of the predicted people for
@@ -202,7 +202,7 @@ class CrowdFPMPC:
         return Observation(obs.state, obs.goal,
                            Obstacles(o.positions[keep], o.velocities[keep], o.radii[keep], cov), obs.walls)
 
-    def _stand_or_dodge(self, obs: Observation, failed: Command, solve_time: float,
+    def _brake_or_dodge(self, obs: Observation, failed: Command, solve_time: float,
                         qp_time: float) -> Command:
         """No plan: brake towards a stop where that stays clear (or nothing does), else dodge."""
         c, p, x = self.crowd, self.params, obs.state
@@ -218,6 +218,7 @@ class CrowdFPMPC:
                                        p.omega_t_max, c.accel, p.brake_decel)
         attitude = np.full(paths.shape[:2], x[2])
         free = path_clear_time(obs, paths, attitude, times, *self._capsule, *self._keep)
+        braking = free[0]  # candidate 0 brakes along the current direction
         # a dodge must leave a clear way to stop: braking from where it is after the first sample
         stop = times[0] + c.dodge_sample_time * np.arange(
             1, math.ceil(self.robot.speed / p.brake_decel / c.dodge_sample_time) + 2)
@@ -226,7 +227,7 @@ class CrowdFPMPC:
         stoppable = path_clear_time(obs, brake, attitude[:, :stop.shape[0]], stop, *self._capsule,
                                     *self._keep) >= stop[-1]
         free = np.where(stoppable, free, 0.0)
-        free[0] = path_clear_time(obs, paths[:1], attitude[:1], times, *self._capsule, *self._keep)[0]
+        free[0] = braking
         goal = math.atan2(obs.goal[1] - x[1], obs.goal[0] - x[0])
         off_goal = np.abs((targets - goal + math.pi) % (2 * math.pi) - math.pi)
         best = int(np.lexsort((off_goal, -speeds, -free))[0])
@@ -285,27 +286,10 @@ def path_clear_time(obs: Observation, paths: F, attitudes: F, times: F, half_len
         clear &= np.all(gap > 0.0, axis=2)
     w = obs.walls
     for k in range(w.count):  # the capsule's axis against each wall's segment, at its nearest points
-        gap = _segment_gap(a[:, :, 0], b[:, :, 0], w.starts[k], w.ends[k]) - w.radii[k] - radius
+        gap = segment_segment_distance(a[:, :, 0], b[:, :, 0], w.starts[k], w.ends[k]) - w.radii[k] - radius
         clear &= gap > 0.0
     first = np.where(np.any(~clear, axis=1), np.argmin(clear, axis=1), times.shape[0])
     return np.concatenate([[0.0], times])[first]
-
-
-def _segment_gap(a: F, b: F, c: F, d: F) -> F:
-    """Distance [m] between segments ``[a, b]`` (..., 2) and ``[c, d]`` (2,) when they do not
-    cross (the least of the four end-to-segment distances; crossing segments give 0)."""
-    ends = np.stack([np.linalg.norm(a - closest_point_on_segment(a, c, d), axis=-1),
-                     np.linalg.norm(b - closest_point_on_segment(b, c, d), axis=-1),
-                     np.linalg.norm(c - closest_point_on_segment(c, a, b), axis=-1),
-                     np.linalg.norm(d - closest_point_on_segment(d, a, b), axis=-1)])
-    gap = np.min(ends, axis=0)
-    cross = (_side(a, b, c) * _side(a, b, d) < 0.0) & (_side(c, d, a) * _side(c, d, b) < 0.0)
-    return np.where(cross, 0.0, gap)
-
-
-def _side(a: F, b: F, p: F) -> F:
-    return ((b[..., 0] - a[..., 0]) * (p[..., 1] - a[..., 1])
-            - (b[..., 1] - a[..., 1]) * (p[..., 0] - a[..., 0]))
 
 
 def make(scenario: Scenario) -> CrowdFPMPC:

@@ -66,7 +66,8 @@ def segments_intersect(p0: ArrayLike, p1: ArrayLike, q0: ArrayLike, q1: ArrayLik
 
 
 def segment_segment_distance(p0: ArrayLike, p1: ArrayLike, q0: ArrayLike, q1: ArrayLike) -> F:
-    """Distance between segments ``[p0, p1]`` and ``[q0, q1]`` [m] (see :func:`segment_segment_closest`)."""
+    """Distance between segments ``[p0, p1]`` and ``[q0, q1]`` [m]: the least end-to-segment
+    distance, or 0 where they cross."""
     d = np.minimum(
         np.minimum(point_segment_distance(p0, q0, q1), point_segment_distance(p1, q0, q1)),
         np.minimum(point_segment_distance(q0, p0, p1), point_segment_distance(q1, p0, p1)),
