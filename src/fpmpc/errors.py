@@ -25,3 +25,7 @@ class ObservationError(FpmpcError, ValueError):
 
 class AnimationDependencyError(FpmpcError, ImportError):
     """A package needed to write an animation (``imageio-ffmpeg``) is not installed."""
+
+
+class MissingDependencyError(FpmpcError, ImportError):
+    """An optional package needed by one feature is not installed; the message names the extra."""

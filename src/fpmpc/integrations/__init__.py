@@ -1,0 +1,1 @@
+"""fpmpc inside other simulators: each integration imports its simulator only when used."""
