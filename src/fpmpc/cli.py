@@ -1,4 +1,4 @@
-"""Command line: ``fpmpc simulate``, ``fpmpc reproduce``, ``fpmpc scenarios``.
+"""Command line: ``fpmpc simulate``, ``fpmpc reproduce``, ``fpmpc scenarios``, ``fpmpc irsim``, ...
 
 Parsing only; the work is done by the library. Bad input exits with status 2 and one line.
 """
@@ -128,7 +128,34 @@ def _parser() -> argparse.ArgumentParser:
     pf.add_argument("--seed", type=int, default=1, help="--recorded: seed of the scenes")
     pf.add_argument("--methods", type=_csv, default=["proposed", "crowd"], help="--recorded: methods")
     sub.add_parser("params", help="the controller parameters as Markdown (docs/parameters.md)")
+    ir = sub.add_parser("irsim", help="drive the first robot of an ir-sim world (fpmpc[irsim]); "
+                                      "'fpmpc irsim convert IN OUT' converts worlds and scenarios")
+    ir.add_argument("world", type=Path, help="an ir-sim world file (.yaml)")
+    ir.add_argument("--method", choices=method_names(), default="proposed")
+    ir.add_argument("--out", type=Path, default=None, help="output folder (default out/irsim-NAME-METHOD)")
+    ir.add_argument("--no-figures", action="store_true", help="write metrics and trajectory only")
+    ir.add_argument("--html", action="store_true", help="also write replay.html (interactive replay)")
+    ir.add_argument("--mcap", action="store_true", help="also write run.mcap for Foxglove")
+    ir.add_argument("--fallback", choices=FALLBACKS, default=None,
+                    help="what to do when a QP has no solution (default: the world's, else none)")
+    _irsim_options(ir)
+    irc = sub.add_parser("irsim-convert", help="the same as 'fpmpc irsim convert'")
+    irc.add_argument("source", type=Path, help="an ir-sim world or an fpmpc scenario file (.yaml)")
+    irc.add_argument("target", type=Path, help="the file to write: a scenario for a world, and back")
+    _irsim_options(irc)
     return p
+
+
+def _irsim_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--seed", type=int, default=0, help="ir-sim's random generator (default 0)")
+    p.add_argument("--width", type=float, default=None,
+                   help="robot width [m] (default: the world robot's rectangle, else 1.0)")
+    p.add_argument("--depth", type=float, default=None,
+                   help="robot depth [m] (default: the world robot's rectangle, else 0.4)")
+    p.add_argument("--speed", type=float, default=None,
+                   help="robot speed [m/s] (default: an omni robot's vel_max, else 0.5)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="run length [s] (default: the world's custom.fpmpc.duration, else 60)")
 
 
 def _csv(text: str) -> list[str]:
@@ -151,6 +178,9 @@ def _floats(text: str) -> list[float]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = _parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:2] == ["irsim", "convert"]:
+        argv = ["irsim-convert", *argv[2:]]
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse already printed one usage line
@@ -170,6 +200,10 @@ def main(argv: list[str] | None = None) -> int:
             return _perf(args)
         if args.command == "reachability":
             return _reachability(args)
+        if args.command == "irsim":
+            return _irsim(args)
+        if args.command == "irsim-convert":
+            return _irsim_convert(args)
         if args.command == "params":
             print(parameter_table(), end="")
             return 0
@@ -270,6 +304,46 @@ def _simulate(args: argparse.Namespace) -> int:
 
         write_mcap(traj, out / "run.mcap")
     print(f"{summary_line(record)} -> {out}/")
+    return 0
+
+
+def _irsim(args: argparse.Namespace) -> int:
+    from fpmpc.integrations.irsim.run import IrsimSettings, run_world
+
+    _check_range("seed", args.seed, 0, 2**32 - 1)
+    settings = IrsimSettings(seed=args.seed, width=args.width, depth=args.depth, speed=args.speed,
+                             duration=args.duration, fallback=args.fallback)
+    if args.out is not None:
+        _check_out(args.out)
+    run = run_world(args.world, args.method, settings)
+    traj = run.trajectory
+    for note in run.notes:
+        print(f"note: {note}")
+    out = _check_out(args.out or Path("out") / f"irsim-{_folder_name(traj.scenario.name)}-{args.method}")
+    record = write_run(traj, out, figures=not args.no_figures)
+    if args.html:
+        from fpmpc.viz.replay import write_replay
+
+        write_replay([traj], out / "replay.html")
+    if args.mcap:
+        from fpmpc.viz.foxglove import write_mcap
+
+        write_mcap(traj, out / "run.mcap")
+    print(f"{summary_line(record)} -> {out}/")
+    return 0
+
+
+def _irsim_convert(args: argparse.Namespace) -> int:
+    from fpmpc.integrations.irsim.convert import convert_file
+
+    _check_range("seed", args.seed, 0, 2**32 - 1)
+    if args.target.exists() and args.target.is_dir():
+        raise ParameterError(f"target: {args.target} is a folder; give a file")
+    kind, notes = convert_file(args.source, args.target, seed=args.seed, width=args.width,
+                               depth=args.depth, speed=args.speed, duration=args.duration)
+    for note in notes:
+        print(f"note: {note}")
+    print(f"wrote the {'fpmpc scenario' if kind == 'scenario' else 'ir-sim world'} {args.target}")
     return 0
 
 

@@ -66,7 +66,12 @@ def check_env(env: Any, path: Path) -> None:
     """Refuse what fpmpc cannot drive or see: no robot, no goal, an occupancy grid."""
     if not env.robot_list:
         raise ScenarioError(f"robot: {path} has no robot for fpmpc to drive")
-    if env.robot.goal is None:
+    block = env.config.get("robot")
+    first = block[0] if isinstance(block, list) and block else block
+    first = first if isinstance(first, dict) else {}
+    generated = (first.get("distribution") or {}).get("name", "manual") != "manual"  # goals drawn too
+    if env.robot.goal is None or not ("goal" in first or generated):
+        # (ir-sim gives a robot without one a default goal of its own)
         raise ScenarioError(f"robot[0].goal: required key missing in {path} (fpmpc needs a goal)")
     if any(obj.shape == "map" for obj in env.objects):
         raise ScenarioError(f"world.obstacle_map: occupancy grids have no fpmpc equivalent (walls are "
