@@ -46,6 +46,7 @@ from pyrvo import RVOSimulator, Vector2
 from fpmpc.baselines.common import half_turn_near, solved, tracking_inputs
 from fpmpc.method.controller import Command, Observation
 from fpmpc.method.params import ControllerParams
+from fpmpc.model.geometry import capsule_rectangles
 from fpmpc.model.robot import RobotSpec
 
 if TYPE_CHECKING:
@@ -73,18 +74,7 @@ def _xy(v: Vector2) -> F:
     return np.array([v.x, v.y], dtype=float)
 
 
-def wall_polygons(starts: F, ends: F, radii: F, origin: F) -> list[list[tuple[float, float]]]:
-    """Each wall capsule (segment ``starts[w]``-``ends[w]`` grown by ``radii[w]``) as the rectangle
-    that covers it, counterclockwise, relative to ``origin`` [m]: RVO2's obstacle polygons."""
-    polygons = []
-    for a, b, r in zip(starts - origin, ends - origin, radii, strict=True):
-        length = float(np.hypot(*(b - a)))
-        d = (b - a) / length if length > 0.0 else np.array([1.0, 0.0])
-        n = np.array([-d[1], d[0]])
-        lo, hi = a - r * d, b + r * d
-        polygons.append([(float(q[0]), float(q[1])) for q in (lo - r * n, hi - r * n, hi + r * n,
-                                                                lo + r * n)])
-    return polygons
+wall_polygons = capsule_rectangles  # the walls as RVO2 polygons (fpmpc.model.geometry)
 
 
 class ORCA:

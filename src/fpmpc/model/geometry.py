@@ -133,6 +133,20 @@ def rectangle_segment_distance(
     return np.where(inside, 0.0, d)
 
 
+def capsule_rectangles(starts: F, ends: F, radii: F, origin: F) -> list[list[tuple[float, float]]]:
+    """Each capsule (segment ``starts[w]``-``ends[w]`` grown by ``radii[w]``) as the rectangle
+    that covers it, counterclockwise, relative to ``origin`` [m]: e.g. RVO2's obstacle polygons."""
+    polygons = []
+    for a, b, r in zip(starts - origin, ends - origin, radii, strict=True):
+        length = float(np.hypot(*(b - a)))
+        d = (b - a) / length if length > 0.0 else np.array([1.0, 0.0])
+        n = np.array([-d[1], d[0]])
+        lo, hi = a - r * d, b + r * d
+        polygons.append([(float(q[0]), float(q[1])) for q in (lo - r * n, hi - r * n, hi + r * n,
+                                                                lo + r * n)])
+    return polygons
+
+
 # ------------------------------------------------------------------ scalar, for compiled code
 
 

@@ -53,7 +53,11 @@ from fpmpc.model.geometry import point_segment_distance
 from fpmpc.model.obstacles import MAX_OBSTACLES, Obstacles, Walls
 from fpmpc.model.robot import RobotSpec
 from fpmpc.sim.motion import ConstantMotion, ObstacleMotion, WaypointsMotion, WeaveMotion
+from fpmpc.sim.orca_crowd import OrcaParams
+from fpmpc.sim.reactive import CrowdParams, ReactiveMotion
 from fpmpc.sim.sensing import MAX_LATENCY, SensingSpec
+from fpmpc.sim.social_force import SocialForceParams
+from fpmpc.sim.world import ReactiveSettings
 
 F = NDArray[np.float64]
 
@@ -67,8 +71,10 @@ MAX_WAYPOINTS = 10_000  # [-] most points of one waypoint motion
 MAX_FILE_BYTES = 10_000_000  # [B] largest scenario file read
 _ROBOT = RobotSpec()
 _SENSING = SensingSpec()
+_REACTIVE = ReactiveSettings()
 _VECTOR_FIELDS = ("position", "velocity", "from", "to")
-MOTION_TYPES = ("constant", "waypoints", "weave")
+MOTION_TYPES = ("constant", "waypoints", "weave", "orca", "social_force")
+MAX_GOALS = 1000  # [-] most goals of one reactive obstacle
 
 
 # --------------------------------------------------------------------------- schema (pydantic)
@@ -117,7 +123,23 @@ class _Weave(_Model):
     period: float = Field(gt=0, le=MAX_DURATION)
 
 
-Motion = Annotated[_Constant | _Waypoints | _Weave, Field(discriminator="type")]
+class _Reactive(_Model):
+    goals: list[Vec2] = Field(min_length=1, max_length=MAX_GOALS)  # [m] visited in order
+    speed: float = Field(gt=0, le=MAX_SPEED)  # [m/s] preferred walking speed
+    sees_robot: bool = True  # reacts to the robot
+    dwell: float = Field(0.0, ge=0, le=MAX_DURATION)  # [s] standing at each goal
+    loop: bool = False  # after the last goal, the first again (a patrol)
+
+
+class _Orca(_Reactive):
+    type: Literal["orca"]
+
+
+class _SocialForce(_Reactive):
+    type: Literal["social_force"]
+
+
+Motion = Annotated[_Constant | _Waypoints | _Weave | _Orca | _SocialForce, Field(discriminator="type")]
 
 
 class _Obstacle(_Model):
@@ -142,6 +164,34 @@ class _Wall(_Model):
     thickness: float = Field(gt=0, le=MAX_ROBOT_SIZE)
 
 
+class _OrcaParams(_Model):
+    neighbor_dist: float = Field(_REACTIVE.orca.neighbor_dist, gt=0, le=MAX_COORDINATE)
+    max_neighbors: int = Field(_REACTIVE.orca.max_neighbors, ge=1, le=1000)
+    time_horizon: float = Field(_REACTIVE.orca.time_horizon, gt=0, le=MAX_DURATION)
+    time_horizon_obst: float = Field(_REACTIVE.orca.time_horizon_obst, gt=0, le=MAX_DURATION)
+
+
+class _SocialForceParams(_Model):
+    tau: float = Field(_REACTIVE.social_force.tau, gt=0, le=MAX_DURATION)
+    V0: float = Field(_REACTIVE.social_force.V0, ge=0, le=1e6)
+    sigma: float = Field(_REACTIVE.social_force.sigma, gt=0, le=MAX_ROBOT_SIZE)
+    step_time: float = Field(_REACTIVE.social_force.step_time, ge=0, le=MAX_DURATION)
+    U0: float = Field(_REACTIVE.social_force.U0, ge=0, le=1e6)
+    R: float = Field(_REACTIVE.social_force.R, gt=0, le=MAX_ROBOT_SIZE)
+    robot_strength: float = Field(_REACTIVE.social_force.robot_strength, ge=0, le=1e6)
+    robot_range: float = Field(_REACTIVE.social_force.robot_range, gt=0, le=MAX_ROBOT_SIZE)
+    view_angle: float = Field(_REACTIVE.social_force.view_angle, ge=0, le=180)
+    behind_weight: float = Field(_REACTIVE.social_force.behind_weight, ge=0, le=1)
+    max_speed_factor: float = Field(_REACTIVE.social_force.max_speed_factor, gt=0, le=100)
+    time_step: float = Field(_REACTIVE.social_force.time_step, ge=1e-3, le=1.0)
+
+
+class _ReactiveParams(_Model):
+    arrival_tolerance: float = Field(_REACTIVE.crowd.arrival_tolerance, gt=0, le=MAX_ROBOT_SIZE)
+    orca: _OrcaParams | None = None
+    social_force: _SocialForceParams | None = None
+
+
 class _Sensing(_Model):
     position_noise: float = Field(_SENSING.position_noise, ge=0, le=MAX_ROBOT_SIZE)
     velocity: Literal["known", "estimated"] = "known"
@@ -162,6 +212,7 @@ class _Scenario(_Model):
     obstacles: list[_Obstacle] | None = None
     walls: list[_Wall] | None = None
     sensing: _Sensing | None = None
+    reactive: _ReactiveParams | None = None
     duration: float = Field(60.0, gt=0, le=MAX_DURATION)
     controller: dict[str, Any] | None = None
 
@@ -205,6 +256,11 @@ _LEVELS: dict[tuple[str, ...], type[_Model]] = {
     ("obstacles", "motion", "constant"): _Constant,
     ("obstacles", "motion", "waypoints"): _Waypoints,
     ("obstacles", "motion", "weave"): _Weave,
+    ("obstacles", "motion", "orca"): _Orca,
+    ("obstacles", "motion", "social_force"): _SocialForce,
+    ("reactive",): _ReactiveParams,
+    ("reactive", "orca"): _OrcaParams,
+    ("reactive", "social_force"): _SocialForceParams,
     ("walls",): _Wall,
     ("sensing",): _Sensing,
 }
@@ -345,11 +401,18 @@ class Scenario:
     motion: ObstacleMotion | None = None  # how the obstacles really move (None: constant velocity)
     walls: Walls = field(default_factory=Walls.empty)  # static walls
     sensing: SensingSpec = field(default_factory=SensingSpec)  # how the controller perceives obstacles
+    reactive: ReactiveSettings = field(default_factory=ReactiveSettings)  # the reactive models' parameters
 
     def __post_init__(self) -> None:
         if self.motion is None:
             object.__setattr__(self, "motion", ObstacleMotion.constant(self.obstacles.positions,
                                                                        self.obstacles.velocities))
+
+    @property
+    def is_reactive(self) -> bool:
+        """True when an obstacle reacts (``orca``, ``social_force``): the obstacles' future is then
+        simulated with the run (:class:`fpmpc.sim.world.ReactiveWorld`), not known in advance."""
+        return self.true_motion.is_reactive
 
     @property
     def true_motion(self) -> ObstacleMotion:
@@ -455,8 +518,7 @@ def _build(data: dict[str, Any], source: str | None) -> Scenario:
     obs = m.obstacles or []
     motion = ObstacleMotion([_motion(j, o) for j, o in enumerate(obs)])
     try:
-        obstacles = Obstacles.from_arrays(motion.positions(0.0), motion.velocities(0.0),
-                                          [o.radius for o in obs])
+        obstacles = Obstacles.from_arrays(*motion.at_start(), [o.radius for o in obs])
         walls = Walls.from_arrays([w.start for w in m.walls or []], [w.to for w in m.walls or []],
                                   [w.thickness for w in m.walls or []])
     except ObservationError as exc:  # not expected after the checks above; still a scenario error
@@ -465,6 +527,7 @@ def _build(data: dict[str, Any], source: str | None) -> Scenario:
         sensing = SensingSpec(**(m.sensing.model_dump() if m.sensing else {}))
     except ParameterError as exc:
         raise ScenarioError(str(exc)) from None
+    reactive = _reactive_settings(m.reactive)
     start = _frozen([*m.start.position, m.start.theta_r, m.start.theta_t])
     goal = _frozen(m.goal.position)
     _check_start_clear(robot, start, obstacles)
@@ -484,10 +547,23 @@ def _build(data: dict[str, Any], source: str | None) -> Scenario:
         motion=motion,
         walls=walls,
         sensing=sensing,
+        reactive=reactive,
     )
 
 
-def _motion(j: int, o: _Obstacle) -> ConstantMotion | WaypointsMotion | WeaveMotion:
+def _reactive_settings(r: _ReactiveParams | None) -> ReactiveSettings:
+    if r is None:
+        return ReactiveSettings()
+    try:
+        return ReactiveSettings(CrowdParams(r.arrival_tolerance),
+                                OrcaParams(**r.orca.model_dump()) if r.orca else OrcaParams(),
+                                SocialForceParams(**r.social_force.model_dump()) if r.social_force
+                                else SocialForceParams())
+    except ParameterError as exc:
+        raise ScenarioError(str(exc)) from None
+
+
+def _motion(j: int, o: _Obstacle) -> ConstantMotion | WaypointsMotion | WeaveMotion | ReactiveMotion:
     """The true motion of obstacle ``j``; errors name ``obstacles[j].<field>``."""
     where = f"obstacles[{j}]"
     kind = o.motion.type if o.motion is not None else "constant"
@@ -506,6 +582,9 @@ def _motion(j: int, o: _Obstacle) -> ConstantMotion | WaypointsMotion | WeaveMot
         if o.position is None:
             raise ScenarioError(f"{where}.position: required key missing")
         velocity = o.velocity if o.velocity is not None else [0.0, 0.0]
+        if isinstance(o.motion, _Orca | _SocialForce):
+            return ReactiveMotion(o.motion.type, o.position, velocity, o.motion.goals, o.motion.speed,
+                                  o.motion.sees_robot, o.motion.dwell, o.motion.loop)
         if isinstance(o.motion, _Weave):
             swing = 2.0 * np.pi * o.motion.amplitude / o.motion.period  # [m/s] peak lateral speed
             if swing > MAX_SPEED:
@@ -570,14 +649,23 @@ def scenario_to_dict(s: Scenario) -> dict[str, Any]:
                       for a, b, t in zip(s.walls.starts, s.walls.ends, s.walls.thickness, strict=True)]}
            if s.walls.count else {}),
         **({"sensing": dataclasses.asdict(s.sensing)} if s.sensing != SensingSpec() else {}),
+        **({"reactive": _reactive_dict(s.reactive)} if s.reactive != ReactiveSettings() else {}),
         "duration": s.duration,
         "controller": dict(s.controller_overrides),
     }
 
 
+def _reactive_dict(r: ReactiveSettings) -> dict[str, Any]:
+    return {"arrival_tolerance": r.crowd.arrival_tolerance, "orca": dataclasses.asdict(r.orca),
+            "social_force": dataclasses.asdict(r.social_force)}
+
+
 def _obstacle_dict(p: F, v: F, radius: float, motion: Any) -> dict[str, Any]:
     if isinstance(motion, WaypointsMotion):
         return {"radius": radius, "motion": motion.to_dict()}
+    if isinstance(motion, ReactiveMotion):
+        return {"position": motion.p0.tolist(), "velocity": motion.v0.tolist(), "radius": radius,
+                "motion": motion.to_dict()}
     # constant and weave motions keep their own t = 0 position and mean velocity
     out: dict[str, Any] = {"position": motion.p0.tolist(), "velocity": motion.v.tolist(), "radius": radius}
     if not isinstance(motion, ConstantMotion):

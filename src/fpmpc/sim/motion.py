@@ -338,6 +338,7 @@ class ObstacleMotion:
         "_motions",
         "_omega",
         "_p0",
+        "_reactive",
         "_swing",
         "_swing_rate",
         "_v",
@@ -350,6 +351,9 @@ class ObstacleMotion:
         p0, v = np.zeros((j, 2)), np.zeros((j, 2))
         swing, swing_rate, omega = np.zeros((j, 2)), np.zeros((j, 2)), np.zeros((j, 1))
         waypoints: list[tuple[int, F, F, F, F]] = []
+        reactive: list[int] = []
+        from fpmpc.sim.reactive import ReactiveMotion  # it builds on this module's helpers
+
         for i, m in enumerate(ms):
             if isinstance(m, ConstantMotion):
                 p0[i], v[i] = m.p0, m.v
@@ -359,10 +363,13 @@ class ObstacleMotion:
             elif isinstance(m, WaypointsMotion):
                 pts = m.points
                 waypoints.append((i, pts[:, 0], pts[:, 1], pts[:, 2], m._segment_velocities))
+            elif isinstance(m, ReactiveMotion):
+                p0[i], v[i] = m.p0, m.v0  # its start; where it goes is simulated (fpmpc.sim.world)
+                reactive.append(i)
             else:
                 raise ParameterError(
-                    f"motions[{i}]: expected ConstantMotion, WaypointsMotion or WeaveMotion, "
-                    f"got {type(m).__name__}"
+                    f"motions[{i}]: expected ConstantMotion, WaypointsMotion, WeaveMotion or "
+                    f"ReactiveMotion, got {type(m).__name__}"
                 )
         self._motions = ms
         self._kinds = tuple(m.kind for m in ms)
@@ -372,6 +379,7 @@ class ObstacleMotion:
         self._has_weave = any(isinstance(m, WeaveMotion) for m in ms)
         self._is_constant = all(isinstance(m, ConstantMotion) for m in ms)
         self._waypoints = tuple(waypoints)
+        self._reactive = tuple(reactive)
 
     @classmethod
     def constant(cls, positions: ArrayLike, velocities: ArrayLike) -> ObstacleMotion:
@@ -407,8 +415,33 @@ class ObstacleMotion:
         """True when every obstacle moves at constant velocity (also when there are none)."""
         return self._is_constant
 
+    @property
+    def is_reactive(self) -> bool:
+        """True when an obstacle moves reactively (``orca``, ``social_force``): then its future is
+        not a function of time but of the run (:class:`fpmpc.sim.world.ReactiveWorld`)."""
+        return bool(self._reactive)
+
+    def at_start(self) -> tuple[F, F]:
+        """Positions (J, 2) [m] and velocities (J, 2) [m/s] at t = 0, reactive obstacles included."""
+        if not self._reactive:
+            return self.positions(0.0), self.velocities(0.0)
+        fixed = ObstacleMotion([m for i, m in enumerate(self._motions) if i not in self._reactive])
+        p, v = self._p0.copy(), self._v.copy()
+        keep = [i for i in range(self.count) if i not in self._reactive]
+        if keep:
+            p[keep], v[keep] = fixed.positions(0.0), fixed.velocities(0.0)
+        return p, v
+
+    def _fixed_only(self) -> None:
+        if self._reactive:
+            j = self._reactive[0]
+            raise ParameterError(
+                f"obstacles[{j}]: moves reactively ({self._kinds[j]}), so its positions are known only "
+                "in a run (fpmpc.sim.world.ReactiveWorld; a run's obstacle_log records them)")
+
     def positions(self, t: ArrayLike) -> F:
         """Centres at time(s) ``t`` [s]: (J, 2) for a float, (M, J, 2) for M times [m]."""
+        self._fixed_only()
         tt = _times(t)
         tc = tt[..., None, None]
         out = self._p0 + self._v * tc
@@ -421,6 +454,7 @@ class ObstacleMotion:
 
     def velocities(self, t: ArrayLike) -> F:
         """Velocities at time(s) ``t`` [s] (right-continuous at waypoints): (J, 2) or (M, J, 2) [m/s]."""
+        self._fixed_only()
         tt = _times(t)
         if self._has_weave:
             out = self._v + self._swing_rate * np.cos(self._omega * tt[..., None, None])

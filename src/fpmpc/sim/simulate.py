@@ -1,7 +1,9 @@
 """The closed loop: observe -> ``Controller.step`` -> apply for one control period -> check.
 
 The robot follows the exact solution of (1)-(4) under the commanded inputs and speed (constant over
-a period); obstacles move as the scenario's motions say, and the controller sees them through the
+a period); obstacles move as the scenario's motions say (reactive pedestrians are stepped with the
+robot's true state at each period start, :mod:`fpmpc.sim.world`, and the run keeps their positions
+in ``Trajectory.obstacle_log``), and the controller sees them through the
 scenario's sensing (:mod:`fpmpc.sim.sensing`): exactly, or noisy, late and estimated. Walls are known
 exactly. Collisions are judged on the true rectangle (not the controller's capsule) against the true
 obstacles and walls, at sub-steps chosen so that no two checks are more than ``check_spacing`` of
@@ -30,7 +32,9 @@ from fpmpc.method.controller import Controller, Diagnostics, Observation
 from fpmpc.methods import make_controller
 from fpmpc.model.obstacles import Obstacles
 from fpmpc.model.robot import step as robot_step
+from fpmpc.sim.motion import ObstacleMotion
 from fpmpc.sim.sensing import Sensor
+from fpmpc.sim.world import ObstacleLog, ReactiveWorld
 
 if TYPE_CHECKING:
     from fpmpc.scenarios.scenario import Scenario
@@ -94,6 +98,21 @@ class Trajectory:
     goals_reached: int = 0  # arrivals at a goal (more than one only when patrolling)
     contacts_moving: int = 0  # stop_at_collision=False: contacts begun while the robot moved ...
     contacts_stopped: int = 0  # ... and while it stood still
+    #: reactive scenes: where the obstacles really were, every period (None: fixed motions, which
+    #: ``scenario.obstacles_at`` answers)
+    obstacle_log: ObstacleLog | None = None
+
+    def obstacles_at(self, t: float | F) -> F:
+        """True obstacle centres at time(s) ``t`` [s] in this run: (J, 2) or (M, J, 2) [m]."""
+        if self.obstacle_log is not None:
+            return self.obstacle_log.positions_at(t)
+        return self.scenario.obstacles_at(t)
+
+    def velocities_at(self, t: float | F) -> F:
+        """True obstacle velocities at time(s) ``t`` [s] in this run: (J, 2) or (M, J, 2) [m/s]."""
+        if self.obstacle_log is not None:
+            return self.obstacle_log.velocities_at(t)
+        return self.scenario.velocities_at(t)
 
     def column(self, name: str) -> F:
         return self.rows[:, COLUMNS.index(name)]
@@ -109,9 +128,12 @@ def simulate(
     cfg = settings or SimulationSettings()
     ctrl = controller or make_controller(scenario, method)
     robot = scenario.robot
-    motion, radii, walls = scenario.true_motion, scenario.obstacles.radii, scenario.walls
-    sensor = Sensor(scenario.sensing, motion.positions, motion.velocities, motion.count)
     dt = scenario.controller.control_period  # the loop runs at the controller's period
+    radii, walls = scenario.obstacles.radii, scenario.walls
+    # Fixed motions are functions of time; reactive pedestrians are stepped with the robot.
+    world = ReactiveWorld(scenario, dt) if scenario.is_reactive else None
+    motion: ObstacleMotion | ReactiveWorld = world if world is not None else scenario.true_motion
+    sensor = Sensor(scenario.sensing, motion.positions, motion.velocities, motion.count)
     n_periods = math.ceil(scenario.duration / dt - 1e-9)
     half_diag = math.hypot(robot.half_width, robot.half_depth)
 
@@ -150,6 +172,9 @@ def simulate(
         # Sub-steps: relative motion per period bounded by the robot's speed, its corners' speed
         # from turning, and the fastest obstacle over the period.
         u = np.array([cmd.omega_r, cmd.omega_t])
+        if world is not None:  # the pedestrians react to the robot as it is now
+            psi = float(x[2] + x[3])
+            world.advance(t, x, np.array([speed * math.cos(psi), speed * math.sin(psi)]))
         fastest = float(np.max(np.linalg.norm(motion.velocities(np.array([t, t + dt])), axis=-1),
                                initial=0.0))
         rel = dt * (speed + abs(cmd.omega_r) * half_diag + fastest)
@@ -188,7 +213,12 @@ def simulate(
     end_time = event_time if event_time is not None else t
     return Trajectory(scenario, method, cfg, dt, rows.array(), outcome,
                       float(end_time), event_time, float(min_clear), np.array(path).reshape(-1, 2), diags,
-                      length, arrivals, contacts[True], contacts[False])
+                      length, arrivals, contacts[True], contacts[False],
+                      _copy_log(world.log()) if world is not None else None)
+
+
+def _copy_log(log: ObstacleLog) -> ObstacleLog:
+    return ObstacleLog(log.times.copy(), log.positions.copy(), log.velocities.copy())
 
 
 class _Rows:
