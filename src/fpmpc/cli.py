@@ -64,7 +64,9 @@ def _parser() -> argparse.ArgumentParser:
     sc_sub = sc.add_subparsers(dest="action", parser_class=_OneLineParser)
     g = sc_sub.add_parser("generate", help="write generated scenario files of one family")
     g.add_argument("--family", required=True,
-                   help="crossing, head_on, overtaking, gap, static, crowd, corridor")
+                   help="crossing, head_on, overtaking, gap, static, crowd, corridor; reactive: "
+                        "circle_crossing_N_V, square_crossing_N_V (N 5, 10, 20; V visible, invisible), "
+                        "factory_aisle")
     g.add_argument("--count", type=int, required=True)
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--out", type=Path, required=True)

@@ -32,7 +32,7 @@ RECORD_FIELDS = (
     "path_length", "max_abs_omega_r", "max_abs_omega_t", "mean_abs_domega_r_dt",
     "mean_abs_domega_t_dt", "fallback_steps", "fallback_time", "max_relaxation", "steps",
     "control_period", "step_time_median_ms", "step_time_p95_ms", "step_time_max_ms",
-    "close_time", "stopped_time",
+    "close_time", "stopped_time", "min_separation", "close_share",
 )
 #: Columns that hold wall-clock measurements (they differ from run to run).
 TIMING_FIELDS = ("step_time_median_ms", "step_time_p95_ms", "step_time_max_ms")
@@ -161,11 +161,11 @@ def campaign_tasks(
 
 
 def family_names() -> list[str]:
-    """The families ``--families`` accepts: the generator's, then the recorded ones."""
-    from fpmpc.scenarios.generator import FAMILIES
+    """The families ``--families`` accepts: the generator's, its reactive ones, then the recorded ones."""
+    from fpmpc.scenarios.generator import FAMILIES, REACTIVE_FAMILIES
     from fpmpc.scenarios.tracks import RECORDED_FAMILIES
 
-    return [*FAMILIES, *RECORDED_FAMILIES]
+    return [*FAMILIES, *REACTIVE_FAMILIES, *RECORDED_FAMILIES]
 
 
 def family_scenarios(family: str, count: int, seed: int) -> list[dict[str, Any]]:
@@ -323,10 +323,13 @@ def summarize(path: Path, reach: Path | None = None) -> list[dict[str, Any]]:
         setting = setting_label(r)
         g = groups.setdefault((r["family"], r["method"], setting), {k: [] for k in (
             "outcome", "ttg", "length", "wr", "dwr", "dwt", "clear", "st_med", "st_p95", "fbt",
-            "close", "stopped", "reach")})
+            "close", "stopped", "reach", "share", "sep")})
         g["outcome"].append(r["outcome"])
         g["close"].append(r.get("close_time") or 0.0)
         g["stopped"].append(r.get("stopped_time") or 0.0)
+        g["share"].append(r.get("close_share") or 0.0)
+        if r.get("min_separation") is not None:
+            g["sep"].append(r["min_separation"])
         if verdicts is not None:
             g["reach"].append(verdicts.get((r["family"], r["scenario"]), {}))
         g["fbt"].append(r.get("fallback_time") or 0.0)
@@ -361,6 +364,11 @@ def summarize(path: Path, reach: Path | None = None) -> list[dict[str, Any]]:
             "step_time_p95_ms": _quantiles(g["st_p95"], (0.5,))[0],
             "close_time_mean": float(np.mean(g["close"])),
             "stopped_time_mean": float(np.mean(g["stopped"])),
+            "close_share_mean": float(np.mean(g["share"])),
+            "separation_min": min(g["sep"]) if g["sep"] else None,
+            "separation_median": _quantiles(g["sep"], (0.5,))[0],
+            "collision_any_rate": (g["outcome"].count("collision")
+                                   + g["outcome"].count("collision_while_stopped")) / n,
             **reach_summary(g["outcome"], g["reach"] if verdicts is not None else None),
         })
     return rows
@@ -376,6 +384,8 @@ def reach_summary(outcomes: Sequence[str], verdicts: Sequence[Mapping[str, str]]
     any attitude), and ``avoidable_collision_rate`` / ``avoidable_collision_while_stopped_rate``
     the outcomes ``collision`` / ``collision_while_stopped`` among them.
     """
+    from fpmpc.experiments.reachability import NOT_APPLICABLE
+
     keys = ("reachable_conservative", "reachable_optimistic", "reached_of_reachable",
             "reached_of_reachable_optimistic", "avoidable", "avoidable_collision_rate",
             "avoidable_collision_while_stopped_rate")
@@ -384,7 +394,8 @@ def reach_summary(outcomes: Sequence[str], verdicts: Sequence[Mapping[str, str]]
 
     def among(shape: str, verdict: str, negate: bool = False) -> list[str]:
         return [o for o, v in zip(outcomes, verdicts, strict=True)
-                if shape in v and (v[shape] != verdict if negate else v[shape] == verdict)]
+                if shape in v and v[shape] != NOT_APPLICABLE
+                and (v[shape] != verdict if negate else v[shape] == verdict)]
 
     def rate(runs: list[str], outcome: str) -> float | None:
         return runs.count(outcome) / len(runs) if runs else None
@@ -423,6 +434,9 @@ SUMMARY_COLUMNS = (
     ("step_time_p95_ms", "step p95 [ms]", "{:.2f}"),
     ("close_time_mean", "close [s]", "{:.1f}"),
     ("stopped_time_mean", "stopped [s]", "{:.1f}"),
+    ("close_share_mean", "share within 0.2 m", "{:.1%}"),
+    ("separation_min", "least separation [m]", "{:.3f}"),
+    ("separation_median", "separation median [m]", "{:.3f}"),
     ("reachable_conservative", "reachable (conservative)", None),
     ("reached_of_reachable", "success of reachable", "{:.0%}"),
     ("reachable_optimistic", "reachable (optimistic)", None),

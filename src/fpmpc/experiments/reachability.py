@@ -24,6 +24,9 @@ without contact; an optimistic ``doomed`` proves that it could not have avoided 
 never improves from optimistic to conservative (the conservative disc's occupied cells contain the
 optimistic one's).
 
+Scenes with reactive pedestrians (``orca``, ``social_force``) have no fixed future: their verdict
+is ``not_applicable``, and campaigns leave them out of the reference's rates.
+
 Limits: the people do not react to the robot (they replay their recording); the robot is a point
 mass with no acceleration limit and no attitude (only its shape's disc); distances are resolved to
 about a cell, and speeds to the octagon's 7.6 % (so the reference is on the cautious side for
@@ -57,6 +60,9 @@ CELL = 0.05  # [m] side of a grid cell
 TIME_STEP = 0.1  # [s] time step of the forward growth
 MAX_CELLS = 20_000_000  # [-] largest grid accepted (memory: one byte per cell, a few arrays)
 VERDICTS = ("reachable", "survivable", "doomed")
+#: The verdict of a scene with reactive pedestrians: their future depends on the robot, so there is
+#: no fixed future to judge (``time``, ``cells`` and ``steps`` are then empty / 0).
+NOT_APPLICABLE = "not_applicable"
 FIELDS = ("scenario", "shape", "radius", "verdict", "time", "cells", "steps")
 
 
@@ -80,7 +86,7 @@ class Reach:
     scenario: str  # scenario name
     shape: str  # "conservative" or "optimistic"
     radius: float  # [m] the disc standing for the robot
-    verdict: str  # "reachable", "survivable" or "doomed"
+    verdict: str  # "reachable", "survivable", "doomed", or "not_applicable" (reactive pedestrians)
     time: float | None  # [s] earliest arrival (reachable), or when the free set vanished (doomed)
     cells: int  # [-] grid cells
     steps: int  # [-] time steps grown
@@ -162,6 +168,8 @@ def reachability(scenario: Scenario, shape: str = "conservative", cell: float = 
     dt = _check("time_step", time_step, "s")
     robot = scenario.robot
     radius = SHAPES[shape](robot)
+    if scenario.is_reactive:
+        return Reach(scenario.name, shape, radius, NOT_APPLICABLE, None, 0, 0)
     v, duration = robot.speed, scenario.duration
     start, goal = np.asarray(scenario.start[:2], float), np.asarray(scenario.goal, float)
     lo, hi = _box(start, goal, v * duration)

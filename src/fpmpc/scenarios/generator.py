@@ -59,6 +59,19 @@ FAMILIES: dict[str, str] = {
     "corridor": "an aisle between two walls with people walking along it, one maybe crossing it",
 }
 FAMILY_STREAMS: dict[str, int] = {name: k for k, name in enumerate(FAMILIES)}
+#: Families of reactive pedestrians (:mod:`fpmpc.scenarios.crowdnav`): the CrowdNav layouts with
+#: 5, 10 and 20 humans, the robot visible or invisible to them, and a factory aisle. They are kept
+#: apart from ``FAMILIES`` (the default campaign); their streams start at ``REACTIVE_STREAM``.
+REACTIVE_STREAM = 100
+CROWDNAV_LAYOUTS = ("circle_crossing", "square_crossing")
+CROWDNAV_HUMANS = (5, 10, 20)  # [-] the families' numbers of humans
+CROWDNAV_VISIBILITY = {"visible": True, "invisible": False}  # sees_robot of the humans
+REACTIVE_FAMILIES: dict[str, str] = {
+    **{f"{layout}_{n}_{vis}": f"CrowdNav {layout.replace('_', ' ')}: {n} ORCA humans, the robot {vis} to them"
+       for layout in CROWDNAV_LAYOUTS for n in CROWDNAV_HUMANS for vis in CROWDNAV_VISIBILITY},
+    "factory_aisle": "an aisle between walls, social-force workers walking both ways, some stopping at "
+                     "stations, maybe a forklift",
+}
 
 # --------------------------------------------------------------------------- common frame
 
@@ -496,9 +509,9 @@ _WALL_BUILDERS: dict[str, WallsBuilder] = {
 
 
 def _check_family(family: Any) -> str:
-    if isinstance(family, str) and family in FAMILIES:
+    if isinstance(family, str) and (family in FAMILIES or family in REACTIVE_FAMILIES):
         return family
-    names = list(FAMILIES)
+    names = [*FAMILIES, *REACTIVE_FAMILIES]
     close = difflib.get_close_matches(family[:100] if isinstance(family, str) else "", names, n=1, cutoff=0.5)
     hint = f"; did you mean {close[0]!r}?" if close else ""
     raise ScenarioError(f"family: unknown family {brief(family)}{hint} (families: {', '.join(names)})")
@@ -527,9 +540,17 @@ def scenario_name(family: str, seed: int, index: int) -> str:
 
 
 def _one(family: str, seed: int, index: int, length: float) -> dict[str, Any]:
-    rng = np.random.default_rng([seed, FAMILY_STREAMS[family], index])
     walls: list[Wall] = []
-    if family in _WALL_BUILDERS:
+    if family in REACTIVE_FAMILIES:
+        from fpmpc.scenarios.crowdnav import builders
+
+        rng = np.random.default_rng([seed, REACTIVE_STREAM + list(REACTIVE_FAMILIES).index(family), index])
+        obstacles, walls, what = builders()[family](rng, length)
+    else:
+        rng = np.random.default_rng([seed, FAMILY_STREAMS[family], index])
+    if family in REACTIVE_FAMILIES:
+        pass
+    elif family in _WALL_BUILDERS:
         obstacles, walls, what = _WALL_BUILDERS[family](rng, length)
     else:
         obstacles, what = _BUILDERS[family](rng, length)
@@ -600,3 +621,4 @@ def write_mappings(mappings: list[dict[str, Any]], out: Path) -> list[Path]:
     except OSError as exc:
         raise ScenarioError(f"out: cannot write to {out}: {exc.strerror or exc}") from None
     return paths
+

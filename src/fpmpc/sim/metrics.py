@@ -45,6 +45,26 @@ def close_time(applied: np.ndarray, period: float, distance: float = CLOSE_DISTA
     return float(np.count_nonzero(applied[:, COLUMNS.index("clearance")] < distance) * period)
 
 
+def separations(traj: Trajectory, applied: np.ndarray) -> np.ndarray:
+    """Clearance [m] of the true rectangle to the nearest obstacle (walls left out: among people,
+    the nearest person) at the start of each applied period, from where the obstacles really were
+    (``Trajectory.obstacles_at``: the run's log in reactive scenes)."""
+    radii = traj.scenario.obstacles.radii
+    if not applied.size or not radii.size:
+        return np.full(applied.shape[0], math.inf)
+    states = applied[:, [COLUMNS.index(c) for c in ("X", "Y", "theta_r", "theta_t")]]
+    centres = traj.obstacles_at(applied[:, COLUMNS.index("t")])  # (T, J, 2)
+    return np.min(traj.scenario.robot.rectangle_clearance(states, centres, radii), axis=1)
+
+
+def close_share(traj: Trajectory, applied: np.ndarray, distance: float = CLOSE_DISTANCE) -> float:
+    """Share of the applied periods that began with an obstacle within ``distance`` [m] of the true
+    rectangle (CrowdNav's discomfort frequency: a person within 0.2 m) [-]."""
+    if not applied.size:
+        return 0.0
+    return float(np.count_nonzero(separations(traj, applied) < distance) / applied.shape[0])
+
+
 def stopped_time(applied: np.ndarray, period: float) -> float:
     """Time [s] of the applied periods whose commanded speed was 0."""
     if not applied.size:
@@ -73,6 +93,8 @@ def metrics(traj: Trajectory) -> dict[str, Any]:
         "fallback_time": float(np.count_nonzero(fallback) * traj.control_period),
         "max_relaxation": _max_abs(applied[:, COLUMNS.index("relaxation")]) if applied.size else 0.0,
         "min_clearance": traj.min_clearance if math.isfinite(traj.min_clearance) else None,
+        "min_separation": traj.min_separation if math.isfinite(traj.min_separation) else None,
+        "close_share": close_share(traj, applied),
         "path_length": path_length(traj),
         "max_abs_omega_r": _max_abs(applied[:, COLUMNS.index("omega_r")]) if applied.size else 0.0,
         "max_abs_omega_t": _max_abs(applied[:, COLUMNS.index("omega_t")]) if applied.size else 0.0,

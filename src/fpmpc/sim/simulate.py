@@ -101,6 +101,8 @@ class Trajectory:
     #: reactive scenes: where the obstacles really were, every period (None: fixed motions, which
     #: ``scenario.obstacles_at`` answers)
     obstacle_log: ObstacleLog | None = None
+    #: [m] least clearance of the true rectangle to an obstacle (walls left out) over every check
+    min_separation: float = math.inf
 
     def obstacles_at(self, t: float | F) -> F:
         """True obstacle centres at time(s) ``t`` [s] in this run: (J, 2) or (M, J, 2) [m]."""
@@ -142,8 +144,9 @@ def simulate(
     path: list[F] = [x[:2].copy()]
     length = 0.0
     diags: list[Diagnostics] = []
-    clear_now = float(_clearance(robot, x[None], motion.positions(0.0)[None], radii, walls)[0])
-    min_clear = clear_now
+    sep0, wall0 = _clearances(robot, x[None], motion.positions(0.0)[None], radii, walls)
+    clear_now = float(np.minimum(sep0, wall0)[0])
+    min_clear, min_sep = clear_now, float(sep0[0])
     outcome, event_time, t = Outcome.TIMEOUT, None, 0.0
     goals = (scenario.goal, scenario.start[:2].copy())
     goal, arrivals = goals[0], 0
@@ -181,8 +184,10 @@ def simulate(
         n_sub = max(1, math.ceil(rel / cfg.check_spacing))
         taus = dt * np.arange(1, n_sub + 1) / n_sub
         sub = robot_step(x[None, :], u[None, :], speed, taus)
-        clear = _clearance(robot, sub, motion.positions(t + taus), radii, walls)
+        sep, wall_clear = _clearances(robot, sub, motion.positions(t + taus), radii, walls)
+        clear = np.minimum(sep, wall_clear)
         min_clear = min(min_clear, float(np.min(clear)))
+        min_sep = min(min_sep, float(np.min(sep)))
         goal_dist = np.linalg.norm(sub[:, :2] - goal, axis=1)
         hit = np.flatnonzero(clear <= 0.0)
         arrive = np.flatnonzero(goal_dist <= scenario.goal_tolerance)
@@ -214,7 +219,7 @@ def simulate(
     return Trajectory(scenario, method, cfg, dt, rows.array(), outcome,
                       float(end_time), event_time, float(min_clear), np.array(path).reshape(-1, 2), diags,
                       length, arrivals, contacts[True], contacts[False],
-                      _copy_log(world.log()) if world is not None else None)
+                      _copy_log(world.log()) if world is not None else None, float(min_sep))
 
 
 def _copy_log(log: ObstacleLog) -> ObstacleLog:
@@ -243,12 +248,13 @@ class _Rows:
         return np.concatenate([*self._blocks[:-1], self._blocks[-1][: self._used]])
 
 
-def _clearance(robot, states: F, centres: F, radii: F, walls) -> F:
-    """Smallest rectangle clearance per state to the obstacles ``centres`` (M, J, 2) and the walls."""
-    out = np.full(states.shape[0], math.inf)
+def _clearances(robot, states: F, centres: F, radii: F, walls) -> tuple[F, F]:
+    """Smallest rectangle clearance per state to the obstacles ``centres`` (M, J, 2), and to the walls
+    (``inf`` where there are none)."""
+    obstacles = np.full(states.shape[0], math.inf)
     if radii.size:
-        out = np.min(robot.rectangle_clearance(states, centres, radii), axis=1)
+        obstacles = np.min(robot.rectangle_clearance(states, centres, radii), axis=1)
+    to_walls = np.full(states.shape[0], math.inf)
     if walls.count:
-        out = np.minimum(out, np.min(robot.wall_clearance(states, walls.starts, walls.ends, walls.radii),
-                                     axis=1))
-    return out
+        to_walls = np.min(robot.wall_clearance(states, walls.starts, walls.ends, walls.radii), axis=1)
+    return obstacles, to_walls

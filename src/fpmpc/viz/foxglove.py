@@ -74,7 +74,7 @@ def write_mcap(traj: Trajectory, path: str | Path) -> Path:
             pose = _pose(m, x, y, theta)
             channels["/robot"].log(m.PoseInFrame(timestamp=stamp, frame_id=FRAME, pose=pose), log_time=ns)
             diag = diags[i] if i < len(diags) else None
-            entities = [_robot(m, stamp, x, y, theta, rb), *_obstacles(m, stamp, sc.obstacles_at(t),
+            entities = [_robot(m, stamp, x, y, theta, rb), *_obstacles(m, stamp, traj.obstacles_at(t),
                                                                  sc.obstacles.radii),
                         *_walls(m, stamp, sc.walls)]
             control: dict[str, Any] = {name: float(row[col[name]]) for name in (

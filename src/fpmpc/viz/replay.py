@@ -29,9 +29,10 @@ Every run has one entry in ``frames`` per entry of ``frame_times``: the last con
 started at or before that time (a run that ended earlier keeps showing its last period); its
 ``diag`` indexes the run's ``diags`` (the diagnostics of period ``row``; ``null`` when that period
 recorded none). A frame's ``obstacles`` and ``obstacle_velocities`` are the true centres [m] and
-velocities [m/s] of the obstacles (``Scenario.obstacles_at`` and ``velocities_at``) at the frame's
-time, or at the run's end for a run that ended earlier; ``scenario.obstacles`` holds them at
-t = 0. Walls are segments ``starts[w]`` to ``ends[w]`` [m] grown by half their ``thickness``.
+velocities [m/s] of the obstacles (``Trajectory.obstacles_at`` and ``velocities_at``: in a reactive
+scene, the run's log) at the frame's time, or at the run's end for a run that ended earlier;
+``scenario.obstacles`` holds them at t = 0. Walls are segments ``starts[w]`` to ``ends[w]`` [m]
+grown by half their ``thickness``.
 ``prohibited`` lists, per pose 0..N, the prohibited arcs ``[lo, hi]`` [rad] counter-clockwise;
 ``psi_bounds`` has ``null`` for an unbounded side; ``pmf_t`` (over ``pmf_grid.psi_deg``) and
 ``pmf_r`` (over ``pmf_grid.theta_deg``) are the PMFs of pose 0 as integers, grade *

@@ -2,8 +2,9 @@
 
 Poses between control periods are reconstructed exactly from the recorded state and inputs of the
 period (the inputs are constant over a period), so a pose at any time is where the robot was.
-Obstacles are where they really are (``Scenario.obstacles_at`` and ``velocities_at``: waypoint and
-weaving motions included), not where a constant velocity would take them. Every query copes with
+Obstacles are where they really are (``Trajectory.obstacles_at`` and ``velocities_at``: waypoint and
+weaving motions included, and reactive pedestrians where the run's log has them), not where a
+constant velocity would take them. Every query copes with
 runs without obstacles, without recorded diagnostics, and runs that ended at ``t = 0``. Nothing
 here needs matplotlib.
 """
@@ -70,12 +71,12 @@ def path_xy(traj: Trajectory, until: float | None = None) -> F:
 
 def obstacle_centres(traj: Trajectory, t: float | F) -> F:
     """True obstacle centres at time(s) ``t`` [s] (negative times as 0): (J, 2), or (M, J, 2)."""
-    return traj.scenario.obstacles_at(np.maximum(np.asarray(t, dtype=float), 0.0))
+    return traj.obstacles_at(np.maximum(np.asarray(t, dtype=float), 0.0))
 
 
 def obstacle_velocities(traj: Trajectory, t: float | F) -> F:
     """True obstacle velocities at time(s) ``t`` [s] (negative times as 0): (J, 2), or (M, J, 2)."""
-    return traj.scenario.velocities_at(np.maximum(np.asarray(t, dtype=float), 0.0))
+    return traj.velocities_at(np.maximum(np.asarray(t, dtype=float), 0.0))
 
 
 def walls_of(traj: Trajectory) -> Walls:
