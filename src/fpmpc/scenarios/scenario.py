@@ -17,10 +17,14 @@ unknown keys, wrong types, non-finite numbers and out-of-range values all raise 
         motion: {type: constant}            # optional (fpmpc.sim.motion): constant (the default),
         #  {type: waypoints, points: [[t, x, y], ...]}  [s, m, m]; position optional, no velocity
         #  {type: weave, amplitude: 0.5, period: 4.0}   [m], [s]; a sinusoid across the velocity
+        #  {type: orca | social_force, goals: [[x, y], ...], speed: 0.5, sees_robot: true,
+        #   dwell: 0.0, loop: false}  [m], [m/s], [s]; reactive pedestrians (fpmpc.sim.reactive)
     walls:                     # optional; static capsules
       - {from: [0, 2], to: [10, 2], thickness: 0.2}  # [m]
     sensing: {position_noise: 0.0, velocity: known, latency: 0.0, seed: 0}  # optional, see
     #                            fpmpc.sim.sensing (also process_noise, initial_velocity_std, ...)
+    reactive: {arrival_tolerance: 0.2, orca: {...}, social_force: {...}}  # optional: the reactive
+    #                            models' parameters (fpmpc.sim.world.ReactiveSettings)
     duration: 60.0             # [s] optional, > 0; the run ends as a timeout after it
     controller: {}             # optional overrides of ControllerParams fields, by name
 

@@ -26,6 +26,10 @@ with shape ``(2,)`` or ``(M, 2)``. :class:`ObstacleMotion` holds the motions of 
 of a scenario and answers ``(J, 2)`` or ``(M, J, 2)``; it evaluates all constant and weave obstacles
 in one stacked numpy expression and loops only over the waypoint ones.
 
+Reactive obstacles (``type: orca`` or ``social_force``, :mod:`fpmpc.sim.reactive`) have no such
+function: :class:`ObstacleMotion` holds them (``is_reactive``, ``at_start``) but its ``positions`` and
+``velocities`` refuse them; a run's :class:`fpmpc.sim.world.ReactiveWorld` moves them instead.
+
 ``to_dict`` gives each motion's mapping in a scenario file. The obstacle's ``position`` and
 ``velocity`` are in the obstacle's own mapping, so ``constant`` and ``weave`` list only their extra
 parameters, e.g. ``motion: {type: weave, amplitude: 0.5, period: 4.0}``.

@@ -52,10 +52,6 @@ class OrcaParams:
             raise ParameterError(f"reactive.orca.max_neighbors: must be an integer in [1, 1000], got {n!r}")
 
 
-def _pt(p: F) -> tuple[float, float]:
-    return (float(p[0]), float(p[1]))
-
-
 class OrcaCrowd:
     """New velocities of ``K`` ORCA pedestrians among ``B`` other bodies, the robot and walls."""
 
@@ -98,23 +94,27 @@ class OrcaCrowd:
                    body_velocities: F, robot_position: F, robot_velocity: F) -> F:
         """The pedestrians' new velocities (K, 2) [m/s] from the state of everything now."""
         out = np.zeros((self._k, 2))
-        rel, body_rel = positions - self._origin, body_positions - self._origin
+        k, b = self._k, self._b
+        pos = (positions - self._origin).tolist()
+        vel, pref = velocities.tolist(), preferred.tolist()
+        body_pos, body_vel = (body_positions - self._origin).tolist(), body_velocities.tolist()
+        robot_pos, robot_vel = (robot_position - self._origin).tolist(), robot_velocity.tolist()
         for sim, decides, with_robot in self._sims:
-            for i in range(self._k):
-                sim.set_agent_position(i, _pt(rel[i]))
-                sim.set_agent_velocity(i, _pt(velocities[i]))
-                sim.set_agent_pref_velocity(i, _pt(preferred[i]))
-            for j in range(self._b):
-                sim.set_agent_position(self._k + j, _pt(body_rel[j]))
-                sim.set_agent_velocity(self._k + j, _pt(body_velocities[j]))
-                sim.set_agent_pref_velocity(self._k + j, _pt(body_velocities[j]))
+            set_position, set_velocity = sim.set_agent_position, sim.set_agent_velocity
+            set_pref = sim.set_agent_pref_velocity
+            for i in range(k):
+                set_position(i, pos[i])
+                set_velocity(i, vel[i])
+                set_pref(i, pref[i])
+            for j in range(b):
+                set_position(k + j, body_pos[j])
+                set_velocity(k + j, body_vel[j])
             if with_robot:
-                n = self._k + self._b
-                sim.set_agent_position(n, _pt(robot_position - self._origin))
-                sim.set_agent_velocity(n, _pt(robot_velocity))
-                sim.set_agent_pref_velocity(n, _pt(robot_velocity))
+                set_position(k + b, robot_pos)
+                set_velocity(k + b, robot_vel)
             sim.do_step()
-            for i in decides:
-                v = sim.get_agent_velocity(int(i))
-                out[i] = (v.x, v.y)
+            get = sim.get_agent_velocity
+            for i in decides.tolist():
+                v = get(i)
+                out[i, 0], out[i, 1] = v.x, v.y
         return out

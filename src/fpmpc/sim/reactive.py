@@ -128,7 +128,8 @@ class GoalTracker:
     """Which goal each of ``K`` reactive pedestrians heads for, and whether it stands (dwelling or
     done); :meth:`update` at every step's start, :meth:`preferred` for the desired velocities."""
 
-    __slots__ = ("_done", "_dwell", "_goal", "_goals", "_loop", "_speed", "_tol", "_until")
+    __slots__ = ("_done", "_dwell", "_goal", "_goals", "_loop", "_speed", "_targets", "_tol", "_until",
+                 "_walking")
 
     def __init__(self, motions: list[ReactiveMotion], params: CrowdParams) -> None:
         self._goals = [m.goals for m in motions]
@@ -139,6 +140,8 @@ class GoalTracker:
         self._goal = [0] * len(motions)
         self._until = [-math.inf] * len(motions)  # [s] standing at a goal until then
         self._done = [False] * len(motions)
+        self._targets = np.array([g[0] for g in self._goals], dtype=float).reshape(-1, 2)
+        self._walking = np.ones(len(motions), dtype=bool)
 
     @property
     def speeds(self) -> F:
@@ -147,25 +150,23 @@ class GoalTracker:
 
     def targets(self) -> F:
         """The current goal of each pedestrian (K, 2) [m]."""
-        return np.array([g[k] for g, k in zip(self._goals, self._goal, strict=True)]).reshape(-1, 2)
+        return self._targets.copy()
 
     def update(self, t: float, positions: F) -> None:
         """Arrivals and departures at time ``t`` [s] for the pedestrians at ``positions`` (K, 2) [m]."""
-        for i, goals in enumerate(self._goals):
-            if self._done[i]:
-                continue
-            if self._until[i] > -math.inf:  # standing at goal k
-                if t + 1e-9 < self._until[i]:
-                    continue
-                self._until[i] = -math.inf
+        rel = positions - self._targets
+        arrived = np.flatnonzero(self._walking & (rel[:, 0] ** 2 + rel[:, 1] ** 2 <= self._tol ** 2))
+        for i in arrived.tolist():
+            if self._dwell[i] > 0.0:
+                self._until[i] = t + self._dwell[i]
+                self._walking[i] = False
+            else:
                 self._advance(i)
-                continue
-            g = goals[self._goal[i]]
-            if math.hypot(positions[i, 0] - g[0], positions[i, 1] - g[1]) <= self._tol:
-                if self._dwell[i] > 0.0:
-                    self._until[i] = t + self._dwell[i]
-                else:
-                    self._advance(i)
+        for i in np.flatnonzero(~self._walking).tolist():
+            if not self._done[i] and self._until[i] > -math.inf and t + 1e-9 >= self._until[i]:
+                self._until[i] = -math.inf
+                self._walking[i] = True
+                self._advance(i)
 
     def _advance(self, i: int) -> None:
         nxt = self._goal[i] + 1
@@ -175,18 +176,20 @@ class GoalTracker:
             self._goal[i] = 0
         else:
             self._done[i] = True
+            self._walking[i] = False
+            return
+        self._targets[i] = self._goals[i][self._goal[i]]
 
     def walking(self) -> NDArray[np.bool_]:
         """Which pedestrians are heading for a goal (not standing) (K,)."""
-        return np.array([not d and u == -math.inf for d, u in zip(self._done, self._until, strict=True)],
-                        dtype=bool)
+        return self._walking.copy()
 
     def preferred(self, positions: F, dt: float) -> F:
         """Preferred velocities (K, 2) [m/s]: the preferred speed towards the goal, slowed so as to
         stop on it within one step of ``dt`` [s]; zero while standing."""
-        rel = self.targets() - positions
+        rel = self._targets - positions
         dist = np.hypot(rel[:, 0], rel[:, 1])
-        speed = np.minimum(self._speed, dist / dt) * self.walking()
+        speed = np.minimum(self._speed, dist / dt) * self._walking
         with np.errstate(invalid="ignore", divide="ignore"):
             unit = np.where(dist[:, None] > 0.0, rel / dist[:, None], 0.0)
         return unit * speed[:, None]
