@@ -59,6 +59,20 @@ def test_unknown_scenario_exits_2_and_suggests(capsys):
     assert len(err) == 1 and "case1" in err[0]
 
 
+def test_irsim_convert_is_one_command_under_irsim(capsys):
+    assert main(["--help"]) == 0
+    top = capsys.readouterr().out
+    assert "irsim" in top and "irsim-convert" not in top
+    assert main(["irsim", "--help"]) == 0
+    assert "fpmpc irsim convert [options] IN OUT" in capsys.readouterr().out
+    assert main(["irsim", "convert", "--help"]) == 0
+    assert capsys.readouterr().out.startswith("usage: fpmpc irsim convert")
+    assert main(["irsim", "convert", "only_one.yaml"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "OUT" in err[0] and "fpmpc irsim convert --help" in err[0]
+    assert main(["irsim-convert", "a.yaml", "b.yaml"]) == 2
+
+
 @pytest.mark.slow
 def test_generate_and_bench_from_the_command_line(tmp_path, capsys):
     scen = tmp_path / "scen"

@@ -131,20 +131,36 @@ def _parser() -> argparse.ArgumentParser:
     pf.add_argument("--methods", type=_csv, default=["proposed", "crowd"], help="--recorded: methods")
     sub.add_parser("params", help="the controller parameters as Markdown (docs/parameters.md)")
     ir = sub.add_parser("irsim", help="drive the first robot of an ir-sim world (fpmpc[irsim]); "
-                                      "'fpmpc irsim convert IN OUT' converts worlds and scenarios")
-    ir.add_argument("world", type=Path, help="an ir-sim world file (.yaml)")
+                                      "'fpmpc irsim convert IN OUT' converts worlds and scenarios",
+                        usage="%(prog)s [options] WORLD\n"
+                              "       %(prog)s convert [options] IN OUT",
+                        epilog="'fpmpc irsim convert IN OUT' converts an ir-sim world to an fpmpc "
+                               "scenario, and back (see 'fpmpc irsim convert --help')")
+    ir.add_argument("world", type=Path, metavar="WORLD", help="an ir-sim world file (.yaml)")
     ir.add_argument("--method", choices=method_names(), default="proposed")
     ir.add_argument("--out", type=Path, default=None, help="output folder (default out/irsim-NAME-METHOD)")
     ir.add_argument("--no-figures", action="store_true", help="write metrics and trajectory only")
     ir.add_argument("--html", action="store_true", help="also write replay.html (interactive replay)")
-    ir.add_argument("--mcap", action="store_true", help="also write run.mcap for Foxglove")
+    ir.add_argument("--mcap", action="store_true",
+                    help="also write run.mcap for Foxglove (needs: pip install 'fpmpc[foxglove]')")
     ir.add_argument("--fallback", choices=FALLBACKS, default=None,
                     help="what to do when a QP has no solution (default: the world's, else none)")
     _irsim_options(ir)
-    irc = sub.add_parser("irsim-convert", help="the same as 'fpmpc irsim convert'")
-    irc.add_argument("source", type=Path, help="an ir-sim world or an fpmpc scenario file (.yaml)")
-    irc.add_argument("target", type=Path, help="the file to write: a scenario for a world, and back")
-    _irsim_options(irc)
+    return p
+
+
+def _irsim_convert_parser() -> argparse.ArgumentParser:
+    """``fpmpc irsim convert IN OUT``: its own parser, as ``fpmpc irsim`` takes a world as its
+    first argument (argparse cannot give one command both a positional and sub-commands)."""
+    p = _OneLineParser(prog="fpmpc irsim convert",
+                       description="Convert an ir-sim world to an fpmpc scenario, and back "
+                                   "(fpmpc[irsim]).")
+    p.set_defaults(command="irsim convert")
+    p.add_argument("source", type=Path, metavar="IN",
+                   help="an ir-sim world (.yaml), or an fpmpc scenario (a file or a built-in name)")
+    p.add_argument("target", type=Path, metavar="OUT",
+                   help="the file to write: a scenario for a world, a world for a scenario")
+    _irsim_options(p)
     return p
 
 
@@ -179,10 +195,11 @@ def _floats(text: str) -> list[float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = _parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:2] == ["irsim", "convert"]:
-        argv = ["irsim-convert", *argv[2:]]
+        parser, argv = _irsim_convert_parser(), argv[2:]
+    else:
+        parser = _parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse already printed one usage line
@@ -204,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
             return _reachability(args)
         if args.command == "irsim":
             return _irsim(args)
-        if args.command == "irsim-convert":
+        if args.command == "irsim convert":
             return _irsim_convert(args)
         if args.command == "params":
             print(parameter_table(), end="")
