@@ -103,6 +103,28 @@ def test_lossy_fields_are_named(tmp_path: Path) -> None:
     assert world["obstacle"][1]["vel_max"] == pytest.approx([0.25, 0.25])  # 3 m in 12 s
 
 
+def test_reactive_pedestrians_walk_with_ir_sims_reactive_behaviours(tmp_path: Path) -> None:
+    data = {**SCENARIO, "walls": [], "duration": 8.0, "obstacles": [
+        {"position": [4.0, 3.0], "radius": 0.3,
+         "motion": {"type": "orca", "goals": [[4.0, -3.0]], "speed": 0.5, "sees_robot": False}},
+        {"position": [8.0, 2.0], "radius": 0.25,
+         "motion": {"type": "social_force", "goals": [[8.0, -2.0], [6.0, -2.0]], "speed": 0.4,
+                    "dwell": 1.0, "loop": True}}],
+        "reactive": {"arrival_tolerance": 0.3}}
+    world, notes = scenario_to_world(scenario_from_dict(data))
+    orca, sfm = world["obstacle"]
+    assert orca["behavior"] == {"name": "rvo", "vxmax": 0.5, "vymax": 0.5}
+    assert orca["goal"] == [4.0, -3.0, 0.0] and orca["goal_threshold"] == 0.3
+    assert sfm["behavior"] == {"name": "sfm", "vmax": 0.4, "loop": True}
+    assert sfm["goal"] == [[8.0, -2.0, 0.0], [6.0, -2.0, 0.0]]
+    assert notes[0].startswith("obstacles[0]: orca written as ir-sim's rvo behaviour")
+    assert "does not see the robot" in notes[0] and "dwell of 1 s" in notes[1]
+    traj = run_world(_write(tmp_path / "reactive.yaml", world)).trajectory
+    walked = traj.scenario.obstacles_at(np.array([0.0, 6.0]))
+    assert walked[1, 0, 1] < walked[0, 0, 1] - 1.5  # ir-sim walked the ORCA pedestrian to its goal
+    assert walked[1, 1, 1] < walked[0, 1, 1] - 1.0
+
+
 def test_shapes_map_to_walls_and_covering_circles(tmp_path: Path) -> None:
     world = {
         "world": {"height": 10, "width": 10, "step_time": 0.1},

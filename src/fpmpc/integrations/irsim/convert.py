@@ -5,16 +5,18 @@ and groups are resolved as ir-sim resolves them): the first robot is fpmpc's rob
 (:func:`fpmpc.integrations.irsim.world.robot_spec`), its state the start and its last goal the
 goal (``goal_threshold`` the tolerance); the other objects are obstacles and walls as
 :mod:`fpmpc.integrations.irsim.world` reads them; ``world.step_time`` is the control period. An
-object that moves toward goals (``dash``, and the reactive ``rvo`` and ``sfm``, whose reactions an
-fpmpc scenario cannot hold) becomes a straight path through its goals at its speed limit: a
-constant velocity if it has one goal it reaches no earlier than the scenario's end, else
+object that moves toward goals (``dash``, and the reactive ``rvo`` and ``sfm``, whose models are
+not fpmpc's ``orca`` and ``social_force``) becomes a straight path through its goals at its speed
+limit: a constant velocity if it has one goal it reaches no earlier than the scenario's end, else
 waypoints (``loop`` repeats them up to the end).
 
 fpmpc -> ir-sim (no ir-sim needed): the robot becomes an ``omni_angular`` rectangle, obstacles at
 constant velocity omnidirectional ``dash`` obstacles toward where they are at the end (an omni
 dash with equal ``vel_max`` components moves straight at that speed), standing ones static
-circles, waypoints a ``dash`` through the points at their mean speed, walls static rectangles (a
-capsule's bounding box: ir-sim sees the corners the capsule rounds off). What ir-sim has no key for
+circles, waypoints a ``dash`` through the points at their mean speed, reactive pedestrians
+ir-sim's own reactive behaviours toward their goals (``orca`` as ``rvo``, ``social_force`` as
+``sfm``, with ir-sim's models and parameters), walls static rectangles (a capsule's bounding box:
+ir-sim sees the corners the capsule rounds off). What ir-sim has no key for
 (name, description, duration, controller parameters, sensing, the start's ``theta_t``) is kept
 under the world's ``custom: {fpmpc: ...}`` block, which ir-sim hands back untouched.
 
@@ -45,7 +47,8 @@ from fpmpc.integrations.irsim.world import (
 )
 from fpmpc.method.params import ControllerParams
 from fpmpc.scenarios.scenario import MAX_WAYPOINTS, Scenario, load_scenario, scenario_from_dict
-from fpmpc.sim.motion import ConstantMotion, WaypointsMotion, WeaveMotion
+from fpmpc.sim.motion import ConstantMotion, ObstacleMotion, WaypointsMotion, WeaveMotion
+from fpmpc.sim.reactive import ReactiveMotion
 from fpmpc.sim.sensing import SensingSpec
 
 #: [s] length of a run converted from an ir-sim world, which has no duration, unless told
@@ -56,6 +59,8 @@ WORLD_MARGIN = 1.0
 OBSTACLE_GOAL_THRESHOLD = 0.01
 #: [m/s] ir-sim's default per-axis limit of the RVO behaviour (``vxmax``, ``vymax``)
 RVO_DEFAULT_SPEED = 1.5
+#: ir-sim's behaviour for each of fpmpc's reactive motions
+IRSIM_BEHAVIOURS = {"orca": "rvo", "social_force": "sfm"}
 #: keys of an ir-sim world file; a file with one of them (and no ``start``) is read as a world
 WORLD_KEYS = ("world", "robot", "obstacle", "irsim")
 
@@ -191,7 +196,10 @@ def scenario_to_world(s: Scenario) -> tuple[dict[str, Any], list[str]]:
     }
     obstacles = []
     for j, (motion, radius) in enumerate(zip(s.true_motion.motions, s.obstacles.radii, strict=True)):
-        item, note = _irsim_obstacle(motion, float(radius), s.duration)
+        if isinstance(motion, ReactiveMotion):
+            item, note = _irsim_pedestrian(motion, float(radius), s.reactive.crowd.arrival_tolerance)
+        else:
+            item, note = _irsim_obstacle(motion, float(radius), s.duration)
         obstacles.append(item)
         if note:
             notes.append(f"obstacles[{j}]: {note}")
@@ -251,6 +259,36 @@ def _irsim_obstacle(motion: Any, radius: float, duration: float) -> tuple[dict[s
     return {**_dash(motion.p0, speed, [[*end.tolist(), 0.0]]), "shape": shape}, note
 
 
+def _irsim_pedestrian(m: ReactiveMotion, radius: float, tolerance: float) -> tuple[dict[str, Any], str]:
+    """A reactive pedestrian as an omnidirectional ir-sim object with ir-sim's reactive behaviour of
+    the same family toward the same goals, at its preferred speed."""
+    name = IRSIM_BEHAVIOURS[m.kind]
+    behaviour: dict[str, Any] = {"name": name}
+    if name == "rvo":
+        behaviour.update(vxmax=m.speed, vymax=m.speed)
+    else:
+        behaviour["vmax"] = m.speed
+    if m.loop:
+        behaviour["loop"] = True
+    goals = [[*g.tolist(), 0.0] for g in m.goals]
+    notes = [f"{m.kind} written as ir-sim's {name} behaviour: ir-sim's model and parameters, not fpmpc's"]
+    if not m.sees_robot:
+        notes.append("it does not see the robot in fpmpc; ir-sim's behaviours react to every object")
+    if m.dwell > 0.0:
+        notes.append(f"its dwell of {m.dwell:g} s at each goal is lost: ir-sim walks on at once")
+    item = {
+        "kinematics": {"name": "omni"},
+        "behavior": behaviour,
+        "shape": {"name": "circle", "radius": radius},
+        "state": [float(m.p0[0]), float(m.p0[1]), 0.0],
+        "goal": goals[0] if len(goals) == 1 else goals,
+        "goal_threshold": float(tolerance),
+        "vel_max": [m.speed, m.speed],
+        "vel_min": [-m.speed, -m.speed],
+    }
+    return item, "; ".join(notes)
+
+
 def _dash(start: Any, speed: float, goals: list[list[float]]) -> dict[str, Any]:
     return {
         "kinematics": {"name": "omni"},
@@ -266,7 +304,14 @@ def _dash(start: Any, speed: float, goals: list[list[float]]) -> dict[str, Any]:
 def _extent(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
     pts = [s.start[:2], s.goal]
     if s.obstacles.count:
-        pts += list(s.obstacles_at(0.0)) + list(s.obstacles_at(s.duration))
+        motions = s.true_motion.motions
+        fixed = [m for m in motions if not isinstance(m, ReactiveMotion)]
+        pts += list(s.true_motion.at_start()[0])
+        if fixed:
+            pts += list(ObstacleMotion(fixed).positions(s.duration))
+        for m in motions:  # a reactive pedestrian's future is its goals
+            if isinstance(m, ReactiveMotion):
+                pts += list(m.goals)
     if s.walls.count:
         pts += list(s.walls.starts) + list(s.walls.ends)
     arr = np.array(pts, dtype=float)
