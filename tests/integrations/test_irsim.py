@@ -165,6 +165,7 @@ def test_run_in_a_small_world_reaches_the_goal_and_ir_sim_moves_the_crosser(tmp_
     crosser = traj.scenario.obstacles_at(np.array([0.0, 10.0]))[:, 0]
     assert crosser == pytest.approx(np.array([[4.0, 3.0], [4.0, 0.0]]), abs=1e-9)
     assert set(record) >= {"outcome", "time_to_goal", "min_clearance", "path_length", "step_time_ms"}
+    assert record["min_separation"] == pytest.approx(record["min_clearance"])  # no walls here
 
 
 def test_the_robot_in_ir_sim_follows_fpmpcs_exact_model(tmp_path: Path) -> None:

@@ -123,8 +123,8 @@ def _loop(env: Any, robot: Any, scenario: Scenario, ctrl: Any, method: str, cfg:
     rows = _Rows(len(COLUMNS))
     path = [x[:2].copy()]
     diags: list[Diagnostics] = []
-    clear_now = _clearance(spec, x, seen, walls)
-    min_clear, length = clear_now, 0.0
+    sep_now, clear_now = _clearances(spec, x, seen, walls)
+    min_clear, min_sep, length = clear_now, sep_now, 0.0
     outcome, event_time, t = Outcome.TIMEOUT, None, 0.0
     for i in range(n_periods):
         t = i * dt
@@ -150,8 +150,8 @@ def _loop(env: Any, robot: Any, scenario: Scenario, ctrl: Any, method: str, cfg:
         path.append(x[:2].copy())
         seen = read_obstacles(objects)
         positions.append(seen.positions.copy())
-        clear_now = _clearance(spec, x, seen, walls)
-        min_clear = min(min_clear, clear_now)
+        sep_now, clear_now = _clearances(spec, x, seen, walls)
+        min_clear, min_sep = min(min_clear, clear_now), min(min_sep, sep_now)
         if clear_now <= 0.0 or robot.collision:
             outcome = Outcome.COLLISION if speed > 0.0 else Outcome.COLLISION_WHILE_STOPPED
             event_time = t + dt
@@ -165,7 +165,7 @@ def _loop(env: Any, robot: Any, scenario: Scenario, ctrl: Any, method: str, cfg:
     return Trajectory(recorded, method, SimulationSettings(record_diagnostics=cfg.record_diagnostics), dt,
                       rows.array(), outcome, float(end_time), event_time, float(min_clear),
                       np.array(path).reshape(-1, 2), diags, length,
-                      int(outcome is Outcome.REACHED_GOAL))
+                      int(outcome is Outcome.REACHED_GOAL), min_separation=float(min_sep))
 
 
 def body_velocity(x: np.ndarray, end: np.ndarray, omega_r: float, dt: float) -> list[float]:
@@ -177,13 +177,16 @@ def body_velocity(x: np.ndarray, end: np.ndarray, omega_r: float, dt: float) -> 
     return [c * dx + s * dy, -s * dx + c * dy, float(omega_r)]
 
 
-def _clearance(spec: Any, x: np.ndarray, seen: Obstacles, walls: Any) -> float:
-    out = math.inf
+def _clearances(spec: Any, x: np.ndarray, seen: Obstacles, walls: Any) -> tuple[float, float]:
+    """The rectangle's clearance [m] to the nearest obstacle (``Trajectory.min_separation``'s), and
+    to the nearest obstacle or wall."""
+    sep = math.inf
     if seen.count:
-        out = float(np.min(spec.rectangle_clearance(x, seen.positions, seen.radii)))
+        sep = float(np.min(spec.rectangle_clearance(x, seen.positions, seen.radii)))
+    out = sep
     if walls.count:
         out = min(out, float(np.min(spec.wall_clearance(x, walls.starts, walls.ends, walls.radii))))
-    return out
+    return sep, out
 
 
 def _recorded(scenario: Scenario, times: np.ndarray, positions: np.ndarray) -> Scenario:
