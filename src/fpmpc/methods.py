@@ -1,7 +1,7 @@
 """The methods a run can use, by name: FPMPC with either obstacle model, and the baselines.
 
 Each method is a factory ``Scenario -> Controller``. Baselines are named as ``module:function`` and
-imported only when used, so that their optional dependencies (pyrvo, CasADi) are needed only by
+imported only when used, so that their optional dependencies (CasADi) are needed only by
 the runs that ask for them.
 """
 

@@ -8,5 +8,5 @@ Among them:
 Each module exposes ``make(scenario) -> Controller``. ``fpm`` and ``orca`` decide a desired world
 direction of motion and a desired attitude; :mod:`fpmpc.baselines.common` turns them into the
 robot's inputs with one shared tracking law. The modules are imported only when used (some have
-optional dependencies, e.g. ``pyrvo``), so this package imports none of them.
+optional dependencies, e.g. CasADi), so this package imports none of them.
 """
