@@ -109,10 +109,11 @@ def test_crowd_reaches_the_goal_past_a_person_crossing_its_path() -> None:
 
 
 def test_crowd_never_moves_into_a_person_in_recorded_scenes() -> None:
-    # the excerpt's scenes: whatever the outcome, no contact happens while the robot moves
+    # the excerpt's scenes (20 s of people, who walk on after; 40 s to cross 10 m): whatever the
+    # outcome, no contact happens while the robot moves
     tracks = read_tracks(Path(__file__).parents[1] / "data" / "zara01_excerpt.txt")
     outcomes = set()
-    for mapping in scenarios_from_tracks(tracks, 6, 1, window=20.0):
+    for mapping in scenarios_from_tracks(tracks, 6, 1, window=20.0, duration=40.0):
         traj = simulate(scenario_from_dict(mapping), "crowd")
         outcomes.add(traj.outcome)
         assert traj.outcome is not Outcome.COLLISION, mapping["name"]

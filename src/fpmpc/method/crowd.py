@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
@@ -48,6 +48,8 @@ from numpy.typing import NDArray
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.method.controller import FPMPC, Command, Observation
 from fpmpc.method.params import ControllerParams
+from fpmpc.method.qp import SolveStatus
+from fpmpc.method.spacetime import GuideParams, SpaceTimeGuide, Way
 from fpmpc.model.geometry import closest_point_on_segment, segment_segment_distance
 from fpmpc.model.obstacles import Obstacles
 from fpmpc.model.robot import RobotSpec, command_velocity
@@ -96,14 +98,20 @@ class CrowdParams:
     dodge_sample_time: float = 0.1  # [s] time between the clearance checks of a dodge
     max_obstacles: int = 40  # [-] most people passed to the stages (the nearest)
     sweep_span: int = 2  # [steps] each obstacle's region at step k: its sweep to step k + span
+    #: the space-time guide that picks the direction and speed (None: the stages head for the goal)
+    guide: GuideParams | None = field(default_factory=GuideParams)
+    guide_obstacles: int = 80  # [-] most people the guide searches among (the nearest)
+    goal_radius: float = 0.2  # [m] the guide counts cells this close to the goal as arrived
+    heading_distance: float = 5.0  # [m] the stages head for a point this far along the guide's way
 
     def __post_init__(self) -> None:
-        for name in ("speed_levels", "dodge_directions", "dodge_speeds", "max_obstacles", "sweep_span"):
+        for name in ("speed_levels", "dodge_directions", "dodge_speeds", "max_obstacles", "sweep_span",
+                     "guide_obstacles"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ParameterError(f"crowd.{name}: must be an integer >= 1, got {v!r}")
         for name in ("near_time", "plan_check_time", "accel", "dodge_time", "dodge_min_time",
-                     "dodge_sample_time"):
+                     "dodge_sample_time", "goal_radius", "heading_distance"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"crowd.{name}: must be a finite number > 0 s, got {v!r}")
@@ -128,6 +136,10 @@ class CrowdFPMPC:
         self._keep = (self.params.margin, self.params.static_speed)
         #: [m] the robot's covering disc (any attitude): which people can matter
         self._disc = math.hypot(self.robot.half_width, self.robot.half_depth)
+        g = self.crowd.guide
+        self._guide = None if g is None else SpaceTimeGuide(
+            self.robot.speed, (self._capsule,), self.params.margin, self.params.static_speed, g)
+        self.way: Way | None = None  # the guide's way of the last period
         self.reset()
 
     def reset(self) -> None:
@@ -143,11 +155,21 @@ class CrowdFPMPC:
         near = self._relevant(obs, p.horizon, p.prohibit_distance)
         start = self._level if self._speed > 0.0 else -1
         tried = [i for i in (start + 1, start, start - 1) if 0 <= i < len(self._levels)]
+        goal = obs.goal
+        if self._guide is not None:
+            tried, goal = self._guided(obs, start, tried)
         solve_time = qp_time = 0.0
+        if not tried:  # the guide waits here: come to a stand
+            return self._brake_or_dodge(near, None, solve_time, qp_time, stand=True)
+        near = Observation(near.state, goal, near.obstacles, near.walls)
+        if self.way is not None:
+            cmd = self._follow(near, self.way)
+            if cmd is not None:
+                return cmd
         scene = near
         for attempt in range(2):
             if attempt:  # only the people that could reach the robot soon constrain the plan
-                scene = self._relevant(obs, c.near_time, p.margin)
+                scene = self._relevant(near, c.near_time, p.margin)
             for i in tried:
                 cmd = self._levels[i].step(scene)
                 solve_time, qp_time = solve_time + cmd.solve_time, qp_time + cmd.qp_time
@@ -155,6 +177,56 @@ class CrowdFPMPC:
                     self._adopt(i)
                     return dataclasses.replace(cmd, solve_time=solve_time, qp_time=qp_time)
         return self._brake_or_dodge(near, cmd, solve_time, qp_time)
+
+    def _guided(self, obs: Observation, start: int, tried: list[int]) -> tuple[list[int], F]:
+        """The levels to try, fastest first, and the goal the stages head for, from the guide's
+        way: the level nearest the way's speed (within one of the current level), or none to
+        stand; the goal a point along the way's heading (the real goal once the way reaches it).
+        Without a way, the levels and the goal are left as they are."""
+        c, x = self.crowd, obs.state
+        assert self._guide is not None
+        people = self._relevant(obs, self._guide.times[-1], 0.0, c.guide_obstacles).obstacles
+        psi = float(x[2] + x[3])
+        velocity = self._speed * np.array([math.cos(psi), math.sin(psi)])
+        self.way = way = self._guide.way(x[:2], float(x[2]), obs.goal, c.goal_radius, people, obs.walls,
+                                         velocity)
+        if way is None:
+            return tried, obs.goal
+        direction, speed = way.heading(self._guide.params.lookahead, self.robot.speed)
+        level = round(speed / float(self._speeds[0])) - 1  # -1: stand
+        if level < 0:
+            return [], obs.goal
+        top = min(max(level, start - 1), start + 1)  # one level per period at most
+        tried = [i for i in range(top, max(start - 1, 0) - 1, -1) if 0 <= i < len(self._levels)]
+        to_goal = float(np.hypot(*(obs.goal - x[:2])))
+        if float(np.hypot(*(way.points[-1] - obs.goal))) <= c.goal_radius or to_goal <= c.goal_radius:
+            return tried, obs.goal
+        return tried, x[:2] + c.heading_distance * np.array([math.cos(direction), math.sin(direction)])
+
+    def _follow(self, obs: Observation, way: Way) -> Command | None:
+        """Drive along the guide's way where that stays clear (the capsule checks), else None."""
+        c, p, x = self.crowd, self.params, obs.state
+        assert self._guide is not None
+        direction, v = way.heading(self._guide.params.lookahead, self.robot.speed)
+        psi0 = float(x[2] + x[3])
+        target = psi0 + (direction - psi0 + math.pi) % (2 * math.pi) - math.pi
+        times = c.dodge_sample_time * np.arange(1, math.ceil(c.plan_check_time / c.dodge_sample_time) + 1)
+        paths = motion_paths(x[:2], psi0, self._speed, np.array([target]), np.array([v]), times,
+                             p.omega_t_max, c.accel, p.brake_decel)[0]
+        if path_clear_time(obs, paths, np.full(paths.shape[:2], x[2]), times, *self._capsule,
+                           *self._keep)[0] < times[-1]:
+            return None
+        dt = p.control_period
+        step = c.accel * dt if v > self._speed else p.brake_decel * dt
+        speed = float(np.clip(v, self._speed - step, self._speed + step))
+        speed = 0.0 if speed < 1e-6 else speed
+        omega_t = float(np.clip((target - psi0) / dt, -p.omega_t_max, p.omega_t_max))
+        ux, uy = command_velocity(float(x[3]), speed)
+        self._speed = speed
+        self._level = int(np.clip(round(speed / self._speeds[0]) - 1, 0, len(self._levels) - 1))
+        for level in self._levels:
+            level.coast()
+        return Command(0.0, omega_t, ux, uy, SolveStatus.SOLVED, None, 0.0, 0.0, None, speed, None)
 
     def _plan_clear(self, obs: Observation, cmd: Command) -> bool:
         """Whether the plan's predicted path stays clear of the predicted people for
@@ -185,26 +257,30 @@ class CrowdFPMPC:
             level.adopt(plan)
         self._level, self._speed = i, float(self._speeds[i])
 
-    def _relevant(self, obs: Observation, time: float, distance: float) -> Observation:
+    def _relevant(self, obs: Observation, time: float, distance: float,
+                  most: int | None = None) -> Observation:
         """The observation with only the people that could come within ``distance`` of the
-        robot's covering disc within ``time``, at most ``max_obstacles`` of them, nearest first."""
+        robot's covering disc within ``time``, at most ``most`` of them (``max_obstacles`` unless
+        given), nearest first."""
         o = obs.obstacles
         if o.count == 0:
             return obs
+        most = self.crowd.max_obstacles if most is None else most
         gap = np.linalg.norm(o.positions - obs.state[:2], axis=1) - o.radii - self._disc
         reach = time * (np.linalg.norm(o.velocities, axis=1) + self.robot.speed) + distance
         keep = np.flatnonzero(gap <= reach)
-        if keep.size > self.crowd.max_obstacles:
-            keep = keep[np.argsort(gap[keep], kind="stable")[:self.crowd.max_obstacles]]
+        if keep.size > most:
+            keep = keep[np.argsort(gap[keep], kind="stable")[:most]]
         if keep.size == o.count:
             return obs
         cov = None if o.covariance is None else o.covariance[keep]
         return Observation(obs.state, obs.goal,
                            Obstacles(o.positions[keep], o.velocities[keep], o.radii[keep], cov), obs.walls)
 
-    def _brake_or_dodge(self, obs: Observation, failed: Command, solve_time: float,
-                        qp_time: float) -> Command:
-        """No plan: brake towards a stop where that stays clear (or nothing does), else dodge."""
+    def _brake_or_dodge(self, obs: Observation, failed: Command | None, solve_time: float,
+                        qp_time: float, stand: bool = False) -> Command:
+        """No plan: brake towards a stop where that stays clear (or nothing does), else dodge;
+        ``stand``: the guide waits here, so brake unless braking runs into someone."""
         c, p, x = self.crowd, self.params, obs.state
         for level in self._levels:
             level.coast()
@@ -233,6 +309,8 @@ class CrowdFPMPC:
         best = int(np.lexsort((off_goal, -speeds, -free))[0])
         if free[0] >= times[-1] or free[best] < c.dodge_min_time or free[best] <= free[0]:
             best = 0  # braking stays clear, or no dodge is clear long enough: stop
+        if stand and free[0] >= min(c.dodge_min_time, times[-1]):
+            best = 0
         dt = p.control_period
         target, v = float(targets[best]), float(speeds[best])
         step = c.accel * dt if v > self._speed else p.brake_decel * dt
@@ -242,6 +320,9 @@ class CrowdFPMPC:
         ux, uy = command_velocity(float(x[3]), speed)
         self._speed = speed
         self._level = int(np.clip(round(speed / self._speeds[0]) - 1, 0, len(self._levels) - 1))
+        if failed is None:  # standing by choice: nothing failed
+            return Command(0.0, omega_t, ux, uy, SolveStatus.SOLVED, None, solve_time, qp_time, None,
+                           speed, "dodge" if best else "wait")
         return Command(0.0, omega_t, ux, uy, failed.status, failed.failed_stage, solve_time, qp_time,
                        failed.diagnostics, speed, "dodge" if best else "brake")
 

@@ -45,7 +45,7 @@ F = NDArray[np.float64]
 COLUMNS = ("t", "X", "Y", "theta_r", "theta_t", "omega_r", "omega_t", "u_x", "u_y", "clearance",
            "step_time_ms", "solve_time_ms", "qp_time_ms", "speed", "fallback", "relaxation")
 #: Codes of the ``fallback`` column: which fallback produced the period's command.
-FALLBACK_CODES = {None: 0, "brake": 1, "relax": 2, "hold": 3, "dodge": 4}
+FALLBACK_CODES = {None: 0, "brake": 1, "relax": 2, "hold": 3, "dodge": 4, "wait": 5}
 #: The columns holding wall-clock measurements: everything else is deterministic.
 TIMING_COLUMNS = ("step_time_ms", "solve_time_ms", "qp_time_ms")
 

@@ -1,0 +1,380 @@
+"""A space-time guide: where the robot should be over the next seconds among predicted people.
+
+The paper's controller, and the crowd controller's checks, look one horizon ahead and react to
+what is in the way now. Among people walking at two or three times the robot's speed that is too
+late: by the time a person's region covers the robot's path, the only answer left is to brake,
+and braking in a person's path is being walked into. The guide looks further ahead: it searches a
+grid of the robot's surroundings, layer by layer in time, for the cheapest way to the goal that
+keeps the robot's capsule clear of every person predicted at constant velocity, and hands the
+controller the start of it (a direction and a speed). Waiting is a move (stay in the cell), and
+so are stepping aside and backing off; the search finds when each is needed.
+
+The search (:func:`stamp_layers`, :func:`search_layers`):
+
+- **Grid**: square cells of side ``cell``, centred on the robot (its centre is a cell centre),
+  large enough to hold every move over the horizon.
+- **Layers**: ``layers`` instants ``layer_time`` apart. Between two layers the robot moves by a
+  grid offset no longer than ``v_max * layer_time`` (:func:`moves`), or stays.
+- **Shape**: the robot's capsule (``RobotSpec.capsule_half_length``, ``capsule_radius``) at its
+  current attitude, which holds the rectangle; the controller that follows the way holds the
+  attitude while it does.
+- **Occupied**: each interval between two layers is cut in halves. During a half, a person
+  occupies every cell where the capsule's axis comes within ``R`` of the segment the person walks
+  along in that half, with ``R`` the person's radius, plus the capsule's radius, plus ``margin``
+  for a moving person, plus half the longest move; walls occupy the cells within their half
+  thickness plus the same. A move is allowed when its start cell is free in the interval's first
+  half and its end cell in the second: during the first half the robot is within half the move of
+  its start, during the second within half the move of its end, so the whole move keeps the
+  capsule clear of the predicted people.
+- **Cost** of a way, in seconds: ``layer_time`` per layer spent outside the goal; ``close_weight *
+  layer_time`` per layer at a cell within ``comfort`` of an occupied region, scaled by how close
+  (a person's comfort distance grows by ``growth`` per second of prediction, and runs along their
+  way over ``1 +- speed_spread`` times their speed: the uncertain part of the future is avoided
+  where possible, not forbidden); ``move_weight`` per metre moved; for the first move,
+  ``turn_weight`` times the change of velocity it asks for over ``v_max``; and at the way's end,
+  the time to go to the goal in a straight line at ``v_max``, plus ``tail_cost`` where people will
+  walk within ``tail_time`` after the horizon (a way that ends in someone's path is a trap). The
+  cheapest way to the deepest layer that can be reached wins: a way that lasts the whole horizon
+  is always preferred to one that does not.
+
+The grid's moves keep their full speed in a few directions only; between those, mixing them is
+slower (down to :attr:`SpaceTimeGuide.full_pace`), so a way that moves as fast as the grid allows
+in its direction is taken to mean the robot's top speed (:meth:`Way.heading`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import types
+from numpy.typing import NDArray
+
+from fpmpc.compiled import B2, R2, R3, compiled, f8, i8
+from fpmpc.errors import ParameterError
+from fpmpc.model.geometry import segment_distance
+from fpmpc.model.obstacles import Obstacles, Walls
+
+F = NDArray[np.float64]
+
+I2 = types.Array(types.int64, 2, "A", readonly=True)
+R1 = types.Array(types.float64, 1, "A", readonly=True)
+BW3 = types.Array(types.boolean, 3, "C")  # occupancy, written
+FW3 = types.Array(types.float64, 3, "C")  # closeness, written
+IW3 = types.Array(types.int64, 3, "C")  # chosen move of each cell and layer, written
+RB3 = types.Array(types.boolean, 3, "C", readonly=True)  # occupancy, read
+RF3 = types.Array(types.float64, 3, "C", readonly=True)  # closeness, read
+
+
+@dataclass(frozen=True, slots=True)
+class GuideParams:
+    """Parameters of the space-time guide (:class:`SpaceTimeGuide`)."""
+
+    cell: float = 0.1  # [m] side of a grid cell
+    layer_time: float = 0.6  # [s] time between two layers of the search
+    layers: int = 7  # [-] layers searched after now (horizon: layers * layer_time)
+    growth: float = 0.1  # [m/s] a person's comfort distance grows by this per second ahead
+    speed_spread: float = 0.0  # [-] the comfort region runs along a person's way from where
+    #                            they would be at (1 - spread) to (1 + spread) times their speed
+    comfort: float = 0.3  # [m] cells this close to an occupied region cost extra (scaled), now
+    close_weight: float = 1.0  # [-] extra cost per second spent at an occupied region's edge
+    move_weight: float = 0.05  # [s/m] cost per metre moved (prefers standing to jittering)
+    lookahead: int = 2  # [layers] the controller heads for the way's point this many layers on
+    turn_weight: float = 0.3  # [s] a first move costs this times the change of velocity it asks
+    #                           for, over v_max (turning back at full speed: twice this)
+    tail_time: float = 2.0  # [s] after the horizon, people keep walking this long ...
+    tail_cost: float = 4.0  # [s] ... and a way that ends where they will walk costs this more
+
+    def __post_init__(self) -> None:
+        for name in ("cell", "layer_time", "comfort"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0):
+                raise ParameterError(f"guide.{name}: must be a finite number > 0, got {v!r}")
+        for name in ("growth", "speed_spread", "close_weight", "move_weight", "turn_weight", "tail_time",
+                     "tail_cost"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v >= 0):
+                raise ParameterError(f"guide.{name}: must be a finite number >= 0, got {v!r}")
+        for name in ("layers", "lookahead"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ParameterError(f"guide.{name}: must be an integer >= 1, got {v!r}")
+        if self.lookahead > self.layers:
+            raise ParameterError(f"guide.lookahead: must be <= guide.layers ({self.layers}), "
+                                 f"got {self.lookahead}")
+
+
+def moves(reach: float) -> NDArray[np.int64]:
+    """Grid offsets (M, 2) [cells] no longer than ``reach`` [cells], staying (0, 0) first, then by
+    length (shortest first) and angle: the moves of one layer."""
+    k = math.floor(reach + 1e-9)
+    g = np.arange(-k, k + 1)
+    off = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    length = np.hypot(off[:, 0], off[:, 1])
+    off = off[length <= reach + 1e-9]
+    length = np.hypot(off[:, 0], off[:, 1])
+    order = np.lexsort((np.arctan2(off[:, 1], off[:, 0]), length))
+    return np.ascontiguousarray(off[order], dtype=np.int64)
+
+
+def hull_inradius(offsets: NDArray[np.int64]) -> float:
+    """Distance from the origin to the nearest edge of the convex hull of ``offsets`` (M, 2) [cells]
+    (which holds the origin): the fastest pace, per layer, that mixing the moves keeps in every
+    direction."""
+    pts = offsets.astype(float)
+    best = math.inf
+    for a in pts:
+        for b in pts:
+            n = np.array([b[1] - a[1], a[0] - b[0]])  # a normal of the line through a and b
+            norm = float(np.hypot(n[0], n[1]))
+            if norm == 0.0:
+                continue
+            side = pts @ n - a @ n
+            if np.all(side <= 1e-9) or np.all(side >= -1e-9):  # an edge: every move on one side
+                best = min(best, abs(float(a @ n)) / norm)
+    return best
+
+
+@compiled(f8, f8, f8, f8, f8, R3, R3, R3, R3, R2, R2, BW3, FW3)
+def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts: F, ends: F,
+                 soft_starts: F, soft_ends: F, reach: F, comfort: F, occupied: NDArray[np.bool_],
+                 close: F) -> None:
+    """Mark, for each layer ``l`` and region ``j``, the cells (first cell's centre at ``x0, y0``)
+    whose segment ``centre - e``-``centre + e`` (the robot's capsule axis) comes within
+    ``reach[l, j]`` of the segment ``starts[l, j]``-``ends[l, j]`` as occupied, and raise
+    ``close`` to ``1 - (d - reach) / comfort[l, j]`` at the others whose distance ``d`` to the
+    segment ``soft_starts[l, j]``-``soft_ends[l, j]`` (which holds the first) is below
+    ``reach + comfort``."""
+    n_layers, nx, ny = occupied.shape
+    for layer in range(n_layers):
+        for j in range(starts.shape[1]):
+            ax, ay = starts[layer, j, 0], starts[layer, j, 1]
+            bx, by = ends[layer, j, 0], ends[layer, j, 1]
+            sax, say = soft_starts[layer, j, 0], soft_starts[layer, j, 1]
+            sbx, sby = soft_ends[layer, j, 0], soft_ends[layer, j, 1]
+            r, soft = reach[layer, j], comfort[layer, j]
+            outer_x, outer_y = r + soft + abs(ex), r + soft + abs(ey)
+            i0 = max(math.floor((min(sax, sbx) - outer_x - x0) / cell), 0)
+            i1 = min(math.ceil((max(sax, sbx) + outer_x - x0) / cell), nx - 1)
+            j0 = max(math.floor((min(say, sby) - outer_y - y0) / cell), 0)
+            j1 = min(math.ceil((max(say, sby) + outer_y - y0) / cell), ny - 1)
+            for i in range(i0, i1 + 1):
+                px = x0 + i * cell
+                for jj in range(j0, j1 + 1):
+                    py = y0 + jj * cell
+                    d = segment_distance(px - ex, py - ey, px + ex, py + ey, sax, say, sbx, sby)
+                    if d >= r + soft:
+                        continue
+                    if segment_distance(px - ex, py - ey, px + ex, py + ey, ax, ay, bx, by) <= r:
+                        occupied[layer, i, jj] = True
+                    else:
+                        c = 1.0 - max(d - r, 0.0) / soft
+                        if c > close[layer, i, jj]:
+                            close[layer, i, jj] = c
+
+
+@compiled(RB3, RF3, I2, R1, R1, i8, i8, B2, R2, f8, f8, f8, IW3)
+def search_layers(occupied: NDArray[np.bool_], close: F, offsets: NDArray[np.int64], lengths: F,
+                  first: F, si: int, sj: int, in_goal: NDArray[np.bool_], to_go: F,
+                  layer_time: float, close_weight: float, move_weight: float,
+                  chosen: NDArray[np.int64]) -> tuple[int, int, int]:
+    """The cheapest way from cell ``(si, sj)`` through the layers (see the module; ``occupied``
+    and ``close`` hold two halves per layer, ``chosen`` one entry per layer): fills
+    ``chosen[l, i, j]`` with the move that reaches cell ``(i, j)`` at layer ``l + 1`` most cheaply
+    and returns ``(layer, i, j)``, the way's end: the deepest layer reached and its cell of least
+    cost plus ``to_go``. ``layer`` is 0 when not even one move is clear. ``first`` is the extra
+    cost [s] of each move as the way's first."""
+    n_layers, nx, ny = chosen.shape
+    inf = math.inf
+    cost = np.full((nx, ny), inf)
+    nxt = np.full((nx, ny), inf)
+    cost[si, sj] = 0.0
+    lo_i, hi_i, lo_j, hi_j = si, si, sj, sj  # window holding every reached cell
+    k = 0
+    for m in range(offsets.shape[0]):
+        k = max(k, abs(offsets[m, 0]), abs(offsets[m, 1]))
+    best = (0, si, sj)
+    for layer in range(n_layers):
+        occ_start, occ = occupied[2 * layer], occupied[2 * layer + 1]
+        a0, a1 = max(lo_i - k, 0), min(hi_i + k, nx - 1)
+        b0, b1 = max(lo_j - k, 0), min(hi_j + k, ny - 1)
+        any_reached = False
+        n_lo_i, n_hi_i, n_lo_j, n_hi_j = nx, -1, ny, -1
+        best_value = inf
+        for i in range(a0, a1 + 1):
+            for j in range(b0, b1 + 1):
+                nxt[i, j] = inf
+                if occ[i, j]:
+                    continue
+                here = close_weight * layer_time * close[2 * layer + 1, i, j]
+                for m in range(offsets.shape[0]):
+                    pi, pj = i - offsets[m, 0], j - offsets[m, 1]
+                    if pi < 0 or pi >= nx or pj < 0 or pj >= ny:
+                        continue
+                    c0 = cost[pi, pj]
+                    if c0 == inf or occ_start[pi, pj]:
+                        continue
+                    wait = 0.0 if (m == 0 and in_goal[pi, pj]) else layer_time
+                    c = c0 + wait + here + move_weight * lengths[m]
+                    if layer == 0:
+                        c += first[m]
+                    if c < nxt[i, j]:
+                        nxt[i, j] = c
+                        chosen[layer, i, j] = m
+                if nxt[i, j] < inf:
+                    any_reached = True
+                    n_lo_i, n_hi_i = min(n_lo_i, i), max(n_hi_i, i)
+                    n_lo_j, n_hi_j = min(n_lo_j, j), max(n_hi_j, j)
+                    value = nxt[i, j] + to_go[i, j]
+                    if value < best_value:
+                        best_value = value
+                        best = (layer + 1, i, j)
+        if not any_reached:
+            break
+        for i in range(a0, a1 + 1):
+            for j in range(b0, b1 + 1):
+                cost[i, j] = nxt[i, j]
+        # cells outside the new window were unreached before and stay so
+        lo_i, hi_i, lo_j, hi_j = n_lo_i, n_hi_i, n_lo_j, n_hi_j
+    return best
+
+
+@dataclass(frozen=True, slots=True)
+class Way:
+    """The guide's way: the robot's centre at each layer from now on [m] (L + 1, 2), the instants
+    [s] (L + 1,) after now, whether it lasts the whole horizon, and the shape it was searched
+    with (:attr:`SpaceTimeGuide.shapes`)."""
+
+    points: F
+    times: F
+    complete: bool
+    shape: int
+
+    full_pace: float  # [m/s] the pace at which the grid's moves run as fast as they can
+
+    def heading(self, lookahead: int, speed: float) -> tuple[float, float]:
+        """The direction [rad] and speed [m/s] to the way's point ``lookahead`` layers on (or its
+        last); speed 0 and direction 0 when the way stands still there. Where the way's pace is
+        the grid's fastest in its direction (at least :attr:`full_pace`), the speed is the
+        robot's top ``speed``: the grid's moves, a few directions only, are slower than the robot
+        between them."""
+        k = min(lookahead, self.points.shape[0] - 1)
+        if k == 0:
+            return 0.0, 0.0
+        d = self.points[k] - self.points[0]
+        dist = float(np.hypot(d[0], d[1]))
+        if dist < 1e-9:
+            return 0.0, 0.0
+        pace = dist / float(self.times[k])
+        return math.atan2(d[1], d[0]), speed if pace >= self.full_pace - 1e-9 else pace
+
+
+class SpaceTimeGuide:
+    """The space-time search of the module for one robot: its speed, and the shapes tried in turn,
+    each a capsule ``(half_length, radius)`` [m] whose axis is the robot's lateral axis at the
+    current attitude (half-length 0: a disc)."""
+
+    def __init__(self, speed: float, shapes: tuple[tuple[float, float], ...], margin: float,
+                 static_speed: float, params: GuideParams | None = None) -> None:
+        self.params = p = params or GuideParams()
+        self.speed = float(speed)  # [m/s]
+        self.shapes = shapes
+        self.margin, self.static_speed = float(margin), float(static_speed)  # [m], [m/s]
+        reach = self.speed * p.layer_time / p.cell  # [cells] per layer
+        if reach < 1.0:
+            raise ParameterError(f"guide.layer_time: the robot must cross at least one cell per layer "
+                                 f"(v_max * layer_time = {self.speed * p.layer_time:.3g} m < "
+                                 f"cell = {p.cell} m)")
+        self.offsets = moves(reach)
+        self.lengths = p.cell * np.hypot(self.offsets[:, 0], self.offsets[:, 1])
+        self.half_move = 0.5 * float(self.lengths.max())  # [m]
+        #: [m/s] the slowest, over all directions, of the fastest pace the moves can keep in it
+        self.full_pace = hull_inradius(self.offsets) * p.cell / p.layer_time
+        self.half = math.ceil((self.speed * p.layer_time * p.layers) / p.cell) + 1  # [cells]
+        n = 2 * self.half + 1
+        self._shape = (p.layers, n, n)
+        self.times = p.layer_time * np.arange(p.layers + 1)  # [s]
+
+    def way(self, position: F, attitude: float, goal: F, goal_tolerance: float,
+            obstacles: Obstacles, walls: Walls, velocity: F | None = None) -> Way | None:
+        """The cheapest way from ``position`` at ``attitude`` [rad] (see the module) with the
+        first shape that lasts the whole horizon, else the one that lasts longest (the first on a
+        tie); None when no shape has a single clear move. ``velocity`` [m/s]: the robot's, which
+        makes first moves that change it cost more (``turn_weight``)."""
+        first = np.zeros(self.offsets.shape[0])
+        if velocity is not None:  # the change of velocity that each first move asks for
+            move_velocity = self.offsets * (self.params.cell / self.params.layer_time)
+            change = np.hypot(move_velocity[:, 0] - velocity[0], move_velocity[:, 1] - velocity[1])
+            first = self.params.turn_weight * change / self.speed
+        best: Way | None = None
+        for k in range(len(self.shapes)):
+            way = self._search(position, attitude, goal, goal_tolerance, obstacles, walls, k, first)
+            if way is not None and (best is None or way.points.shape[0] > best.points.shape[0]):
+                best = way
+            if best is not None and best.complete:
+                break
+        return best
+
+    def _search(self, position: F, attitude: float, goal: F, goal_tolerance: float,
+                obstacles: Obstacles, walls: Walls, shape: int, first: F) -> Way | None:
+        p, cell, h = self.params, self.params.cell, self.half
+        half_length, radius = self.shapes[shape]
+        ex, ey = half_length * -math.sin(attitude), half_length * math.cos(attitude)
+        origin = np.asarray(position, dtype=float) - h * cell
+        halves = p.layer_time * 0.5 * np.arange(2 * p.layers + 1)
+        t0, t1 = halves[:-1], halves[1:]
+        pos, vel = obstacles.positions, obstacles.velocities
+        moving = np.linalg.norm(vel, axis=1) > self.static_speed
+        base = obstacles.radii + radius + self.half_move + np.where(moving, self.margin, 0.0)
+        starts = pos[None] + vel[None] * t0[:, None, None]  # (2L, J, 2)
+        ends = pos[None] + vel[None] * t1[:, None, None]
+        soft_starts = pos[None] + vel[None] * (t0 * (1.0 - p.speed_spread))[:, None, None]
+        soft_ends = pos[None] + vel[None] * (t1 * (1.0 + p.speed_spread))[:, None, None]
+        reach = np.broadcast_to(base[None], (t0.shape[0], base.shape[0]))
+        comfort = np.broadcast_to(p.comfort + p.growth * t1[:, None], reach.shape)
+        if walls.count:
+            n = t0.shape[0]
+            wall_starts = np.broadcast_to(walls.starts[None], (n, walls.count, 2))
+            wall_ends = np.broadcast_to(walls.ends[None], (n, walls.count, 2))
+            starts = np.concatenate([starts, wall_starts], axis=1)
+            ends = np.concatenate([ends, wall_ends], axis=1)
+            soft_starts = np.concatenate([soft_starts, wall_starts], axis=1)
+            soft_ends = np.concatenate([soft_ends, wall_ends], axis=1)
+            wall_reach = 0.5 * walls.thickness + radius + self.half_move
+            reach = np.concatenate([reach, np.broadcast_to(wall_reach[None], (n, walls.count))], axis=1)
+            comfort = np.concatenate([comfort, np.full((n, walls.count), p.comfort)], axis=1)
+        halves_shape = (2 * p.layers, *self._shape[1:])
+        occupied = np.zeros(halves_shape, dtype=bool)
+        close = np.zeros(halves_shape)
+        stamp_layers(origin[0], origin[1], cell, ex, ey, np.ascontiguousarray(starts),
+                     np.ascontiguousarray(ends), np.ascontiguousarray(soft_starts),
+                     np.ascontiguousarray(soft_ends), np.ascontiguousarray(reach),
+                     np.ascontiguousarray(comfort), occupied, close)
+        n = self._shape[1]
+        g = origin[None, :] + cell * np.arange(n)[:, None]  # (n, 2): x of row i, y of column j
+        dx, dy = g[:, 0][:, None] - goal[0], g[:, 1][None, :] - goal[1]
+        dist = np.sqrt(dx * dx + dy * dy)
+        in_goal = dist <= goal_tolerance
+        to_go = np.maximum(dist - goal_tolerance, 0.0) / self.speed
+        if p.tail_cost > 0.0 and p.tail_time > 0.0 and pos.shape[0]:
+            tail = np.zeros((1, n, n), dtype=bool)
+            t_end = self.times[-1]
+            tail_a, tail_b = (pos + vel * t_end)[None], (pos + vel * (t_end + p.tail_time))[None]
+            stamp_layers(origin[0], origin[1], cell, ex, ey, tail_a, tail_b, tail_a, tail_b,
+                         base[None] - self.half_move,
+                         np.zeros((1, pos.shape[0])), tail, np.zeros((1, n, n)))
+            to_go = to_go + p.tail_cost * tail[0]
+        chosen = np.zeros(self._shape, dtype=np.int64)
+        layer, i, j = search_layers(occupied, close, self.offsets, self.lengths, first, h, h, in_goal,
+                                    to_go, p.layer_time, p.close_weight, p.move_weight, chosen)
+        if layer == 0:
+            return None
+        cells = [(i, j)]
+        for k in range(layer - 1, -1, -1):
+            m = chosen[k, i, j]
+            i, j = i - int(self.offsets[m, 0]), j - int(self.offsets[m, 1])
+            cells.append((i, j))
+        idx = np.array(cells[::-1], dtype=float)
+        return Way(origin[None, :] + cell * idx, self.times[:layer + 1].copy(), layer == p.layers, shape,
+                   self.full_pace)

@@ -1,0 +1,158 @@
+"""Tests of the space-time guide (fpmpc.method.spacetime): its moves, its occupancy, its ways."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fpmpc import ParameterError
+from fpmpc.method.spacetime import GuideParams, SpaceTimeGuide, moves, stamp_layers
+from fpmpc.model.geometry import segment_segment_distance
+from fpmpc.model.obstacles import Obstacles, Walls
+from fpmpc.model.robot import RobotSpec
+
+ROBOT = RobotSpec()
+CAPSULE = (ROBOT.capsule_half_length, ROBOT.capsule_radius)
+MARGIN, STATIC = 0.05, 0.1
+GOAL = np.array([10.0, 0.0])
+
+
+def _guide(**kw: float) -> SpaceTimeGuide:
+    return SpaceTimeGuide(ROBOT.speed, (CAPSULE,), MARGIN, STATIC, GuideParams(**kw))
+
+
+def _people(positions: list[list[float]], velocities: list[list[float]]) -> Obstacles:
+    return Obstacles(np.array(positions, dtype=float), np.array(velocities, dtype=float),
+                     np.full(len(positions), 0.25))
+
+
+NOBODY = Obstacles(np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0))
+
+
+def _clearance(way_points: np.ndarray, times: np.ndarray, people: Obstacles, attitude: float,
+               samples: int = 12) -> float:
+    """Least distance [m] between the robot's capsule axis moving straight between the way's
+    points and the people at constant velocity, minus their radii (sampled in time)."""
+    e = CAPSULE[0] * np.array([-math.sin(attitude), math.cos(attitude)])
+    least = math.inf
+    for k in range(len(times) - 1):
+        for s in np.linspace(0.0, 1.0, samples):
+            c = way_points[k] + s * (way_points[k + 1] - way_points[k])
+            t = times[k] + s * (times[k + 1] - times[k])
+            p = people.positions + people.velocities * t
+            d = segment_segment_distance(np.broadcast_to(c - e, p.shape), np.broadcast_to(c + e, p.shape),
+                                         p, p) - people.radii
+            least = min(least, float(d.min()))
+    return least
+
+
+def test_moves_stay_first_and_are_never_faster_than_the_robot() -> None:
+    off = moves(3.0)
+    assert off[0].tolist() == [0, 0]
+    length = np.hypot(off[:, 0], off[:, 1])
+    assert length.max() <= 3.0 + 1e-12
+    assert np.all(np.diff(length) >= -1e-12)  # shortest first
+    assert len(off) == 29  # every offset within 3 cells: 1 + 4 + 4 + 4 + 8 + 4 + 4
+    assert {tuple(o) for o in off} == {(-x, -y) for x, y in off}  # symmetric
+
+
+def test_full_pace_is_the_slowest_direction_of_the_moves_hull() -> None:
+    g = _guide(cell=0.1, layer_time=0.6)  # 3 cells a layer: hull edge (3, 0)-(2, 2)
+    assert g.full_pace == pytest.approx(6.0 / math.sqrt(5.0) * 0.1 / 0.6, rel=1e-4)
+    assert g.full_pace < ROBOT.speed
+
+
+def test_stamp_marks_the_cells_within_reach_of_the_swept_segment() -> None:
+    n, cell = 31, 0.1
+    occupied, close = np.zeros((1, n, n), dtype=bool), np.zeros((1, n, n))
+    a, b = np.array([[[1.0, 1.0]]]), np.array([[[2.0, 1.5]]])
+    ex, ey = 0.3, 0.0  # the robot's axis along world x
+    stamp_layers(0.0, 0.0, cell, ex, ey, a, b, a, b, np.array([[0.4]]), np.array([[0.3]]), occupied, close)
+    xs = cell * np.arange(n)
+    centres = np.stack(np.meshgrid(xs, xs, indexing="ij"), axis=-1).reshape(-1, 2)
+    e = np.array([ex, ey])
+    d = segment_segment_distance(centres - e, centres + e,
+                                 np.broadcast_to(a[0, 0], centres.shape),
+                                 np.broadcast_to(b[0, 0], centres.shape)).reshape(n, n)
+    np.testing.assert_array_equal(occupied[0], d <= 0.4)
+    expected = np.where((d > 0.4) & (d < 0.7), 1.0 - (d - 0.4) / 0.3, 0.0)
+    np.testing.assert_allclose(close[0], expected, atol=1e-12)
+
+
+def test_in_the_open_the_way_heads_for_the_goal_at_full_speed() -> None:
+    g = _guide()
+    way = g.way(np.zeros(2), 0.0, GOAL, 0.2, NOBODY, Walls.empty())
+    assert way is not None and way.complete
+    direction, speed = way.heading(2, ROBOT.speed)
+    assert direction == pytest.approx(0.0)
+    assert speed == ROBOT.speed
+    np.testing.assert_allclose(way.times, 0.6 * np.arange(8))
+
+
+def test_the_way_stays_at_the_goal_once_there() -> None:
+    way = _guide().way(np.array([9.9, 0.0]), 0.0, GOAL, 0.2, NOBODY, Walls.empty())
+    assert way is not None
+    assert np.all(np.hypot(*(way.points[1:] - GOAL).T) <= 0.2 + 1e-9)
+    assert way.heading(2, ROBOT.speed)[1] < ROBOT.speed
+
+
+def test_a_person_walking_at_the_robot_is_dodged_with_the_way_clear_of_them() -> None:
+    people = _people([[4.0, 0.0]], [[-1.3, 0.0]])
+    way = _guide().way(np.zeros(2), 0.0, GOAL, 0.2, people, Walls.empty())
+    assert way is not None and way.complete
+    assert np.abs(way.points[:, 1]).max() > 0.5  # stepped aside
+    # the disc the search keeps: person + capsule radius + margin, between the samples of a move
+    assert _clearance(way.points, way.times, people, 0.0) > CAPSULE[1] + MARGIN - 1e-9
+
+
+def test_a_crossing_person_is_let_by_or_passed_clear() -> None:
+    people = _people([[2.0, -3.0]], [[0.0, 1.3]])
+    way = _guide().way(np.zeros(2), 0.0, GOAL, 0.2, people, Walls.empty())
+    assert way is not None and way.complete
+    assert _clearance(way.points, way.times, people, 0.0) > CAPSULE[1] + MARGIN - 1e-9
+
+
+def test_the_way_keeps_out_of_walls() -> None:
+    walls = Walls(np.array([[2.0, -3.0]]), np.array([[2.0, 0.5]]), np.array([0.1]))
+    way = _guide().way(np.zeros(2), 0.0, GOAL, 0.2, NOBODY, walls)
+    assert way is not None and way.complete
+    axis = np.array([0.0, CAPSULE[0]])  # the capsule's axis at attitude 0: along world y
+    d = segment_segment_distance(way.points - axis, way.points + axis,
+                                 np.broadcast_to(walls.starts[0], way.points.shape),
+                                 np.broadcast_to(walls.ends[0], way.points.shape))
+    assert d.min() > 0.05 + CAPSULE[1]
+
+
+def test_no_way_when_the_robot_is_boxed_in() -> None:
+    ring = 0.9 * np.stack([np.cos(np.linspace(0, 2 * math.pi, 16, endpoint=False)),
+                           np.sin(np.linspace(0, 2 * math.pi, 16, endpoint=False))], axis=1)
+    people = Obstacles(ring, np.zeros_like(ring), np.full(16, 0.25))
+    assert _guide().way(np.zeros(2), 0.0, GOAL, 0.2, people, Walls.empty()) is None
+
+
+def test_the_way_is_deterministic() -> None:
+    people = _people([[4.0, 0.3], [2.0, -3.0], [6.0, 2.0]], [[-1.3, 0.0], [0.0, 1.3], [-0.5, -0.8]])
+    g = _guide()
+    a = g.way(np.zeros(2), 0.3, GOAL, 0.2, people, Walls.empty())
+    b = g.way(np.zeros(2), 0.3, GOAL, 0.2, people, Walls.empty())
+    assert a is not None and b is not None
+    np.testing.assert_array_equal(a.points, b.points)
+
+
+@pytest.mark.parametrize(("field", "value"), [("cell", 0.0), ("layer_time", math.inf), ("layers", 0),
+                                              ("growth", -0.1), ("lookahead", 1.5), ("turn_weight", True)])
+def test_bad_guide_parameters_name_the_field(field: str, value: object) -> None:
+    with pytest.raises(ParameterError, match=rf"guide\.{field}"):
+        GuideParams(**{field: value})
+
+
+def test_a_lookahead_beyond_the_horizon_is_refused() -> None:
+    with pytest.raises(ParameterError, match=r"guide\.lookahead: must be <= guide\.layers"):
+        GuideParams(layers=3, lookahead=4)
+
+
+def test_a_layer_shorter_than_one_cell_of_travel_is_refused() -> None:
+    with pytest.raises(ParameterError, match=r"guide\.layer_time"):
+        _guide(cell=0.1, layer_time=0.1)
