@@ -69,7 +69,8 @@ def test_stamp_marks_the_cells_within_reach_of_the_swept_segment() -> None:
     occupied, close = np.zeros((1, n, n), dtype=bool), np.zeros((1, n, n))
     a, b = np.array([[[1.0, 1.0]]]), np.array([[[2.0, 1.5]]])
     ex, ey = 0.3, 0.0  # the robot's axis along world x
-    stamp_layers(0.0, 0.0, cell, ex, ey, a, b, a, b, np.array([[0.4]]), np.array([[0.3]]), occupied, close)
+    stamp_layers(0.0, 0.0, cell, ex, ey, a, b, a, b, np.array([[0.4]]), np.array([[0.3]]), np.array([n]),
+                 occupied, close)
     xs = cell * np.arange(n)
     centres = np.stack(np.meshgrid(xs, xs, indexing="ij"), axis=-1).reshape(-1, 2)
     e = np.array([ex, ey])

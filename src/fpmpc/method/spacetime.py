@@ -51,7 +51,7 @@ import numpy as np
 from numba import types
 from numpy.typing import NDArray
 
-from fpmpc.compiled import B2, R2, R3, compiled, f8, i8
+from fpmpc.compiled import B2, I1, R2, R3, compiled, f8, i8
 from fpmpc.errors import ParameterError
 from fpmpc.model.geometry import segment_distance
 from fpmpc.model.obstacles import Obstacles, Walls
@@ -136,18 +136,21 @@ def hull_inradius(offsets: NDArray[np.int64]) -> float:
     return best
 
 
-@compiled(f8, f8, f8, f8, f8, R3, R3, R3, R3, R2, R2, BW3, FW3)
+@compiled(f8, f8, f8, f8, f8, R3, R3, R3, R3, R2, R2, I1, BW3, FW3)
 def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts: F, ends: F,
-                 soft_starts: F, soft_ends: F, reach: F, comfort: F, occupied: NDArray[np.bool_],
-                 close: F) -> None:
+                 soft_starts: F, soft_ends: F, reach: F, comfort: F, window: NDArray[np.int64],
+                 occupied: NDArray[np.bool_], close: F) -> None:
     """Mark, for each layer ``l`` and region ``j``, the cells (first cell's centre at ``x0, y0``)
     whose segment ``centre - e``-``centre + e`` (the robot's capsule axis) comes within
     ``reach[l, j]`` of the segment ``starts[l, j]``-``ends[l, j]`` as occupied, and raise
     ``close`` to ``1 - (d - reach) / comfort[l, j]`` at the others whose distance ``d`` to the
     segment ``soft_starts[l, j]``-``soft_ends[l, j]`` (which holds the first) is below
-    ``reach + comfort``."""
+    ``reach + comfort``. Only the cells within ``window[l]`` cells of the grid's centre cell (in
+    either axis) are marked: those the search can reach by then."""
     n_layers, nx, ny = occupied.shape
+    ci, cj = nx // 2, ny // 2
     for layer in range(n_layers):
+        w = window[layer]
         for j in range(starts.shape[1]):
             ax, ay = starts[layer, j, 0], starts[layer, j, 1]
             bx, by = ends[layer, j, 0], ends[layer, j, 1]
@@ -155,10 +158,11 @@ def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts
             sbx, sby = soft_ends[layer, j, 0], soft_ends[layer, j, 1]
             r, soft = reach[layer, j], comfort[layer, j]
             outer_x, outer_y = r + soft + abs(ex), r + soft + abs(ey)
-            i0 = max(math.floor((min(sax, sbx) - outer_x - x0) / cell), 0)
-            i1 = min(math.ceil((max(sax, sbx) + outer_x - x0) / cell), nx - 1)
-            j0 = max(math.floor((min(say, sby) - outer_y - y0) / cell), 0)
-            j1 = min(math.ceil((max(say, sby) + outer_y - y0) / cell), ny - 1)
+            i0 = max(math.floor((min(sax, sbx) - outer_x - x0) / cell), 0, ci - w)
+            i1 = min(math.ceil((max(sax, sbx) + outer_x - x0) / cell), nx - 1, ci + w)
+            j0 = max(math.floor((min(say, sby) - outer_y - y0) / cell), 0, cj - w)
+            j1 = min(math.ceil((max(say, sby) + outer_y - y0) / cell), ny - 1, cj + w)
+            same = sax == ax and say == ay and sbx == bx and sby == by
             for i in range(i0, i1 + 1):
                 px = x0 + i * cell
                 for jj in range(j0, j1 + 1):
@@ -166,7 +170,8 @@ def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts
                     d = segment_distance(px - ex, py - ey, px + ex, py + ey, sax, say, sbx, sby)
                     if d >= r + soft:
                         continue
-                    if segment_distance(px - ex, py - ey, px + ex, py + ey, ax, ay, bx, by) <= r:
+                    if d <= r if same else segment_distance(px - ex, py - ey, px + ex, py + ey,
+                                                            ax, ay, bx, by) <= r:
                         occupied[layer, i, jj] = True
                     else:
                         c = 1.0 - max(d - r, 0.0) / soft
@@ -294,6 +299,9 @@ class SpaceTimeGuide:
         self.half = math.ceil((self.speed * p.layer_time * p.layers) / p.cell) + 1  # [cells]
         n = 2 * self.half + 1
         self._shape = (p.layers, n, n)
+        k = int(np.abs(self.offsets).max())  # [cells] the longest move along an axis
+        #: [cells] for each half-layer, how far from the centre the search can be by its end
+        self._windows = np.repeat(k * np.arange(1, p.layers + 1), 2).astype(np.int64)
         self.times = p.layer_time * np.arange(p.layers + 1)  # [s]
 
     def way(self, position: F, attitude: float, goal: F, goal_tolerance: float,
@@ -350,7 +358,7 @@ class SpaceTimeGuide:
         stamp_layers(origin[0], origin[1], cell, ex, ey, np.ascontiguousarray(starts),
                      np.ascontiguousarray(ends), np.ascontiguousarray(soft_starts),
                      np.ascontiguousarray(soft_ends), np.ascontiguousarray(reach),
-                     np.ascontiguousarray(comfort), occupied, close)
+                     np.ascontiguousarray(comfort), self._windows, occupied, close)
         n = self._shape[1]
         g = origin[None, :] + cell * np.arange(n)[:, None]  # (n, 2): x of row i, y of column j
         dx, dy = g[:, 0][:, None] - goal[0], g[:, 1][None, :] - goal[1]
@@ -362,8 +370,8 @@ class SpaceTimeGuide:
             t_end = self.times[-1]
             tail_a, tail_b = (pos + vel * t_end)[None], (pos + vel * (t_end + p.tail_time))[None]
             stamp_layers(origin[0], origin[1], cell, ex, ey, tail_a, tail_b, tail_a, tail_b,
-                         base[None] - self.half_move,
-                         np.zeros((1, pos.shape[0])), tail, np.zeros((1, n, n)))
+                         base[None] - self.half_move, np.zeros((1, pos.shape[0])),
+                         self._windows[-1:], tail, np.zeros((1, n, n)))
             to_go = to_go + p.tail_cost * tail[0]
         chosen = np.zeros(self._shape, dtype=np.int64)
         layer, i, j = search_layers(occupied, close, self.offsets, self.lengths, first, h, h, in_goal,
