@@ -123,3 +123,24 @@ def test_crowd_never_moves_into_a_person_in_recorded_scenes() -> None:
 def test_crowd_controller_validates_its_observation() -> None:
     with pytest.raises(ObservationError, match=r"observation: expected an fpmpc\.Observation"):
         CrowdFPMPC().step("not an observation")  # type: ignore[arg-type]
+
+
+def test_the_guide_leads_only_where_someone_moving_could_reach_the_robot() -> None:
+    state, goal = np.zeros(4), np.array([10.0, 0.0])
+    standing = Obstacles(np.array([[3.0, 0.2]]), np.zeros((1, 2)), np.array([0.3]))
+    ctrl = CrowdFPMPC()
+    ctrl.step(Observation(state, goal, standing, Walls.empty()))
+    assert ctrl.way is None  # the stages handle a standing scene themselves
+    walking = Obstacles(np.array([[3.0, 0.2]]), np.array([[-1.3, 0.0]]), np.array([0.25]))
+    ctrl.step(Observation(state, goal, walking, Walls.empty()))
+    assert ctrl.way is not None and ctrl.way.complete
+    far = Obstacles(np.array([[40.0, 0.0]]), np.array([[-1.3, 0.0]]), np.array([0.25]))
+    ctrl.step(Observation(state, goal, far, Walls.empty()))
+    assert ctrl.way is None  # 40 m away at 1.3 m/s: out of the guide's 4.2 s reach
+
+
+def test_crowd_without_the_guide_is_still_available() -> None:
+    ctrl = CrowdFPMPC(crowd=CrowdParams(guide=None))
+    walking = Obstacles(np.array([[3.0, 0.2]]), np.array([[-1.3, 0.0]]), np.array([0.25]))
+    cmd = ctrl.step(Observation(np.zeros(4), np.array([10.0, 0.0]), walking, Walls.empty()))
+    assert ctrl.way is None and cmd.applicable

@@ -186,6 +186,9 @@ class CrowdFPMPC:
         c, x = self.crowd, obs.state
         assert self._guide is not None
         people = self._relevant(obs, self._guide.times[-1], 0.0, c.guide_obstacles).obstacles
+        if not np.any(np.linalg.norm(people.velocities, axis=1) > self.params.static_speed):
+            self.way = None  # nobody moving within reach: the stages head for the goal themselves
+            return tried, obs.goal
         psi = float(x[2] + x[3])
         velocity = self._speed * np.array([math.cos(psi), math.sin(psi)])
         self.way = way = self._guide.way(x[:2], float(x[2]), obs.goal, c.goal_radius, people, obs.walls,
