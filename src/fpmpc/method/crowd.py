@@ -3,9 +3,18 @@
 The paper's controller drives at the constant speed ``v_c`` and prohibits, at every predictive
 step, the whole region that each obstacle will sweep until the end of the horizon. Among people
 walking at 1-3 m/s that region covers every direction within a few periods, and the QPs have no
-solution: the robot freezes, or brakes and is walked into. This controller keeps the paper's
-mechanism (PMFs, prohibited ranges as hard constraints, the two QPs, the narrow side turned into
-gaps, smooth inputs) and changes three things around it:
+solution: the robot freezes, or brakes and is walked into. This controller looks further ahead
+than one horizon and keeps the paper's mechanism (PMFs, prohibited ranges as hard constraints, the
+two QPs) for what the look ahead does not settle. Each period:
+
+0. **The guide** (:mod:`fpmpc.method.spacetime`, ``CrowdParams.guide``): while someone moving
+   could reach the robot within the guide's horizon, a space-time search finds the way to the goal
+   that keeps the robot's capsule clear of the people predicted at constant velocity. The robot
+   follows its start (:meth:`CrowdFPMPC._follow`: heading and speed towards the way's point
+   ``lookahead`` layers on, the attitude held) when that motion passes the path check of 4.
+   below; where it does not, the levels of 2. plan towards the way's heading at the way's speed
+   and below; where the way waits, the robot comes to a stand. Without a way (nobody moving near,
+   or no clear move at all), what follows heads for the goal itself.
 
 1. **Time-indexed sweeps** (:class:`IntervalModel`): at step ``k`` an obstacle is the capsule it
    sweeps from step ``k`` to step ``k + sweep_span`` only (the paper: to the horizon's end). With
@@ -31,8 +40,9 @@ gaps, smooth inputs) and changes three things around it:
    for at least ``dodge_min_time``.
 
 People far from the robot cannot matter within the horizon: only those that could come within
-``prohibit_distance`` of it (at their speed plus the robot's, over the horizon) are passed to the
-stages, at most ``max_obstacles`` of them, nearest first.
+the stages' reach of it (the largest of ``prohibit_distance``, ``rot_influence`` and
+``trans_influence``; at their speed plus the robot's, over the horizon) are passed to the stages,
+at most ``max_obstacles`` of them, nearest first.
 """
 
 from __future__ import annotations
@@ -136,6 +146,9 @@ class CrowdFPMPC:
         self._keep = (self.params.margin, self.params.static_speed)
         #: [m] the robot's covering disc (any attitude): which people can matter
         self._disc = math.hypot(self.robot.half_width, self.robot.half_depth)
+        #: [m] the farthest an obstacle acts on the stages: prohibits, notches or turns the robot
+        p = self.params
+        self._stage_reach = max(p.prohibit_distance, p.rot_influence, p.trans_influence)
         g = self.crowd.guide
         self._guide = None if g is None else SpaceTimeGuide(
             self.robot.speed, (self._capsule,), self.params.margin, self.params.static_speed, g)
@@ -152,7 +165,7 @@ class CrowdFPMPC:
         if not isinstance(obs, Observation):
             raise ObservationError(f"observation: expected an fpmpc.Observation (got {type(obs).__name__})")
         p, c = self.params, self.crowd
-        near = self._relevant(obs, p.horizon, p.prohibit_distance)
+        near = self._relevant(obs, p.horizon, self._stage_reach)
         start = self._level if self._speed > 0.0 else -1
         tried = [i for i in (start + 1, start, start - 1) if 0 <= i < len(self._levels)]
         goal = obs.goal
