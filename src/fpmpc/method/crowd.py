@@ -160,6 +160,7 @@ class CrowdFPMPC:
             level.reset()
         self._level = len(self._levels) - 1  # start at v_max, as the paper's robot does
         self._speed = float(self._speeds[-1])  # [m/s] the speed commanded last
+        self.way = None
 
     def step(self, obs: Observation) -> Command:
         if not isinstance(obs, Observation):
