@@ -9,7 +9,7 @@ import argparse
 import dataclasses
 import sys
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from fpmpc.errors import FpmpcError, ParameterError
 from fpmpc.experiments.report import summary_line, write_run
@@ -19,6 +19,9 @@ from fpmpc.model.obstacles import MAX_OBSTACLES
 from fpmpc.scenarios.scenario import builtin_scenarios, load_scenario
 from fpmpc.sim.metrics import metrics
 from fpmpc.sim.simulate import simulate
+
+if TYPE_CHECKING:
+    from fpmpc.sim.simulate import Trajectory
 
 #: Bounds of the numeric flags (a bad value fails before any work starts).
 MAX_WORKERS = 256  # [-] bench --workers
@@ -313,7 +316,14 @@ def _simulate(args: argparse.Namespace) -> int:
         scenario = dataclasses.replace(scenario, controller=params)
     out = _check_out(args.out or Path("out") / f"{_folder_name(scenario.name)}-{args.method}")
     traj = simulate(scenario, args.method)
-    record = write_run(traj, out, figures=not args.no_figures, animation=args.animate)
+    return _write_outputs(traj, out, args, animation=args.animate)
+
+
+def _write_outputs(traj: Trajectory, out: Path, args: argparse.Namespace,
+                   animation: bool = False) -> int:
+    """A run's files in ``out``: metrics, trajectory and figures, and the replay and MCAP file
+    where ``args`` asks for them; its summary line on stdout."""
+    record = write_run(traj, out, figures=not args.no_figures, animation=animation)
     if args.html:
         from fpmpc.viz.replay import write_replay
 
@@ -339,17 +349,7 @@ def _irsim(args: argparse.Namespace) -> int:
     for note in run.notes:
         print(f"note: {note}")
     out = _check_out(args.out or Path("out") / f"irsim-{_folder_name(traj.scenario.name)}-{args.method}")
-    record = write_run(traj, out, figures=not args.no_figures)
-    if args.html:
-        from fpmpc.viz.replay import write_replay
-
-        write_replay([traj], out / "replay.html")
-    if args.mcap:
-        from fpmpc.viz.foxglove import write_mcap
-
-        write_mcap(traj, out / "run.mcap")
-    print(f"{summary_line(record)} -> {out}/")
-    return 0
+    return _write_outputs(traj, out, args)
 
 
 def _irsim_convert(args: argparse.Namespace) -> int:
