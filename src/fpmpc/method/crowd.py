@@ -151,7 +151,7 @@ class CrowdFPMPC:
         self._stage_reach = max(p.prohibit_distance, p.rot_influence, p.trans_influence)
         g = self.crowd.guide
         self._guide = None if g is None else SpaceTimeGuide(
-            self.robot.speed, (self._capsule,), self.params.margin, self.params.static_speed, g)
+            self.robot.speed, self._capsule, self.params.margin, self.params.static_speed, g)
         self.way: Way | None = None  # the guide's way of the last period
         self.reset()
 
@@ -233,17 +233,25 @@ class CrowdFPMPC:
         if path_clear_time(obs, paths, np.full(paths.shape[:2], x[2]), times, *self._capsule,
                            *self._keep)[0] < times[-1]:
             return None
-        dt = p.control_period
-        step = c.accel * dt if v > self._speed else p.brake_decel * dt
+        omega_t, ux, uy, speed = self._toward(x, psi0, target, v)
+        for level in self._levels:
+            level.coast()
+        return Command(0.0, omega_t, ux, uy, SolveStatus.SOLVED, None, 0.0, 0.0, None, speed, None)
+
+    def _toward(self, x: F, psi0: float, target: float, v: float) -> tuple[float, float, float, float]:
+        """One period's ``omega_t`` [rad/s], body velocity ``u_x, u_y`` [m/s] and speed [m/s]
+        that turn the direction of motion from ``psi0`` towards ``target`` [rad] at
+        ``omega_t_max`` and take the speed towards ``v`` at ``accel`` or ``brake_decel``; the
+        speed becomes the current one (and sets the level the next plans start from)."""
+        p, dt = self.params, self.params.control_period
+        step = self.crowd.accel * dt if v > self._speed else p.brake_decel * dt
         speed = float(np.clip(v, self._speed - step, self._speed + step))
         speed = 0.0 if speed < 1e-6 else speed
         omega_t = float(np.clip((target - psi0) / dt, -p.omega_t_max, p.omega_t_max))
         ux, uy = command_velocity(float(x[3]), speed)
         self._speed = speed
         self._level = int(np.clip(round(speed / self._speeds[0]) - 1, 0, len(self._levels) - 1))
-        for level in self._levels:
-            level.coast()
-        return Command(0.0, omega_t, ux, uy, SolveStatus.SOLVED, None, 0.0, 0.0, None, speed, None)
+        return omega_t, ux, uy, speed
 
     def _plan_clear(self, obs: Observation, cmd: Command) -> bool:
         """Whether the plan's predicted path stays clear of the predicted people for
@@ -328,15 +336,8 @@ class CrowdFPMPC:
             best = 0  # braking stays clear, or no dodge is clear long enough: stop
         if stand and free[0] >= min(c.dodge_min_time, times[-1]):
             best = 0
-        dt = p.control_period
-        target, v = float(targets[best]), float(speeds[best])
-        step = c.accel * dt if v > self._speed else p.brake_decel * dt
-        speed = float(np.clip(v, self._speed - step, self._speed + step))
-        speed = 0.0 if speed < 1e-6 else speed
-        omega_t = float(np.clip((target - psi0) / dt, -p.omega_t_max, p.omega_t_max)) if best else 0.0
-        ux, uy = command_velocity(float(x[3]), speed)
-        self._speed = speed
-        self._level = int(np.clip(round(speed / self._speeds[0]) - 1, 0, len(self._levels) - 1))
+        # braking (best 0) keeps the current direction: its target is psi0, so omega_t is 0
+        omega_t, ux, uy, speed = self._toward(x, psi0, float(targets[best]), float(speeds[best]))
         if failed is None:  # standing by choice: nothing failed
             return Command(0.0, omega_t, ux, uy, SolveStatus.SOLVED, None, solve_time, qp_time, None,
                            speed, "dodge" if best else "wait")
