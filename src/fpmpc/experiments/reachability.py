@@ -49,6 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fpmpc.errors import ParameterError
+from fpmpc.model.geometry import point_segment_distance
 
 if TYPE_CHECKING:
     from fpmpc.model.robot import RobotSpec
@@ -119,14 +120,6 @@ def _dilate(a: NDArray[np.bool_], kernel: Sequence[tuple[int, int]]) -> NDArray[
     return out
 
 
-def _segment_distance(p: F, a: F, b: F) -> F:
-    """Distance from points ``p`` (..., Q, 2) to segments ``a``-``b`` (..., 1, 2) [m]."""
-    ab = b - a
-    den = np.sum(ab * ab, axis=-1)
-    s = np.clip(np.sum((p - a) * ab, axis=-1) / np.where(den > 0.0, den, 1.0), 0.0, 1.0)
-    return np.linalg.norm(p - (a + s[..., None] * ab), axis=-1)
-
-
 def _stamp(occ: NDArray[np.bool_], origin: F, cell: float, a: F, b: F, reach: F) -> None:
     """Mark the cells of ``occ`` (its first cell's centre at ``origin``) whose centres are within
     ``reach`` (J,) of the segments ``a``-``b`` (J, 2)."""
@@ -139,7 +132,7 @@ def _stamp(occ: NDArray[np.bool_], origin: F, cell: float, a: F, b: F, reach: F)
     off = off[np.hypot(off[:, 0], off[:, 1]) <= k]
     base = np.rint((0.5 * (a + b) - origin) / cell).astype(np.int64)
     idx = base[:, None, :] + off[None]  # (J, Q, 2)
-    hit = _segment_distance(origin + idx * cell, a[:, None, :], b[:, None, :]) <= reach[:, None]
+    hit = point_segment_distance(origin + idx * cell, a[:, None, :], b[:, None, :]) <= reach[:, None]
     nx, ny = occ.shape
     hit &= (idx[..., 0] >= 0) & (idx[..., 0] < nx) & (idx[..., 1] >= 0) & (idx[..., 1] < ny)
     occ[idx[hit, 0], idx[hit, 1]] = True
@@ -188,7 +181,7 @@ def reachability(scenario: Scenario, shape: str = "conservative", cell: float = 
     walls = scenario.walls
     for a, b, r in zip(np.asarray(walls.starts, float), np.asarray(walls.ends, float),
                        np.asarray(walls.radii, float), strict=True):
-        blocked |= _segment_distance(grid, a, b) <= r + radius
+        blocked |= point_segment_distance(grid, a, b) <= r + radius
     in_goal = (xs[:, None] - goal[0]) ** 2 + (ys[None, :] - goal[1]) ** 2 <= scenario.goal_tolerance ** 2
     si, sj = (round((start[k] - origin[k]) / cell) for k in (0, 1))
     if not in_goal.any():

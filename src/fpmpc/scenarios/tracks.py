@@ -40,6 +40,7 @@ from numpy.typing import NDArray
 
 from fpmpc.errors import ScenarioError
 from fpmpc.method.params import brief
+from fpmpc.model.geometry import point_segment_distance
 from fpmpc.model.obstacles import MAX_OBSTACLES
 from fpmpc.model.robot import RobotSpec
 from fpmpc.scenarios.scenario import MAX_FILE_BYTES, SCHEMA_VERSION, scenario_from_dict
@@ -223,12 +224,6 @@ def _positions(points: F, times: F) -> F:
                      np.interp(times, points[:, 0], points[:, 2])], axis=-1)
 
 
-def _segment_distance(p: F, a: F, b: F) -> F:
-    ab = b - a
-    s = np.clip(((p - a) @ ab) / float(ab @ ab), 0.0, 1.0)
-    return np.linalg.norm(p - (a + s[..., None] * ab), axis=-1)
-
-
 def _busiest(rows: F) -> F:
     """Centre [m] of the densest DENSITY_CELL cell of ``rows[:, 1:]`` (3 x 3 smoothed counts)."""
     lo = np.floor(rows[:, 1:].min(axis=0) / DENSITY_CELL) - 1
@@ -279,7 +274,7 @@ def _mapping(tracks: Tracks, name: str, t0: float, window: float, duration: floa
     dropped = 0
     if len(ids) > max_obstacles:  # keep the people who come nearest the robot's path
         times = np.arange(0.0, duration + 1e-9, GRACE_STEP)
-        near = {pid: float(np.min(_segment_distance(_positions(points[pid], times), start, goal)))
+        near = {pid: float(np.min(point_segment_distance(_positions(points[pid], times), start, goal)))
                 for pid in ids}
         ids = sorted(sorted(ids, key=lambda pid: (near[pid], pid))[:max_obstacles])
         dropped = len(points) - len(ids)
