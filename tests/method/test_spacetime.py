@@ -20,7 +20,7 @@ GOAL = np.array([10.0, 0.0])
 
 
 def _guide(**kw: float) -> SpaceTimeGuide:
-    return SpaceTimeGuide(ROBOT.speed, (CAPSULE,), MARGIN, STATIC, GuideParams(**kw))
+    return SpaceTimeGuide(ROBOT.speed, CAPSULE, MARGIN, STATIC, GuideParams(**kw))
 
 
 def _people(positions: list[list[float]], velocities: list[list[float]]) -> Obstacles:

@@ -248,13 +248,11 @@ def search_layers(occupied: NDArray[np.bool_], close: F, offsets: NDArray[np.int
 @dataclass(frozen=True, slots=True)
 class Way:
     """The guide's way: the robot's centre at each layer from now on [m] (L + 1, 2), the instants
-    [s] (L + 1,) after now, whether it lasts the whole horizon, and the shape it was searched
-    with (:attr:`SpaceTimeGuide.shapes`)."""
+    [s] (L + 1,) after now, and whether it lasts the whole horizon."""
 
     points: F
     times: F
     complete: bool
-    shape: int
 
     full_pace: float  # [m/s] the pace at which the grid's moves run as fast as they can
 
@@ -276,15 +274,15 @@ class Way:
 
 
 class SpaceTimeGuide:
-    """The space-time search of the module for one robot: its speed, and the shapes tried in turn,
-    each a capsule ``(half_length, radius)`` [m] whose axis is the robot's lateral axis at the
-    current attitude (half-length 0: a disc)."""
+    """The space-time search of the module for one robot: its speed, and its capsule
+    ``(half_length, radius)`` [m], whose axis is the robot's lateral axis at the current attitude
+    (half-length 0: a disc)."""
 
-    def __init__(self, speed: float, shapes: tuple[tuple[float, float], ...], margin: float,
+    def __init__(self, speed: float, capsule: tuple[float, float], margin: float,
                  static_speed: float, params: GuideParams | None = None) -> None:
         self.params = p = params or GuideParams()
         self.speed = float(speed)  # [m/s]
-        self.shapes = shapes
+        self.capsule = capsule
         self.margin, self.static_speed = float(margin), float(static_speed)  # [m], [m/s]
         reach = self.speed * p.layer_time / p.cell  # [cells] per layer
         if reach < 1.0:
@@ -306,28 +304,20 @@ class SpaceTimeGuide:
 
     def way(self, position: F, attitude: float, goal: F, goal_tolerance: float,
             obstacles: Obstacles, walls: Walls, velocity: F | None = None) -> Way | None:
-        """The cheapest way from ``position`` at ``attitude`` [rad] (see the module) with the
-        first shape that lasts the whole horizon, else the one that lasts longest (the first on a
-        tie); None when no shape has a single clear move. ``velocity`` [m/s]: the robot's, which
+        """The cheapest way from ``position`` at ``attitude`` [rad] (see the module), or None when
+        not a single move is clear. ``velocity`` [m/s]: the robot's, which
         makes first moves that change it cost more (``turn_weight``)."""
         first = np.zeros(self.offsets.shape[0])
         if velocity is not None:  # the change of velocity that each first move asks for
             move_velocity = self.offsets * (self.params.cell / self.params.layer_time)
             change = np.hypot(move_velocity[:, 0] - velocity[0], move_velocity[:, 1] - velocity[1])
             first = self.params.turn_weight * change / self.speed
-        best: Way | None = None
-        for k in range(len(self.shapes)):
-            way = self._search(position, attitude, goal, goal_tolerance, obstacles, walls, k, first)
-            if way is not None and (best is None or way.points.shape[0] > best.points.shape[0]):
-                best = way
-            if best is not None and best.complete:
-                break
-        return best
+        return self._search(position, attitude, goal, goal_tolerance, obstacles, walls, first)
 
     def _search(self, position: F, attitude: float, goal: F, goal_tolerance: float,
-                obstacles: Obstacles, walls: Walls, shape: int, first: F) -> Way | None:
+                obstacles: Obstacles, walls: Walls, first: F) -> Way | None:
         p, cell, h = self.params, self.params.cell, self.half
-        half_length, radius = self.shapes[shape]
+        half_length, radius = self.capsule
         ex, ey = half_length * -math.sin(attitude), half_length * math.cos(attitude)
         origin = np.asarray(position, dtype=float) - h * cell
         halves = p.layer_time * 0.5 * np.arange(2 * p.layers + 1)
@@ -384,5 +374,5 @@ class SpaceTimeGuide:
             i, j = i - int(self.offsets[m, 0]), j - int(self.offsets[m, 1])
             cells.append((i, j))
         idx = np.array(cells[::-1], dtype=float)
-        return Way(origin[None, :] + cell * idx, self.times[:layer + 1].copy(), layer == p.layers, shape,
+        return Way(origin[None, :] + cell * idx, self.times[:layer + 1].copy(), layer == p.layers,
                    self.full_pace)
