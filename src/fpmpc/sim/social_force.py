@@ -33,6 +33,11 @@ semi-implicit Euler steps of at most ``time_step``: ``v += h a`` (then capped), 
 other bodies move at their velocity over a step (the world gives them at its start). There is no
 random fluctuation term: runs are deterministic. Distances are between centres, as in the model;
 pedestrians' radii only matter for collisions.
+
+The forces are summed over all pairs in one compiled loop per step, :func:`accelerations`
+(:mod:`fpmpc.compiled`); each term is a scalar helper that it inlines. :func:`repulsion`,
+:func:`wall_repulsion`, :func:`robot_repulsion` and :func:`sight_weight` give one term alone for
+arrays of pedestrians (tests, inspection), from the same helpers.
 """
 
 from __future__ import annotations
@@ -41,8 +46,10 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
-from numpy.typing import NDArray
+from numba import types
+from numpy.typing import ArrayLike, NDArray
 
+from fpmpc.compiled import B1, B2, R1, R2, R3, compiled, f8, helper
 from fpmpc.errors import ParameterError
 
 F = NDArray[np.float64]
@@ -51,6 +58,8 @@ F = NDArray[np.float64]
 TINY = 1e-9
 #: [m] the ellipse's semi-minor axis b is taken at least this (the force stays finite on its core)
 MIN_SEMI_AXIS = 0.01
+#: numba's type of :meth:`SocialForceParams.arguments`.
+ARGUMENTS = types.UniTuple(f8, 10)
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,100 +100,227 @@ class SocialForceParams:
             raise ParameterError(f"reactive.social_force.behind_weight: must be in [0, 1], "
                                  f"got {self.behind_weight!r}")
 
+    def arguments(self) -> tuple[float, ...]:
+        """What the compiled loops take (:data:`ARGUMENTS`), a plain tuple: ``tau, V0, sigma,
+        step_time, U0, R, robot_strength, robot_range``, the cosine of ``view_angle`` and
+        ``behind_weight`` (the speed cap and the integration step are the caller's)."""
+        return (self.tau, self.V0, self.sigma, self.step_time, self.U0, self.R, self.robot_strength,
+                self.robot_range, math.cos(math.radians(self.view_angle)), self.behind_weight)
 
-def _norm(a: F) -> F:
-    return np.sqrt(a[..., 0] ** 2 + a[..., 1] ** 2)
+
+# ------------------------------------------------------------------ one term, scalar
+
+
+@helper
+def _unit(x: float, y: float) -> tuple[float, float, float]:
+    """``(x, y)`` as a unit vector (zero when its length is at most ``TINY``) and its length."""
+    n = math.sqrt(x * x + y * y)
+    if n > TINY:
+        return x / n, y / n, n
+    return 0.0, 0.0, n
+
+
+@helper
+def _weight(ex: float, ey: float, fx: float, fy: float, cos_view: float, behind: float) -> float:
+    """``w(e, f)``: 1 when the source of ``f`` (opposite it) lies within the field of view around
+    ``e``, else ``behind``."""
+    if -(ex * fx + ey * fy) >= math.sqrt(fx * fx + fy * fy) * cos_view:
+        return 1.0
+    return behind
+
+
+@helper
+def _pair(rx: float, ry: float, ex: float, ey: float, s: float, v0: float,
+          sigma: float) -> tuple[float, float]:
+    """``f_ab`` at ``r = r_a - r_b`` of a source stepping ``s`` [m] along ``e`` (unit or zero)."""
+    qx, qy = rx - s * ex, ry - s * ey
+    nr = max(math.sqrt(rx * rx + ry * ry), TINY)
+    nq = max(math.sqrt(qx * qx + qy * qy), TINY)
+    both = nr + nq
+    b = max(0.5 * math.sqrt(max(both * both - s * s, 0.0)), MIN_SEMI_AXIS)
+    mag = v0 / sigma * math.exp(-b / sigma) * both / (4.0 * b)
+    dx, dy = rx / nr + qx / nq, ry / nr + qy / nq
+    if math.sqrt(dx * dx + dy * dy) < 1e-6:
+        # On the ellipse's degenerate core (the segment from b along its step) the gradient has no
+        # direction: push to the mover's right (a deterministic tie-break, as people keep right).
+        dx, dy = ey, -ex
+    return mag * dx, mag * dy
+
+
+@helper
+def _wall(px: float, py: float, ax: float, ay: float, bx: float, by: float, radius: float,
+          u0: float, rng: float) -> tuple[float, float]:
+    """``f_aB`` at ``p`` of the wall capsule ``[a, b]`` of half thickness ``radius``."""
+    abx, aby = bx - ax, by - ay
+    den = max(abx * abx + aby * aby, TINY)
+    relx, rely = px - ax, py - ay
+    u = min(max((relx * abx + rely * aby) / den, 0.0), 1.0)
+    awayx, awayy = relx - u * abx, rely - u * aby  # from the segment's nearest point to p
+    dist = max(math.sqrt(awayx * awayx + awayy * awayy), TINY)
+    mag = u0 / rng * math.exp(-max(dist - radius, 0.0) / rng)
+    return mag * awayx / dist, mag * awayy / dist
+
+
+@helper
+def _robot(px: float, py: float, x: float, y: float, c: float, s: float, half_depth: float,
+           half_width: float, strength: float, rng: float) -> tuple[float, float]:
+    """``f_aR`` at ``p`` of the robot's rectangle centred on ``(x, y)``, its body x axis ``(c, s)``."""
+    relx, rely = px - x, py - y
+    bx, by = c * relx + s * rely, -s * relx + c * rely  # body frame
+    ax = bx - min(max(bx, -half_depth), half_depth)  # from the rectangle's nearest point (zero inside)
+    ay = by - min(max(by, -half_width), half_width)
+    d = math.hypot(ax, ay)
+    if d <= TINY:
+        ax, ay = bx, by
+    norm = max(math.hypot(ax, ay), TINY)
+    ux, uy = ax / norm, ay / norm
+    mag = strength / rng * math.exp(-d / rng)
+    return mag * (c * ux - s * uy), mag * (s * ux + c * uy)
+
+
+# ------------------------------------------------------------------ the model's step
+
+
+@compiled(R2, R2, R2, R2, R2, B2, R2, R2, R1, R1, B1, f8, f8, ARGUMENTS)
+def accelerations(positions: F, velocities: F, desired: F, others: F, other_velocities: F,
+                  exclude: NDArray[np.bool_], wall_starts: F, wall_ends: F, wall_radii: F,
+                  robot_state: F, sees_robot: NDArray[np.bool_], half_depth: float,
+                  half_width: float, params: tuple[float, ...]) -> F:
+    """The model's acceleration (K, 2) [m/s^2] of each pedestrian.
+
+    ``desired`` (K, 2) are the desired velocities, ``others`` (N, 2) and ``other_velocities`` every
+    source of repulsion (``exclude[a, n]`` True where source ``n`` is pedestrian ``a`` itself), the
+    walls the capsules ``wall_starts``-``wall_ends`` of half thickness ``wall_radii``, and
+    ``robot_state`` ([X, Y, theta_r, ...]) the robot's, felt by the pedestrians ``sees_robot``
+    (K,); ``params`` are :meth:`SocialForceParams.arguments`.
+    """
+    tau, v0, sigma, step_time, u0, rng, strength, robot_rng, cos_view, behind = params
+    k, n = positions.shape[0], others.shape[0]
+    ex, ey, step = np.empty(n), np.empty(n), np.empty(n)  # each source's direction and step [m]
+    for j in range(n):
+        ex[j], ey[j], speed = _unit(other_velocities[j, 0], other_velocities[j, 1])
+        step[j] = speed * step_time
+    c, s = math.cos(robot_state[2]), math.sin(robot_state[2])
+    acc = np.empty((k, 2))
+    for a in range(k):
+        px, py = positions[a, 0], positions[a, 1]
+        dx, dy, _ = _unit(desired[a, 0], desired[a, 1])
+        ox = oy = 0.0
+        for j in range(n):
+            if exclude[a, j]:
+                continue
+            fx, fy = _pair(px - others[j, 0], py - others[j, 1], ex[j], ey[j], step[j], v0, sigma)
+            w = _weight(dx, dy, fx, fy, cos_view, behind)
+            ox += w * fx
+            oy += w * fy
+        wx = wy = 0.0
+        for j in range(wall_starts.shape[0]):
+            fx, fy = _wall(px, py, wall_starts[j, 0], wall_starts[j, 1], wall_ends[j, 0],
+                           wall_ends[j, 1], wall_radii[j], u0, rng)
+            wx += fx
+            wy += fy
+        ax = (desired[a, 0] - velocities[a, 0]) / tau + ox + wx
+        ay = (desired[a, 1] - velocities[a, 1]) / tau + oy + wy
+        if sees_robot[a]:
+            fx, fy = _robot(px, py, robot_state[0], robot_state[1], c, s, half_depth, half_width,
+                            strength, robot_rng)
+            w = _weight(dx, dy, fx, fy, cos_view, behind)
+            ax += w * fx
+            ay += w * fy
+        acc[a, 0], acc[a, 1] = ax, ay
+    return acc
+
+
+@compiled(R2, R1)
+def cap_speed(velocities: F, limits: F) -> F:
+    """``velocities`` (K, 2) scaled down to at most ``limits`` (K,) [m/s]."""
+    out = np.empty((velocities.shape[0], 2))
+    for a in range(velocities.shape[0]):
+        vx, vy = velocities[a, 0], velocities[a, 1]
+        speed = math.sqrt(vx * vx + vy * vy)
+        scale = limits[a] / max(speed, TINY) if speed > limits[a] else 1.0
+        out[a, 0], out[a, 1] = vx * scale, vy * scale
+    return out
+
+
+# ------------------------------------------------------------------ one term, for arrays
+
+
+@compiled(R2, R3, ARGUMENTS)
+def _sight_weights(directions: F, forces: F, params: tuple[float, ...]) -> F:
+    cos_view, behind = params[8], params[9]
+    out = np.empty(forces.shape[:2])
+    for a in range(forces.shape[0]):
+        for j in range(forces.shape[1]):
+            out[a, j] = _weight(directions[a, 0], directions[a, 1], forces[a, j, 0], forces[a, j, 1],
+                                cos_view, behind)
+    return out
+
+
+@compiled(R2, R2, R2, ARGUMENTS)
+def _repulsions(positions: F, sources: F, source_velocities: F, params: tuple[float, ...]) -> F:
+    v0, sigma, step_time = params[1], params[2], params[3]
+    out = np.empty((positions.shape[0], sources.shape[0], 2))
+    for j in range(sources.shape[0]):
+        ex, ey, speed = _unit(source_velocities[j, 0], source_velocities[j, 1])
+        for a in range(positions.shape[0]):
+            out[a, j, 0], out[a, j, 1] = _pair(positions[a, 0] - sources[j, 0],
+                                               positions[a, 1] - sources[j, 1], ex, ey,
+                                               speed * step_time, v0, sigma)
+    return out
+
+
+@compiled(R2, R2, R2, R1, ARGUMENTS)
+def _wall_repulsions(positions: F, starts: F, ends: F, radii: F, params: tuple[float, ...]) -> F:
+    u0, rng = params[4], params[5]
+    out = np.zeros((positions.shape[0], 2))
+    for a in range(positions.shape[0]):
+        for j in range(starts.shape[0]):
+            fx, fy = _wall(positions[a, 0], positions[a, 1], starts[j, 0], starts[j, 1], ends[j, 0],
+                           ends[j, 1], radii[j], u0, rng)
+            out[a, 0] += fx
+            out[a, 1] += fy
+    return out
+
+
+@compiled(R2, R1, f8, f8, ARGUMENTS)
+def _robot_repulsions(positions: F, robot_state: F, half_depth: float, half_width: float,
+                      params: tuple[float, ...]) -> F:
+    strength, rng = params[6], params[7]
+    c, s = math.cos(robot_state[2]), math.sin(robot_state[2])
+    out = np.empty((positions.shape[0], 2))
+    for a in range(positions.shape[0]):
+        out[a, 0], out[a, 1] = _robot(positions[a, 0], positions[a, 1], robot_state[0],
+                                      robot_state[1], c, s, half_depth, half_width, strength, rng)
+    return out
+
+
+def _points(a: ArrayLike) -> F:
+    return np.asarray(a, dtype=np.float64).reshape(-1, 2)
 
 
 def sight_weight(directions: F, forces: F, params: SocialForceParams) -> F:
     """``w(e, f)`` per pedestrian and source: 1 when the source (opposite ``f``) is within the field
     of view around ``e`` (``directions`` (K, 2), unit or zero), else ``behind_weight``. Shape (K, N)."""
-    dot = -np.einsum("kd,knd->kn", directions, forces)
-    seen = dot >= _norm(forces) * math.cos(math.radians(params.view_angle))
-    return np.where(seen, 1.0, params.behind_weight)
+    return _sight_weights(_points(directions), np.asarray(forces, dtype=np.float64),
+                          params.arguments())
 
 
 def repulsion(positions: F, sources: F, source_velocities: F, params: SocialForceParams) -> F:
     """``f_ab`` of every source ``b`` (N, 2) on every pedestrian ``a`` (K, 2), shape (K, N, 2) [m/s^2]."""
-    r = positions[:, None, :] - sources[None, :, :]
-    speed = _norm(source_velocities)
-    s = speed * params.step_time  # [m]
-    e = np.where(speed[:, None] > TINY, source_velocities / np.maximum(speed, TINY)[:, None], 0.0)
-    q = r - (s[:, None] * e)[None, :, :]
-    nr, nq = np.maximum(_norm(r), TINY), np.maximum(_norm(q), TINY)
-    b = 0.5 * np.sqrt(np.maximum((nr + nq) ** 2 - s[None, :] ** 2, 0.0))
-    b = np.maximum(b, MIN_SEMI_AXIS)
-    mag = params.V0 / params.sigma * np.exp(-b / params.sigma) * (nr + nq) / (4.0 * b)
-    d = r / nr[..., None] + q / nq[..., None]
-    # On the ellipse's degenerate core (the segment from b along its step) the gradient has no
-    # direction: push to the mover's right (a deterministic tie-break, as people keep right).
-    core = _norm(d) < 1e-6
-    if core.any():
-        right = np.stack([e[:, 1], -e[:, 0]], axis=-1)
-        d = np.where(core[..., None], np.broadcast_to(right[None], d.shape), d)
-    return mag[..., None] * d
+    return _repulsions(_points(positions), _points(sources), _points(source_velocities),
+                       params.arguments())
 
 
 def wall_repulsion(positions: F, starts: F, ends: F, radii: F, params: SocialForceParams) -> F:
     """Sum of ``f_aB`` over the wall capsules on each pedestrian (K, 2) [m/s^2]."""
-    if starts.shape[0] == 0:
-        return np.zeros_like(positions)
-    ab = ends - starts
-    den = np.maximum(np.sum(ab * ab, axis=-1), TINY)
-    rel = positions[:, None, :] - starts[None, :, :]
-    u = np.clip(np.sum(rel * ab[None], axis=-1) / den, 0.0, 1.0)
-    away = rel - u[..., None] * ab[None]  # from the nearest point of each segment to the pedestrian
-    dist = np.maximum(_norm(away), TINY)
-    d = np.maximum(dist - radii[None, :], 0.0)
-    mag = params.U0 / params.R * np.exp(-d / params.R)
-    return np.sum(mag[..., None] * away / dist[..., None], axis=1)
+    return _wall_repulsions(_points(positions), _points(starts), _points(ends),
+                            np.asarray(radii, dtype=np.float64).reshape(-1), params.arguments())
 
 
 def robot_repulsion(positions: F, robot_state: F, half_depth: float, half_width: float,
                     params: SocialForceParams) -> F:
     """``f_aR`` of the robot's true rectangle at ``robot_state`` ([X, Y, theta_r, ...]) on each
     pedestrian (K, 2) [m/s^2]."""
-    c, s = math.cos(robot_state[2]), math.sin(robot_state[2])
-    rel = positions - robot_state[:2]
-    bx, by = c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]  # body frame
-    nx, ny = np.clip(bx, -half_depth, half_depth), np.clip(by, -half_width, half_width)
-    ax, ay = bx - nx, by - ny  # from the rectangle's nearest point (zero inside)
-    d = np.hypot(ax, ay)
-    inside = d <= TINY
-    ax, ay = np.where(inside, bx, ax), np.where(inside, by, ay)
-    norm = np.maximum(np.hypot(ax, ay), TINY)
-    ux, uy = ax / norm, ay / norm
-    mag = params.robot_strength / params.robot_range * np.exp(-d / params.robot_range)
-    return np.stack([mag * (c * ux - s * uy), mag * (s * ux + c * uy)], axis=-1)
-
-
-def accelerations(positions: F, velocities: F, desired: F, others: F, other_velocities: F,
-                  exclude: NDArray[np.bool_], walls: tuple[F, F, F], robot_state: F | None,
-                  sees_robot: NDArray[np.bool_], robot_half: tuple[float, float],
-                  params: SocialForceParams) -> F:
-    """The model's acceleration (K, 2) [m/s^2] of each pedestrian.
-
-    ``desired`` (K, 2) are the desired velocities, ``others`` (N, 2) and ``other_velocities`` every
-    source of repulsion (``exclude[a, n]`` True where source ``n`` is pedestrian ``a`` itself),
-    ``walls`` the capsules (starts, ends, radii) and ``robot_state`` the robot's (None: no robot).
-    """
-    speed = _norm(desired)
-    e = np.where(speed[:, None] > TINY, desired / np.maximum(speed, TINY)[:, None], 0.0)
-    acc = (desired - velocities) / params.tau
-    if others.shape[0]:
-        f = repulsion(positions, others, other_velocities, params)
-        w = np.where(exclude, 0.0, sight_weight(e, f, params))
-        acc = acc + np.einsum("kn,knd->kd", w, f)
-    acc = acc + wall_repulsion(positions, *walls, params)
-    if robot_state is not None and sees_robot.any():
-        f = robot_repulsion(positions, robot_state, *robot_half, params)
-        w = sight_weight(e, f[:, None, :], params)[:, 0]
-        acc = acc + (w * sees_robot)[:, None] * f
-    return acc
-
-
-def cap_speed(velocities: F, limits: F) -> F:
-    """``velocities`` (K, 2) scaled down to at most ``limits`` (K,) [m/s]."""
-    speed = _norm(velocities)
-    scale = np.where(speed > limits, limits / np.maximum(speed, TINY), 1.0)
-    return velocities * scale[:, None]
+    return _robot_repulsions(_points(positions), np.asarray(robot_state, dtype=np.float64),
+                             float(half_depth), float(half_width), params.arguments())

@@ -95,6 +95,7 @@ class ReactiveWorld:
         self._radii = np.asarray(scenario.obstacles.radii, dtype=float)
         self._robot = scenario.robot
         self._sfp = settings.social_force
+        self._sf_arguments = self._sfp.arguments()
         walls = scenario.walls
         self._walls = (np.asarray(walls.starts, float).reshape(-1, 2),
                        np.asarray(walls.ends, float).reshape(-1, 2),
@@ -190,11 +191,11 @@ class ReactiveWorld:
         v = self._sf_velocity
         robot = np.array(robot_state, dtype=float)
         robot_v = np.asarray(robot_velocity, float)
-        half = (self._robot.half_depth, self._robot.half_width)
+        sees = self._sees[self._orca.size:]
         for i in range(n):
             sources[self._sf], source_v[self._sf] = x, v
-            a = accelerations(x, v, desired, sources, source_v, self._exclude, self._walls, robot, self._sees[
-                self._orca.size:], half, p)
+            a = accelerations(x, v, desired, sources, source_v, self._exclude, *self._walls, robot, sees,
+                              self._robot.half_depth, self._robot.half_width, self._sf_arguments)
             v = cap_speed(v + h * a, self._sf_limit)
             x = x + h * v
             sources = sources + h * source_v  # the others walk on at their velocities
