@@ -2,7 +2,8 @@
 
 The families share the generator's frame (start at the origin facing +x, goal ``length`` along +x,
 :mod:`fpmpc.scenarios.generator`) and its rules for a clear start and goal; their names are in
-:data:`fpmpc.scenarios.generator.REACTIVE_FAMILIES`:
+:data:`fpmpc.scenarios.generator.REACTIVE_FAMILIES`, and this module registers their builders in
+:data:`fpmpc.scenarios.generator.REACTIVE_BUILDERS` when it is imported (the package imports it):
 
 * ``circle_crossing_<n>_<visible|invisible>``: CrowdNav's circle crossing. ``n`` humans (5, 10, 20)
   stand on a circle through the start and the goal (centre the path's middle, radius ``length / 2``,
@@ -38,6 +39,7 @@ from fpmpc.scenarios.generator import (
     CROWDNAV_VISIBILITY,
     GOAL_CLEARANCE,
     MAX_ATTEMPTS,
+    REACTIVE_BUILDERS,
     ROBOT,
     SEPARATION,
     START,
@@ -243,10 +245,7 @@ def _no_walls(build: Callable[[np.random.Generator, float], tuple[list[Obstacle]
     return with_walls
 
 
-def builders() -> dict[str, Callable[[np.random.Generator, float], tuple[list[Obstacle], list[Wall], str]]]:
-    """Family name -> builder ``(rng, length) -> (obstacles, walls, description)``."""
-    out = {f"{layout}_{n}_{vis}": _no_walls(_crossing(layout, n, sees))
-           for layout in CROWDNAV_LAYOUTS for n in CROWDNAV_HUMANS
-           for vis, sees in CROWDNAV_VISIBILITY.items()}
-    out["factory_aisle"] = _factory_aisle
-    return out
+REACTIVE_BUILDERS.update(
+    {f"{layout}_{n}_{vis}": _no_walls(_crossing(layout, n, sees))
+     for layout in CROWDNAV_LAYOUTS for n in CROWDNAV_HUMANS for vis, sees in CROWDNAV_VISIBILITY.items()},
+    factory_aisle=_factory_aisle)

@@ -503,6 +503,9 @@ _BUILDERS: dict[str, Builder] = {
 _WALL_BUILDERS: dict[str, WallsBuilder] = {
     "corridor": _corridor,
 }
+#: Builders of ``REACTIVE_FAMILIES``, by name. :mod:`fpmpc.scenarios.crowdnav` builds on this module
+#: and registers them here when it is imported, which the package does (``fpmpc.scenarios``).
+REACTIVE_BUILDERS: dict[str, WallsBuilder] = {}
 
 
 # --------------------------------------------------------------------------- the API
@@ -542,18 +545,14 @@ def scenario_name(family: str, seed: int, index: int) -> str:
 def _one(family: str, seed: int, index: int, length: float) -> dict[str, Any]:
     walls: list[Wall] = []
     if family in REACTIVE_FAMILIES:
-        from fpmpc.scenarios.crowdnav import builders
-
         rng = np.random.default_rng([seed, REACTIVE_STREAM + list(REACTIVE_FAMILIES).index(family), index])
-        obstacles, walls, what = builders()[family](rng, length)
+        obstacles, walls, what = REACTIVE_BUILDERS[family](rng, length)
     else:
         rng = np.random.default_rng([seed, FAMILY_STREAMS[family], index])
-    if family in REACTIVE_FAMILIES:
-        pass
-    elif family in _WALL_BUILDERS:
-        obstacles, walls, what = _WALL_BUILDERS[family](rng, length)
-    else:
-        obstacles, what = _BUILDERS[family](rng, length)
+        if family in _WALL_BUILDERS:
+            obstacles, walls, what = _WALL_BUILDERS[family](rng, length)
+        else:
+            obstacles, what = _BUILDERS[family](rng, length)
     duration = max(DURATION, DURATION_PER_DRIVE * length / ROBOT.speed)
     return {
         "version": SCHEMA_VERSION,

@@ -24,7 +24,7 @@ unknown keys, wrong types, non-finite numbers and out-of-range values all raise 
     sensing: {position_noise: 0.0, velocity: known, latency: 0.0, seed: 0}  # optional, see
     #                            fpmpc.sim.sensing (also process_noise, initial_velocity_std, ...)
     reactive: {arrival_tolerance: 0.2, orca: {...}, social_force: {...}}  # optional: the reactive
-    #                            models' parameters (fpmpc.sim.world.ReactiveSettings)
+    #                            models' parameters (fpmpc.sim.reactive.ReactiveSettings)
     duration: 60.0             # [s] optional, > 0; the run ends as a timeout after it
     controller: {}             # optional overrides of ControllerParams fields, by name
 
@@ -58,10 +58,9 @@ from fpmpc.model.obstacles import MAX_OBSTACLES, Obstacles, Walls
 from fpmpc.model.robot import RobotSpec
 from fpmpc.sim.motion import ConstantMotion, ObstacleMotion, WaypointsMotion, WeaveMotion
 from fpmpc.sim.orca_crowd import OrcaParams
-from fpmpc.sim.reactive import CrowdParams, ReactiveMotion
+from fpmpc.sim.reactive import CrowdParams, ReactiveMotion, ReactiveSettings
 from fpmpc.sim.sensing import MAX_LATENCY, SensingSpec
 from fpmpc.sim.social_force import SocialForceParams
-from fpmpc.sim.world import ReactiveSettings
 
 F = NDArray[np.float64]
 

@@ -46,6 +46,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fpmpc.errors import ParameterError
+from fpmpc.sim.fields import float_array, hash_key, read_only, scalar, time_array, vector
+from fpmpc.sim.reactive import ReactiveMotion
 
 F = NDArray[np.float64]
 
@@ -57,62 +59,6 @@ __all__ = [
     "WaypointsMotion",
     "WeaveMotion",
 ]
-
-
-def _read_only(a: F) -> F:
-    a.setflags(write=False)
-    return a
-
-
-def _float_array(name: str, value: ArrayLike) -> F:
-    """``value`` copied to a float array; a ParameterError naming ``name`` if it is not numeric."""
-    try:
-        return np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"{name}: must be numbers, got {value!r}") from exc
-
-
-def _vector(name: str, value: ArrayLike) -> F:
-    """A finite, read-only 2-vector."""
-    a = _float_array(name, value)
-    if a.shape != (2,):
-        raise ParameterError(f"{name}: expected 2 numbers [x, y], got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ParameterError(f"{name}: must be finite numbers, got {a.tolist()}")
-    return _read_only(a)
-
-
-def _scalar(name: str, value: float) -> float:
-    """A finite float (a bool is not accepted as a number)."""
-    if isinstance(value, bool):
-        raise ParameterError(f"{name}: must be a number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"{name}: must be a number, got {value!r}") from exc
-    if not math.isfinite(v):
-        raise ParameterError(f"{name}: must be a finite number, got {v!r}")
-    return v
-
-
-def _times(t: ArrayLike) -> F:
-    """Times as a float array of shape () or (M,), checked finite and >= 0 [s]."""
-    if isinstance(t, float | int):  # the simulator's common case, without numpy reductions
-        if not 0.0 <= t < math.inf:
-            raise ParameterError(f"t: times must be finite and >= 0 s, got {t!r}")
-        return np.asarray(t, dtype=float)
-    tt = np.asarray(t, dtype=float)
-    if tt.ndim > 1:
-        raise ParameterError(f"t: expected a float or an array of shape (M,), got shape {tt.shape}")
-    # min and max are NaN when any time is NaN, and NaN fails both comparisons.
-    if tt.size and not (tt.min() >= 0.0 and tt.max() < math.inf):
-        raise ParameterError(f"t: times must be finite and >= 0 s, got {tt.tolist()}")
-    return tt
-
-
-def _key(*parts: F | float) -> tuple[tuple[float, ...], ...]:
-    """A hashable value of arrays and floats (``-0.0`` and ``0.0`` hash alike, as they compare)."""
-    return tuple(tuple(np.ravel(p).tolist()) for p in parts)
 
 
 @dataclass(frozen=True, slots=True, eq=False, init=False, repr=False)
@@ -130,17 +76,17 @@ class ConstantMotion:
         self.__post_init__()
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "p0", _vector("motion.position", self.p0))
-        object.__setattr__(self, "v", _vector("motion.velocity", self.v))
+        object.__setattr__(self, "p0", vector("motion.position", self.p0))
+        object.__setattr__(self, "v", vector("motion.velocity", self.v))
 
     def position(self, t: ArrayLike) -> F:
         """Position at time(s) ``t`` [s]: (2,) for a float, (M, 2) for M times [m]."""
-        tt = _times(t)
+        tt = time_array(t)
         return self.p0 + self.v * tt[..., None]
 
     def velocity(self, t: ArrayLike) -> F:
         """Velocity at time(s) ``t`` [s]: (2,) or (M, 2) [m/s]."""
-        tt = _times(t)
+        tt = time_array(t)
         return np.broadcast_to(self.v, (*tt.shape, 2)).copy()
 
     def to_dict(self) -> dict[str, Any]:
@@ -152,7 +98,7 @@ class ConstantMotion:
         return bool(np.array_equal(self.p0, other.p0) and np.array_equal(self.v, other.v))
 
     def __hash__(self) -> int:
-        return hash((self.kind, _key(self.p0, self.v)))
+        return hash((self.kind, hash_key(self.p0, self.v)))
 
     def __repr__(self) -> str:
         return f"ConstantMotion(position={self.p0.tolist()}, velocity={self.v.tolist()})"
@@ -172,7 +118,7 @@ class WaypointsMotion:
     _segment_velocities: F = field(init=False, repr=False)  # [m/s] (P, 2); row i from t_i, last 0
 
     def __post_init__(self) -> None:
-        p = _float_array("motion.points", self.points)
+        p = float_array("motion.points", self.points)
         if p.ndim != 2 or p.shape[1] != 3 or p.shape[0] < 1:
             raise ParameterError(
                 f"motion.points: expected rows [t, x, y], shape (P, 3) with P >= 1, got shape {p.shape}"
@@ -195,8 +141,8 @@ class WaypointsMotion:
             )
         seg = np.zeros((p.shape[0], 2))
         seg[:-1] = np.diff(p[:, 1:], axis=0) / dt[:, None]
-        object.__setattr__(self, "points", _read_only(p))
-        object.__setattr__(self, "_segment_velocities", _read_only(seg))
+        object.__setattr__(self, "points", read_only(p))
+        object.__setattr__(self, "_segment_velocities", read_only(seg))
 
     @property
     def times(self) -> F:
@@ -210,13 +156,13 @@ class WaypointsMotion:
 
     def position(self, t: ArrayLike) -> F:
         """Position at time(s) ``t`` [s]: (2,) for a float, (M, 2) for M times [m]."""
-        tt = _times(t)
+        tt = time_array(t)
         p = self.points
         return np.stack([np.interp(tt, p[:, 0], p[:, 1]), np.interp(tt, p[:, 0], p[:, 2])], axis=-1)
 
     def velocity(self, t: ArrayLike) -> F:
         """Velocity at time(s) ``t`` [s] (right-continuous): (2,) or (M, 2) [m/s]."""
-        tt = _times(t)
+        tt = time_array(t)
         i = np.searchsorted(self.points[:, 0], tt, side="right") - 1
         return np.take(self._segment_velocities, i, axis=0)
 
@@ -229,7 +175,7 @@ class WaypointsMotion:
         return bool(np.array_equal(self.points, other.points))
 
     def __hash__(self) -> int:
-        return hash((self.kind, _key(self.points)))
+        return hash((self.kind, hash_key(self.points)))
 
 
 @dataclass(frozen=True, slots=True, eq=False, init=False, repr=False)
@@ -258,15 +204,15 @@ class WeaveMotion:
         self.__post_init__()
 
     def __post_init__(self) -> None:
-        p0 = _vector("motion.position", self.p0)
-        v = _vector("motion.velocity", self.v)
+        p0 = vector("motion.position", self.p0)
+        v = vector("motion.velocity", self.v)
         speed = math.hypot(float(v[0]), float(v[1]))
         if speed == 0.0:
             raise ParameterError("motion.velocity: a weave needs a non-zero velocity")
-        a = _scalar("motion.amplitude", self.amplitude)
+        a = scalar("motion.amplitude", self.amplitude)
         if a < 0.0:
             raise ParameterError(f"motion.amplitude: must be >= 0 m (got {a!r})")
-        period = _scalar("motion.period", self.period)
+        period = scalar("motion.period", self.period)
         if period <= 0.0:
             raise ParameterError(f"motion.period: must be > 0 s (got {period!r})")
         omega = 2.0 * math.pi / period
@@ -275,8 +221,8 @@ class WeaveMotion:
         object.__setattr__(self, "v", v)
         object.__setattr__(self, "amplitude", a)
         object.__setattr__(self, "period", period)
-        object.__setattr__(self, "_swing", _read_only(normal * a))
-        object.__setattr__(self, "_swing_rate", _read_only(normal * (a * omega)))
+        object.__setattr__(self, "_swing", read_only(normal * a))
+        object.__setattr__(self, "_swing_rate", read_only(normal * (a * omega)))
         object.__setattr__(self, "_omega", omega)
 
     @property
@@ -286,12 +232,12 @@ class WeaveMotion:
 
     def position(self, t: ArrayLike) -> F:
         """Position at time(s) ``t`` [s]: (2,) for a float, (M, 2) for M times [m]."""
-        tc = _times(t)[..., None]
+        tc = time_array(t)[..., None]
         return self.p0 + self.v * tc + self._swing * np.sin(self._omega * tc)
 
     def velocity(self, t: ArrayLike) -> F:
         """Velocity at time(s) ``t`` [s]: (2,) or (M, 2) [m/s]."""
-        tc = _times(t)[..., None]
+        tc = time_array(t)[..., None]
         return self.v + self._swing_rate * np.cos(self._omega * tc)
 
     def to_dict(self) -> dict[str, Any]:
@@ -308,7 +254,7 @@ class WeaveMotion:
         )
 
     def __hash__(self) -> int:
-        return hash((self.kind, _key(self.p0, self.v, self.amplitude, self.period)))
+        return hash((self.kind, hash_key(self.p0, self.v, self.amplitude, self.period)))
 
     def __repr__(self) -> str:
         return (
@@ -356,8 +302,6 @@ class ObstacleMotion:
         swing, swing_rate, omega = np.zeros((j, 2)), np.zeros((j, 2)), np.zeros((j, 1))
         waypoints: list[tuple[int, F, F, F, F]] = []
         reactive: list[int] = []
-        from fpmpc.sim.reactive import ReactiveMotion  # it builds on this module's helpers
-
         for i, m in enumerate(ms):
             if isinstance(m, ConstantMotion):
                 p0[i], v[i] = m.p0, m.v
@@ -377,9 +321,9 @@ class ObstacleMotion:
                 )
         self._motions = ms
         self._kinds = tuple(m.kind for m in ms)
-        self._p0, self._v = _read_only(p0), _read_only(v)
-        self._swing, self._swing_rate = _read_only(swing), _read_only(swing_rate)
-        self._omega = _read_only(omega)
+        self._p0, self._v = read_only(p0), read_only(v)
+        self._swing, self._swing_rate = read_only(swing), read_only(swing_rate)
+        self._omega = read_only(omega)
         self._has_weave = any(isinstance(m, WeaveMotion) for m in ms)
         self._is_constant = all(isinstance(m, ConstantMotion) for m in ms)
         self._waypoints = tuple(waypoints)
@@ -388,8 +332,8 @@ class ObstacleMotion:
     @classmethod
     def constant(cls, positions: ArrayLike, velocities: ArrayLike) -> ObstacleMotion:
         """All obstacles at constant velocity, from positions (J, 2) [m] and velocities (J, 2) [m/s]."""
-        p = _float_array("motion.positions", positions)
-        v = _float_array("motion.velocities", velocities)
+        p = float_array("motion.positions", positions)
+        v = float_array("motion.velocities", velocities)
         if p.size == 0 and p.shape in ((0,), (0, 2)):
             p = p.reshape(0, 2)
         if v.size == 0 and v.shape in ((0,), (0, 2)):
@@ -446,7 +390,7 @@ class ObstacleMotion:
     def positions(self, t: ArrayLike) -> F:
         """Centres at time(s) ``t`` [s]: (J, 2) for a float, (M, J, 2) for M times [m]."""
         self._fixed_only()
-        tt = _times(t)
+        tt = time_array(t)
         tc = tt[..., None, None]
         out = self._p0 + self._v * tc
         if self._has_weave:
@@ -459,7 +403,7 @@ class ObstacleMotion:
     def velocities(self, t: ArrayLike) -> F:
         """Velocities at time(s) ``t`` [s] (right-continuous at waypoints): (J, 2) or (M, J, 2) [m/s]."""
         self._fixed_only()
-        tt = _times(t)
+        tt = time_array(t)
         if self._has_weave:
             out = self._v + self._swing_rate * np.cos(self._omega * tt[..., None, None])
         else:

@@ -17,24 +17,29 @@ After the last goal it stands where it is (still avoiding the others), or, with 
 again from the first goal (a patrol). Standing pedestrians still make way: an ORCA agent's preferred
 velocity is then zero, a social-force pedestrian's desired velocity too.
 
+A scenario's ``reactive`` key gives :class:`ReactiveSettings`: the :class:`CrowdParams` both models
+share and each model's own parameters.
+
 Nothing here is random, so a scenario gives the same run, bit for bit, every time.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fpmpc.errors import ParameterError
-from fpmpc.sim.motion import _float_array, _key, _read_only, _scalar, _vector
+from fpmpc.sim.fields import float_array, hash_key, read_only, scalar, vector
+from fpmpc.sim.orca_crowd import OrcaParams
+from fpmpc.sim.social_force import SocialForceParams
 
 F = NDArray[np.float64]
 
-__all__ = ["REACTIVE_KINDS", "CrowdParams", "GoalTracker", "ReactiveMotion"]
+__all__ = ["REACTIVE_KINDS", "CrowdParams", "GoalTracker", "ReactiveMotion", "ReactiveSettings"]
 
 #: The ``type`` of a reactive motion's mapping, by model.
 REACTIVE_KINDS = ("orca", "social_force")
@@ -67,25 +72,25 @@ class ReactiveMotion:
         if kind not in REACTIVE_KINDS:
             raise ParameterError(f"motion.type: unknown reactive motion {kind!r}; use one of "
                                  f"{', '.join(REACTIVE_KINDS)}")
-        g = _float_array("motion.goals", goals)
+        g = float_array("motion.goals", goals)
         if g.ndim != 2 or g.shape[1] != 2 or not 1 <= g.shape[0] <= MAX_GOALS:
             raise ParameterError(f"motion.goals: expected 1 to {MAX_GOALS} points [x, y], "
                                  f"got shape {g.shape}")
         if not np.all(np.isfinite(g)):
             raise ParameterError("motion.goals: must be finite numbers")
-        sp = _scalar("motion.speed", speed)
+        sp = scalar("motion.speed", speed)
         if sp <= 0.0:
             raise ParameterError(f"motion.speed: must be > 0 m/s (got {sp!r})")
-        dw = _scalar("motion.dwell", dwell)
+        dw = scalar("motion.dwell", dwell)
         if dw < 0.0:
             raise ParameterError(f"motion.dwell: must be >= 0 s (got {dw!r})")
         for name, flag in (("sees_robot", sees_robot), ("loop", loop)):
             if not isinstance(flag, bool):
                 raise ParameterError(f"motion.{name}: must be true or false (got {flag!r})")
         object.__setattr__(self, "kind", kind)
-        object.__setattr__(self, "p0", _vector("motion.position", position))
-        object.__setattr__(self, "v0", _vector("motion.velocity", velocity))
-        object.__setattr__(self, "goals", _read_only(g))
+        object.__setattr__(self, "p0", vector("motion.position", position))
+        object.__setattr__(self, "v0", vector("motion.velocity", velocity))
+        object.__setattr__(self, "goals", read_only(g))
         object.__setattr__(self, "speed", sp)
         object.__setattr__(self, "sees_robot", sees_robot)
         object.__setattr__(self, "dwell", dw)
@@ -102,7 +107,7 @@ class ReactiveMotion:
                 and np.array_equal(self.p0, other.p0) and np.array_equal(self.v0, other.v0))
 
     def __hash__(self) -> int:
-        return hash((self.kind, _key(self.p0, self.v0, self.goals), self.speed, self.sees_robot,
+        return hash((self.kind, hash_key(self.p0, self.v0, self.goals), self.speed, self.sees_robot,
                      self.dwell, self.loop))
 
     def __repr__(self) -> str:
@@ -122,6 +127,15 @@ class CrowdParams:
         v = self.arrival_tolerance
         if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0.0):
             raise ParameterError(f"reactive.arrival_tolerance: must be > 0 m, got {v!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class ReactiveSettings:
+    """The reactive models' parameters of a scenario (key ``reactive``)."""
+
+    crowd: CrowdParams = field(default_factory=CrowdParams)
+    orca: OrcaParams = field(default_factory=OrcaParams)
+    social_force: SocialForceParams = field(default_factory=SocialForceParams)
 
 
 class GoalTracker:

@@ -23,31 +23,23 @@ and velocity at every period start (2 x J x 16 bytes per period).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fpmpc.errors import ParameterError
-from fpmpc.sim.motion import ObstacleMotion, _times
-from fpmpc.sim.orca_crowd import OrcaCrowd, OrcaParams
-from fpmpc.sim.reactive import CrowdParams, GoalTracker, ReactiveMotion
-from fpmpc.sim.social_force import SocialForceParams, accelerations, cap_speed
+from fpmpc.sim.fields import time_array
+from fpmpc.sim.motion import ObstacleMotion
+from fpmpc.sim.orca_crowd import OrcaCrowd
+from fpmpc.sim.reactive import GoalTracker, ReactiveMotion, ReactiveSettings
+from fpmpc.sim.social_force import accelerations, cap_speed
 
 if TYPE_CHECKING:
     from fpmpc.scenarios.scenario import Scenario
 
 F = NDArray[np.float64]
-
-
-@dataclass(frozen=True, slots=True)
-class ReactiveSettings:
-    """The reactive models' parameters of a scenario (key ``reactive``)."""
-
-    crowd: CrowdParams = field(default_factory=CrowdParams)
-    orca: OrcaParams = field(default_factory=OrcaParams)
-    social_force: SocialForceParams = field(default_factory=SocialForceParams)
 
 
 @dataclass(frozen=True, slots=True)
@@ -206,7 +198,7 @@ class ReactiveWorld:
     def positions(self, t: ArrayLike) -> F:
         """Centres at time(s) ``t`` [s] up to the latest period start (and beyond, at the latest
         velocities): (J, 2) for a float, (M, J, 2) for M times [m]."""
-        tt = _times(t)
+        tt = time_array(t)
         out = self.log().positions_at(tt)
         if self._fixed.size:
             out[..., self._fixed, :] = self._fixed_motion.positions(tt)
@@ -214,7 +206,7 @@ class ReactiveWorld:
 
     def velocities(self, t: ArrayLike) -> F:
         """Velocities at time(s) ``t`` [s] (right-continuous at period starts): (J, 2) or (M, J, 2)."""
-        tt = _times(t)
+        tt = time_array(t)
         out = self.log().velocities_at(tt)
         if self._fixed.size:
             out[..., self._fixed, :] = self._fixed_motion.velocities(tt)
