@@ -32,7 +32,8 @@ The search (:func:`stamp_layers`, :func:`search_layers`):
   way over ``1 +- speed_spread`` times their speed: the uncertain part of the future is avoided
   where possible, not forbidden); ``move_weight`` per metre moved; for the first move,
   ``turn_weight`` times the change of velocity it asks for over ``v_max``; and at the way's end,
-  the time to go to the goal in a straight line at ``v_max``, plus ``tail_cost`` where people will
+  the time to go to the goal at ``v_max`` (in a straight line, or the way round the walls
+  where there are walls: :mod:`fpmpc.method.goal_distance`), plus ``tail_cost`` where people will
   walk within ``tail_time`` after the horizon (a way that ends in someone's path is a trap). The
   cheapest way to the deepest layer that can be reached wins: a way that lasts the whole horizon
   is always preferred to one that does not.
@@ -53,6 +54,7 @@ from numpy.typing import NDArray
 
 from fpmpc.compiled import B2, I1, R2, R3, compiled, f8, i8
 from fpmpc.errors import ParameterError
+from fpmpc.method.goal_distance import GoalDistance
 from fpmpc.model.geometry import segment_distance
 from fpmpc.model.obstacles import Obstacles, Walls
 
@@ -283,6 +285,7 @@ class SpaceTimeGuide:
         self.params = p = params or GuideParams()
         self.speed = float(speed)  # [m/s]
         self.capsule = capsule
+        radius = capsule[1]
         self.margin, self.static_speed = float(margin), float(static_speed)  # [m], [m/s]
         reach = self.speed * p.layer_time / p.cell  # [cells] per layer
         if reach < 1.0:
@@ -301,6 +304,8 @@ class SpaceTimeGuide:
         #: [cells] for each half-layer, how far from the centre the search can be by its end
         self._windows = np.repeat(k * np.arange(1, p.layers + 1), 2).astype(np.int64)
         self.times = p.layer_time * np.arange(p.layers + 1)  # [s]
+        #: the distance to the goal round the walls, for the cost to go
+        self._goal_distance = GoalDistance(radius, math.sqrt(2.0) * self.half * p.cell + p.cell)
 
     def way(self, position: F, attitude: float, goal: F, goal_tolerance: float,
             obstacles: Obstacles, walls: Walls, velocity: F | None = None) -> Way | None:
@@ -354,6 +359,9 @@ class SpaceTimeGuide:
         dx, dy = g[:, 0][:, None] - goal[0], g[:, 1][None, :] - goal[1]
         dist = np.sqrt(dx * dx + dy * dy)
         in_goal = dist <= goal_tolerance
+        if walls.count:  # the way round the walls
+            centres = np.stack(np.broadcast_arrays(g[:, 0][:, None], g[:, 1][None, :]), axis=-1)
+            dist = self._goal_distance(centres, goal, walls, position)
         to_go = np.maximum(dist - goal_tolerance, 0.0) / self.speed
         if p.tail_cost > 0.0 and p.tail_time > 0.0 and pos.shape[0]:
             tail = np.zeros((1, n, n), dtype=bool)
