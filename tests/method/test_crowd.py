@@ -18,6 +18,7 @@ from fpmpc import (
     simulate,
 )
 from fpmpc.method.crowd import CrowdFPMPC, CrowdParams, IntervalModel, motion_paths, path_clear_time
+from fpmpc.method.spacetime import Way
 from fpmpc.model.obstacles import SweptModel, Walls
 from fpmpc.model.robot import RobotSpec
 from fpmpc.scenarios.tracks import read_tracks, scenarios_from_tracks
@@ -44,7 +45,8 @@ def test_interval_model_over_the_whole_horizon_is_the_papers_sweep() -> None:
 
 @pytest.mark.parametrize(("field", "value"), [("speed_levels", 0), ("sweep_span", 1.5),
                                               ("plan_check_time", math.nan), ("accel", -1.0),
-                                              ("dodge_time", True)])
+                                              ("dodge_time", True), ("replan_time", -0.1),
+                                              ("replan_time", math.inf)])
 def test_bad_crowd_parameters_name_the_field(field: str, value: object) -> None:
     with pytest.raises(ParameterError, match=f"crowd.{field}"):
         CrowdParams(**{field: value})
@@ -144,3 +146,36 @@ def test_crowd_without_the_guide_is_still_available() -> None:
     walking = Obstacles(np.array([[3.0, 0.2]]), np.array([[-1.3, 0.0]]), np.array([0.25]))
     cmd = ctrl.step(Observation(np.zeros(4), np.array([10.0, 0.0]), walking, Walls.empty()))
     assert ctrl.way is None and cmd.applicable
+
+
+def test_the_way_is_kept_for_replan_time_and_searched_again_after() -> None:
+    state, goal = np.zeros(4), np.array([10.0, 0.0])
+    walking = Obstacles(np.array([[4.0, 2.0]]), np.array([[0.0, -1.3]]), np.array([0.25]))
+    obs = Observation(state, goal, walking, Walls.empty())
+    ctrl = CrowdFPMPC(crowd=CrowdParams(replan_time=0.2))  # 4 periods of 0.05 s
+    ways = []
+    for _ in range(6):
+        ctrl.step(obs)
+        ways.append(ctrl.way)
+    assert all(w is ways[0] for w in ways[:4])
+    assert ways[4] is not ways[0] and ways[5] is ways[4]
+    every = CrowdFPMPC(crowd=CrowdParams(replan_time=0.0))
+    every.step(obs)
+    first = every.way
+    every.step(obs)
+    assert every.way is not first
+
+
+def test_a_kept_way_is_followed_from_where_the_robot_is() -> None:
+    way = Way(np.array([[0.0, 0.0], [0.3, 0.0], [0.6, 0.0], [0.6, 0.3]]), np.array([0.0, 0.6, 1.2, 1.8]),
+              False, 0.4)
+    # found 0.3 s ago; the robot is at (0.1, 0): two layers on from then is t = 1.5 s, (0.6, 0.15)
+    direction, speed = way.heading(2, 0.5, np.array([0.1, 0.0]), 0.3)
+    assert direction == pytest.approx(math.atan2(0.15, 0.5))
+    assert speed == pytest.approx(0.5)  # 0.52 m in 1.2 s, faster than the full pace: top speed
+    # from further on, the pace itself: 0.15 m in 1.2 s
+    assert way.heading(2, 0.5, np.array([0.6, 0.0]), 0.3)[1] == pytest.approx(0.125)
+    # once the rest of the way stands still, so does the heading
+    assert way.heading(2, 0.5, np.array([0.6, 0.3]), 1.8) == (0.0, 0.0)
+    # without a position and age, the way's own start: as before
+    assert way.heading(2, 0.5) == pytest.approx((0.0, 0.5))

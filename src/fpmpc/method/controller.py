@@ -71,6 +71,17 @@ class Observation:
             raise ObservationError(f"observation.obstacles: at most {MAX_OBSTACLES} obstacles "
                                    f"(got {self.obstacles.count})")
 
+    def replace(self, goal: F | None = None, obstacles: Obstacles | None = None) -> Observation:
+        """This observation with another ``goal`` (a valid (2,) array) or ``obstacles`` (some
+        of its own, :meth:`Obstacles.subset`), without validating again: a controller that
+        derives observations from a valid one every period need not pay for the checks."""
+        out = object.__new__(Observation)
+        object.__setattr__(out, "state", self.state)
+        object.__setattr__(out, "goal", self.goal if goal is None else goal)
+        object.__setattr__(out, "obstacles", self.obstacles if obstacles is None else obstacles)
+        object.__setattr__(out, "walls", self.walls)
+        return out
+
     @staticmethod
     def build(state: ArrayLike, goal: ArrayLike, obstacles: Obstacles, walls: Walls | None = None
               ) -> Observation:
@@ -248,8 +259,8 @@ class FPMPC:
 
     def _shift(self) -> None:
         """The kept input sequences move on by one step, the last input repeated as zero."""
-        self._omega_r = np.r_[self._omega_r[1:], 0.0]
-        self._omega_t = np.r_[self._omega_t[1:], 0.0]
+        self._omega_r = _shifted(self._omega_r)
+        self._omega_t = _shifted(self._omega_t)
 
     def step(self, obs: Observation) -> Command:
         """Compute the inputs for the next control period."""
@@ -453,6 +464,14 @@ def _stop_tiny(speed: float) -> float:
 
 def _with_fallback(diag: Diagnostics, fallback: str) -> Diagnostics:
     return dataclasses.replace(diag, fallback=fallback)
+
+
+def _shifted(sequence: F) -> F:
+    """``sequence`` moved on by one step, its last entry 0."""
+    out = np.empty_like(sequence)
+    out[:-1] = sequence[1:]
+    out[-1] = 0.0
+    return out
 
 
 def _vector(name: str, value: ArrayLike, size: int) -> F:

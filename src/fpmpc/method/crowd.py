@@ -55,12 +55,13 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from fpmpc.compiled import R1, R2, R3, compiled, f8
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.method.controller import FPMPC, Command, Observation
 from fpmpc.method.params import ControllerParams
 from fpmpc.method.qp import SolveStatus
 from fpmpc.method.spacetime import GuideParams, SpaceTimeGuide, Way
-from fpmpc.model.geometry import closest_point_on_segment, segment_segment_distance
+from fpmpc.model.geometry import closest_on_segment, segment_distance
 from fpmpc.model.obstacles import Obstacles
 from fpmpc.model.robot import RobotSpec, command_velocity
 
@@ -113,6 +114,9 @@ class CrowdParams:
     guide_obstacles: int = 80  # [-] most people the guide searches among (the nearest)
     goal_radius: float = 0.2  # [m] the guide counts cells this close to the goal as arrived
     heading_distance: float = 5.0  # [m] the stages head for a point this far along the guide's way
+    #: [s] the guide searches again when its way is this old, or at once when following it is
+    #: not clear (0: every period)
+    replan_time: float = 0.2
 
     def __post_init__(self) -> None:
         for name in ("speed_levels", "dodge_directions", "dodge_speeds", "max_obstacles", "sweep_span",
@@ -124,7 +128,11 @@ class CrowdParams:
                      "dodge_sample_time", "goal_radius", "heading_distance"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0):
-                raise ParameterError(f"crowd.{name}: must be a finite number > 0 s, got {v!r}")
+                raise ParameterError(f"crowd.{name}: must be a finite number > 0, got {v!r}")
+        for name, unit in (("replan_time", "s"),):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v >= 0):
+                raise ParameterError(f"crowd.{name}: must be a finite number >= 0 {unit}, got {v!r}")
 
 
 class CrowdFPMPC:
@@ -152,39 +160,56 @@ class CrowdFPMPC:
         g = self.crowd.guide
         self._guide = None if g is None else SpaceTimeGuide(
             self.robot.speed, self._capsule, self.params.margin, self.params.static_speed, g)
+        c = self.crowd
+        #: [s] the instants at which a plan or the way's start is checked clear
+        self._check_times = c.dodge_sample_time * np.arange(
+            1, math.ceil(c.plan_check_time / c.dodge_sample_time) + 1)
         self.way: Way | None = None  # the guide's way of the last period
+        self._way_age = 0.0  # [s] how long ago the guide found it
+        self._heading = (0.0, 0.0)  # [rad, m/s] towards the way, from where the robot is
+        #: this period's obstacles, and each one's gap [m] to the robot's disc and speed [m/s]
+        self._gaps: tuple[Obstacles | None, F, F] = (None, np.zeros(0), np.zeros(0))
         self.reset()
 
     def reset(self) -> None:
         for level in self._levels:
             level.reset()
+        self._behind = [0] * len(self._levels)
         self._level = len(self._levels) - 1  # start at v_max, as the paper's robot does
         self._speed = float(self._speeds[-1])  # [m/s] the speed commanded last
         self.way = None
+        self._way_age = 0.0
+        self._gaps = (None, np.zeros(0), np.zeros(0))
 
     def step(self, obs: Observation) -> Command:
         if not isinstance(obs, Observation):
             raise ObservationError(f"observation: expected an fpmpc.Observation (got {type(obs).__name__})")
         p, c = self.params, self.crowd
+        self._gaps = (None, np.zeros(0), np.zeros(0))  # worked out afresh each period
         near = self._relevant(obs, p.horizon, self._stage_reach)
         start = self._level if self._speed > 0.0 else -1
         tried = [i for i in (start + 1, start, start - 1) if 0 <= i < len(self._levels)]
-        goal = obs.goal
+        goal, levels = obs.goal, tried
         if self._guide is not None:
-            tried, goal = self._guided(obs, start, tried)
+            tried, goal = self._guided(obs, start, levels)
         solve_time = qp_time = 0.0
-        if not tried:  # the guide waits here: come to a stand
-            return self._brake_or_dodge(near, None, solve_time, qp_time, stand=True)
-        near = Observation(near.state, goal, near.obstacles, near.walls)
-        if self.way is not None:
-            cmd = self._follow(near, self.way)
+        if self.way is not None and tried:
+            cmd = self._follow(near.replace(goal=goal))
+            if cmd is None and self._way_age > 0.0:  # an older way that is no longer clear
+                tried, goal = self._guided(obs, start, levels, fresh=True)
+                if self.way is not None and tried:
+                    cmd = self._follow(near.replace(goal=goal))
             if cmd is not None:
                 return cmd
+        if not tried:  # the guide waits here: come to a stand
+            return self._brake_or_dodge(near, None, solve_time, qp_time, stand=True)
+        near = near.replace(goal=goal)
         scene = near
         for attempt in range(2):
             if attempt:  # only the people that could reach the robot soon constrain the plan
                 scene = self._relevant(near, c.near_time, p.margin)
             for i in tried:
+                self._catch_up(i)
                 cmd = self._levels[i].step(scene)
                 solve_time, qp_time = solve_time + cmd.solve_time, qp_time + cmd.qp_time
                 if cmd.ok and self._plan_clear(near, cmd):
@@ -192,24 +217,32 @@ class CrowdFPMPC:
                     return dataclasses.replace(cmd, solve_time=solve_time, qp_time=qp_time)
         return self._brake_or_dodge(near, cmd, solve_time, qp_time)
 
-    def _guided(self, obs: Observation, start: int, tried: list[int]) -> tuple[list[int], F]:
+    def _guided(self, obs: Observation, start: int, tried: list[int],
+                fresh: bool = False) -> tuple[list[int], F]:
         """The levels to try, fastest first, and the goal the stages head for, from the guide's
         way: the level nearest the way's speed (within one of the current level), or none to
         stand; the goal a point along the way's heading (the real goal once the way reaches it).
-        Without a way, the levels and the goal are left as they are."""
+        Without a way, the levels and the goal are left as they are. The way of an earlier
+        period is kept while younger than ``replan_time``, unless ``fresh``."""
         c, x = self.crowd, obs.state
         assert self._guide is not None
         people = self._relevant(obs, self._guide.times[-1], 0.0, c.guide_obstacles).obstacles
-        if not np.any(np.linalg.norm(people.velocities, axis=1) > self.params.static_speed):
+        v = people.velocities
+        if not np.any(np.hypot(v[:, 0], v[:, 1]) > self.params.static_speed):
             self.way = None  # nobody moving within reach: the stages head for the goal themselves
             return tried, obs.goal
-        psi = float(x[2] + x[3])
-        velocity = self._speed * np.array([math.cos(psi), math.sin(psi)])
-        self.way = way = self._guide.way(x[:2], float(x[2]), obs.goal, c.goal_radius, people, obs.walls,
-                                         velocity)
+        age = self._way_age + self.params.control_period
+        if fresh or self.way is None or age >= c.replan_time - 1e-9:
+            psi = float(x[2] + x[3])
+            velocity = self._speed * np.array([math.cos(psi), math.sin(psi)])
+            self.way = self._guide.way(x[:2], float(x[2]), obs.goal, c.goal_radius, people, obs.walls,
+                                       velocity)
+            age = 0.0
+        self._way_age, way = age, self.way
         if way is None:
             return tried, obs.goal
-        direction, speed = way.heading(self._guide.params.lookahead, self.robot.speed)
+        direction, speed = self._heading = way.heading(self._guide.params.lookahead, self.robot.speed,
+                                                       x[:2] if age > 0.0 else None, age)
         level = round(speed / float(self._speeds[0])) - 1  # -1: stand
         if level < 0:
             return [], obs.goal
@@ -220,22 +253,21 @@ class CrowdFPMPC:
             return tried, obs.goal
         return tried, x[:2] + c.heading_distance * np.array([math.cos(direction), math.sin(direction)])
 
-    def _follow(self, obs: Observation, way: Way) -> Command | None:
-        """Drive along the guide's way where that stays clear (the capsule checks), else None."""
+    def _follow(self, obs: Observation) -> Command | None:
+        """Drive along the guide's way (the heading :meth:`_guided` found) where that stays clear
+        (the capsule checks), else None."""
         c, p, x = self.crowd, self.params, obs.state
-        assert self._guide is not None
-        direction, v = way.heading(self._guide.params.lookahead, self.robot.speed)
+        direction, v = self._heading
         psi0 = float(x[2] + x[3])
         target = psi0 + (direction - psi0 + math.pi) % (2 * math.pi) - math.pi
-        times = c.dodge_sample_time * np.arange(1, math.ceil(c.plan_check_time / c.dodge_sample_time) + 1)
+        times = self._check_times
         paths = motion_paths(x[:2], psi0, self._speed, np.array([target]), np.array([v]), times,
                              p.omega_t_max, c.accel, p.brake_decel)[0]
         if path_clear_time(obs, paths, np.full(paths.shape[:2], x[2]), times, *self._capsule,
                            *self._keep)[0] < times[-1]:
             return None
         omega_t, ux, uy, speed = self._toward(x, psi0, target, v)
-        for level in self._levels:
-            level.coast()
+        self._coast()
         return Command(0.0, omega_t, ux, uy, SolveStatus.SOLVED, None, 0.0, 0.0, None, speed, None)
 
     def _toward(self, x: F, psi0: float, target: float, v: float) -> tuple[float, float, float, float]:
@@ -245,12 +277,12 @@ class CrowdFPMPC:
         speed becomes the current one (and sets the level the next plans start from)."""
         p, dt = self.params, self.params.control_period
         step = self.crowd.accel * dt if v > self._speed else p.brake_decel * dt
-        speed = float(np.clip(v, self._speed - step, self._speed + step))
+        speed = min(max(float(v), self._speed - step), self._speed + step)
         speed = 0.0 if speed < 1e-6 else speed
-        omega_t = float(np.clip((target - psi0) / dt, -p.omega_t_max, p.omega_t_max))
+        omega_t = min(max((target - psi0) / dt, -p.omega_t_max), p.omega_t_max)
         ux, uy = command_velocity(float(x[3]), speed)
         self._speed = speed
-        self._level = int(np.clip(round(speed / self._speeds[0]) - 1, 0, len(self._levels) - 1))
+        self._level = min(max(round(speed / float(self._speeds[0])) - 1, 0), len(self._levels) - 1)
         return omega_t, ux, uy, speed
 
     def _plan_clear(self, obs: Observation, cmd: Command) -> bool:
@@ -260,7 +292,7 @@ class CrowdFPMPC:
         if cmd.diagnostics is None or obs.obstacles.count == 0:
             return True
         pred = cmd.diagnostics.predicted
-        times = c.dodge_sample_time * np.arange(1, math.ceil(c.plan_check_time / c.dodge_sample_time) + 1)
+        times = self._check_times
         knots = self.params.step_time * np.arange(pred.shape[0])
         path = np.stack([np.interp(times, knots, pred[:, 0]), np.interp(times, knots, pred[:, 1])], axis=-1)
         attitude = np.interp(times, knots, pred[:, 2])
@@ -275,11 +307,24 @@ class CrowdFPMPC:
         return bool(path_clear_time(obs, brake, np.full((1, stop.shape[0]), x[2]), stop,
                                     *self._capsule, *self._keep)[0] >= stop[-1])
 
+    def _coast(self) -> None:
+        """A period passes without any level's plan: every level coasts
+        (:meth:`FPMPC.coast`), when it is next used (:meth:`_catch_up`)."""
+        self._behind = [k + 1 for k in self._behind]
+
+    def _catch_up(self, i: int) -> None:
+        """Level ``i`` coasts through the periods it has missed."""
+        for _ in range(self._behind[i]):
+            self._levels[i].coast()
+        self._behind[i] = 0
+
     def _adopt(self, i: int) -> None:
-        """Level ``i``'s plan becomes every level's starting point for the next period."""
+        """Level ``i``'s plan becomes every level's starting point for the next period (which
+        replaces whatever they had missed)."""
         plan = self._levels[i].plan
         for level in self._levels:
             level.adopt(plan)
+        self._behind = [0] * len(self._levels)
         self._level, self._speed = i, float(self._speeds[i])
 
     def _relevant(self, obs: Observation, time: float, distance: float,
@@ -291,24 +336,25 @@ class CrowdFPMPC:
         if o.count == 0:
             return obs
         most = self.crowd.max_obstacles if most is None else most
-        gap = np.linalg.norm(o.positions - obs.state[:2], axis=1) - o.radii - self._disc
-        reach = time * (np.linalg.norm(o.velocities, axis=1) + self.robot.speed) + distance
+        if self._gaps[0] is not o:  # each person's gap to the robot and speed, once a period
+            d = o.positions - obs.state[:2]
+            self._gaps = (o, np.hypot(d[:, 0], d[:, 1]) - o.radii - self._disc,
+                          np.hypot(o.velocities[:, 0], o.velocities[:, 1]))
+        gap, speed = self._gaps[1], self._gaps[2]
+        reach = time * (speed + self.robot.speed) + distance
         keep = np.flatnonzero(gap <= reach)
         if keep.size > most:
             keep = keep[np.argsort(gap[keep], kind="stable")[:most]]
         if keep.size == o.count:
             return obs
-        cov = None if o.covariance is None else o.covariance[keep]
-        return Observation(obs.state, obs.goal,
-                           Obstacles(o.positions[keep], o.velocities[keep], o.radii[keep], cov), obs.walls)
+        return obs.replace(obstacles=o.subset(keep))
 
     def _brake_or_dodge(self, obs: Observation, failed: Command | None, solve_time: float,
                         qp_time: float, stand: bool = False) -> Command:
         """No plan: brake towards a stop where that stays clear (or nothing does), else dodge;
         ``stand``: the guide waits here, so brake unless braking runs into someone."""
         c, p, x = self.crowd, self.params, obs.state
-        for level in self._levels:
-            level.coast()
+        self._coast()
         psi0 = float(x[2] + x[3])
         times = c.dodge_sample_time * np.arange(1, math.ceil(c.dodge_time / c.dodge_sample_time) + 1)
         dirs = psi0 + np.linspace(-math.pi, math.pi, c.dodge_directions, endpoint=False)
@@ -345,6 +391,30 @@ class CrowdFPMPC:
                        failed.diagnostics, speed, "dodge" if best else "brake")
 
 
+@compiled(R2, R1, R1, R1, R1, R1, f8, f8, f8)
+def _motion_paths(start: F, psi0: F, speed0: F, targets: F, speeds: F, times: F, turn_rate: float,
+                  accel: float, decel: float) -> tuple[F, F, F]:
+    """:func:`motion_paths` with one start, direction and speed per motion."""
+    n, t = targets.shape[0], times.shape[0]
+    path, psi, v = np.empty((n, t, 2)), np.empty((n, t)), np.empty((n, t))
+    for m in range(n):
+        x, y = start[m, 0], start[m, 1]
+        delta = targets[m] - psi0[m]
+        rate = accel if speeds[m] >= speed0[m] else decel
+        before = 0.0
+        for k in range(t):
+            turn = min(abs(delta), turn_rate * times[k])
+            a = psi0[m] + (turn if delta >= 0.0 else -turn) if delta != 0.0 else psi0[m]
+            change = min(max(speeds[m] - speed0[m], -rate * times[k]), rate * times[k])
+            speed = speed0[m] + change
+            step = speed * (times[k] - before)
+            x += step * math.cos(a)
+            y += step * math.sin(a)
+            path[m, k, 0], path[m, k, 1], psi[m, k], v[m, k] = x, y, a, speed
+            before = times[k]
+    return path, psi, v
+
+
 def motion_paths(start: F, psi0: float | F, speed0: float | F, targets: F, speeds: F, times: F,
                  turn_rate: float, accel: float, decel: float) -> tuple[F, F, F]:
     """The robot's centre (M, T, 2) [m], direction of motion (M, T) [rad] and speed (M, T)
@@ -352,16 +422,47 @@ def motion_paths(start: F, psi0: float | F, speed0: float | F, targets: F, speed
     from ``psi0`` towards each of ``targets`` (M,) at ``turn_rate`` [rad/s] and its speed going
     from ``speed0`` towards each of ``speeds`` (M,) at ``accel`` or ``decel`` [m/s^2]
     (``psi0``, ``speed0``: one for all or one each; integrated on the grid of ``times``)."""
-    dt = np.diff(np.concatenate([[0.0], times]))
-    psi0, speed0 = np.asarray(psi0, dtype=float)[..., None], np.asarray(speed0, dtype=float)[..., None]
-    delta = targets[:, None] - psi0
-    psi = psi0 + np.sign(delta) * np.minimum(np.abs(delta), turn_rate * times[None])
-    rate = np.where(speeds[:, None] >= speed0, accel, decel)
-    v = speed0 + np.clip(speeds[:, None] - speed0, -rate * times[None], rate * times[None])
-    step = v * dt[None]
-    path = np.asarray(start, dtype=float)[..., None, :] + np.cumsum(
-        step[..., None] * np.stack([np.cos(psi), np.sin(psi)], axis=-1), axis=1)
-    return path, psi, v
+    n = targets.shape[0]
+    return _motion_paths(np.broadcast_to(np.asarray(start, dtype=float), (n, 2)),
+                         np.broadcast_to(np.asarray(psi0, dtype=float), (n,)),
+                         np.broadcast_to(np.asarray(speed0, dtype=float), (n,)),
+                         np.asarray(targets, dtype=float), np.asarray(speeds, dtype=float),
+                         np.asarray(times, dtype=float), turn_rate, accel, decel)
+
+
+@compiled(R3, R2, R1, f8, f8, R2, R2, R1, R1, R2, R2, R1)
+def first_contacts(paths: F, attitudes: F, times: F, half_length: float, radius: float, positions: F,
+                   velocities: F, reach: F, keep: F, wall_starts: F, wall_ends: F,
+                   wall_radii: F) -> NDArray[np.int64]:
+    """For each path of :func:`path_clear_time`, the index of its first sample at which the
+    capsule comes within ``reach[j] + radius + keep[j]`` of person ``j`` (at ``positions +
+    velocities * t``) or within ``wall_radii[k] + radius`` of wall ``k``; the number of samples
+    if none."""
+    n_paths, n_times = paths.shape[0], paths.shape[1]
+    out = np.full(n_paths, n_times, dtype=np.int64)
+    for m in range(n_paths):
+        for k in range(n_times):
+            axis = attitudes[m, k] + 0.5 * math.pi
+            ex, ey = half_length * math.cos(axis), half_length * math.sin(axis)
+            cx, cy = paths[m, k, 0], paths[m, k, 1]
+            ax, ay, bx, by = cx - ex, cy - ey, cx + ex, cy + ey
+            hit = False
+            t = times[k]
+            for j in range(positions.shape[0]):
+                px, py = positions[j, 0] + velocities[j, 0] * t, positions[j, 1] + velocities[j, 1] * t
+                if closest_on_segment(px, py, ax, ay, bx, by)[0] - reach[j] - radius - keep[j] <= 0.0:
+                    hit = True
+                    break
+            if not hit:
+                for w in range(wall_radii.shape[0]):
+                    if segment_distance(ax, ay, bx, by, wall_starts[w, 0], wall_starts[w, 1],
+                                        wall_ends[w, 0], wall_ends[w, 1]) - wall_radii[w] - radius <= 0.0:
+                        hit = True
+                        break
+            if hit:
+                out[m] = k
+                break
+    return out
 
 
 def path_clear_time(obs: Observation, paths: F, attitudes: F, times: F, half_length: float,
@@ -372,22 +473,10 @@ def path_clear_time(obs: Observation, paths: F, attitudes: F, times: F, half_len
     the last clear sample time before the first contact (``times[-1]`` if none). People moving
     faster than ``static_speed`` [m/s] are kept ``margin`` [m] further away (their motion is a
     prediction; standing obstacles and walls are where they are)."""
-    axis = attitudes + 0.5 * math.pi
-    e = half_length * np.stack([np.cos(axis), np.sin(axis)], axis=-1)[:, :, None, :]  # (M, T, 1, 2)
-    a, b = paths[:, :, None, :] - e, paths[:, :, None, :] + e
-    clear = np.ones(paths.shape[:2], dtype=bool)
-    o = obs.obstacles
-    if o.count:
-        people = (o.positions[None] + o.velocities[None] * times[:, None, None])[None]  # (1, T, J, 2)
-        q = closest_point_on_segment(people, a, b)
-        moving = np.linalg.norm(o.velocities, axis=1) > static_speed
-        gap = np.linalg.norm(people - q, axis=-1) - o.radii - radius - np.where(moving, margin, 0.0)
-        clear &= np.all(gap > 0.0, axis=2)
-    w = obs.walls
-    for k in range(w.count):  # the capsule's axis against each wall's segment, at its nearest points
-        gap = segment_segment_distance(a[:, :, 0], b[:, :, 0], w.starts[k], w.ends[k]) - w.radii[k] - radius
-        clear &= gap > 0.0
-    first = np.where(np.any(~clear, axis=1), np.argmin(clear, axis=1), times.shape[0])
+    o, w = obs.obstacles, obs.walls
+    moving = np.hypot(o.velocities[:, 0], o.velocities[:, 1]) > static_speed
+    first = first_contacts(paths, attitudes, times, half_length, radius, o.positions, o.velocities,
+                           o.radii, np.where(moving, margin, 0.0), w.starts, w.ends, w.radii)
     return np.concatenate([[0.0], times])[first]
 
 

@@ -258,20 +258,31 @@ class Way:
 
     full_pace: float  # [m/s] the pace at which the grid's moves run as fast as they can
 
-    def heading(self, lookahead: int, speed: float) -> tuple[float, float]:
-        """The direction [rad] and speed [m/s] to the way's point ``lookahead`` layers on (or its
-        last); speed 0 and direction 0 when the way stands still there. Where the way's pace is
-        the grid's fastest in its direction (at least :attr:`full_pace`), the speed is the
-        robot's top ``speed``: the grid's moves, a few directions only, are slower than the robot
-        between them."""
+    def heading(self, lookahead: int, speed: float, position: F | None = None,
+                elapsed: float = 0.0) -> tuple[float, float]:
+        """The direction [rad] and speed [m/s] from ``position`` (the way's start unless given),
+        ``elapsed`` [s] after the way was found, to the way's point ``lookahead`` layers on from
+        then (or its last); speed 0 and direction 0 when the way stands still there. Where that
+        pace is the grid's fastest in its direction (at least :attr:`full_pace`), the speed is
+        the robot's top ``speed``: the grid's moves, a few directions only, are slower than the
+        robot between them."""
         k = min(lookahead, self.points.shape[0] - 1)
         if k == 0:
             return 0.0, 0.0
-        d = self.points[k] - self.points[0]
+        if elapsed == 0.0 and position is None:
+            target, dt = self.points[k], float(self.times[k])
+        else:
+            t = min(elapsed + float(self.times[k]), float(self.times[-1]))
+            dt = t - elapsed
+            if dt <= 1e-9:
+                return 0.0, 0.0
+            target = np.array([np.interp(t, self.times, self.points[:, 0]),
+                               np.interp(t, self.times, self.points[:, 1])])
+        d = target - (self.points[0] if position is None else position)
         dist = float(np.hypot(d[0], d[1]))
         if dist < 1e-9:
             return 0.0, 0.0
-        pace = dist / float(self.times[k])
+        pace = dist / dt
         return math.atan2(d[1], d[0]), speed if pace >= self.full_pace - 1e-9 else pace
 
 

@@ -95,6 +95,16 @@ class Obstacles:
         c = None if covariance is None else np.array(_numbers("obstacles.covariance", covariance))
         return Obstacles(p, v, r, c)
 
+    def subset(self, rows: NDArray[np.int64]) -> Obstacles:
+        """The obstacles at ``rows`` (indices), without validating again: rows of a valid set are
+        valid (this runs every control period)."""
+        out = object.__new__(Obstacles)
+        object.__setattr__(out, "positions", self.positions[rows])
+        object.__setattr__(out, "velocities", self.velocities[rows])
+        object.__setattr__(out, "radii", self.radii[rows])
+        object.__setattr__(out, "covariance", None if self.covariance is None else self.covariance[rows])
+        return out
+
     @property
     def count(self) -> int:
         return int(self.radii.shape[0])
