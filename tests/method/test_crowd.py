@@ -17,6 +17,7 @@ from fpmpc import (
     scenario_from_dict,
     simulate,
 )
+from fpmpc.method.controller import Command
 from fpmpc.method.crowd import CrowdFPMPC, CrowdParams, IntervalModel, motion_paths, path_clear_time
 from fpmpc.method.spacetime import Way
 from fpmpc.model.obstacles import SweptModel, Walls
@@ -46,7 +47,8 @@ def test_interval_model_over_the_whole_horizon_is_the_papers_sweep() -> None:
 @pytest.mark.parametrize(("field", "value"), [("speed_levels", 0), ("sweep_span", 1.5),
                                               ("plan_check_time", math.nan), ("accel", -1.0),
                                               ("dodge_time", True), ("replan_time", -0.1),
-                                              ("replan_time", math.inf)])
+                                              ("replan_time", math.inf), ("flow_distance", -1.0),
+                                              ("flow_turn_rate", 0.0)])
 def test_bad_crowd_parameters_name_the_field(field: str, value: object) -> None:
     with pytest.raises(ParameterError, match=f"crowd.{field}"):
         CrowdParams(**{field: value})
@@ -179,3 +181,40 @@ def test_a_kept_way_is_followed_from_where_the_robot_is() -> None:
     assert way.heading(2, 0.5, np.array([0.6, 0.3]), 1.8) == (0.0, 0.0)
     # without a position and age, the way's own start: as before
     assert way.heading(2, 0.5) == pytest.approx((0.0, 0.5))
+
+
+def test_the_flow_attitude_lays_the_long_side_along_the_peoples_relative_motion() -> None:
+    ctrl = CrowdFPMPC()
+    # people walking along +x, the robot (attitude 0: its long side along world y) at a stand
+    along = Observation(np.zeros(4), np.array([10.0, 0.0]),
+                        Obstacles(np.array([[-2.0, 0.6], [2.0, -0.8]]), np.array([[1.3, 0.0], [1.1, 0.0]]),
+                                  np.full(2, 0.25)), Walls.empty())
+    ctrl._speed = 0.0
+    theta = ctrl._flow_attitude(along)
+    assert abs(abs(theta) - math.pi / 2) < 1e-9  # lateral axis (theta + pi/2) along x
+    # crossing the robot's way along y: the long side is already along their flow
+    across = Observation(np.zeros(4), np.array([10.0, 0.0]),
+                         Obstacles(np.array([[1.5, -2.0]]), np.array([[0.0, 1.3]]), np.array([0.25])),
+                         Walls.empty())
+    assert ctrl._flow_attitude(across) == pytest.approx(0.0, abs=1e-9)
+    # nobody within flow_distance: the attitude stays
+    far = Observation(np.array([0.0, 0.0, 0.4, 0.0]), np.array([10.0, 0.0]),
+                      Obstacles(np.array([[9.0, 0.0]]), np.array([[-1.3, 0.0]]), np.array([0.25])),
+                      Walls.empty())
+    assert ctrl._flow_attitude(far) == pytest.approx(0.4)
+
+
+def test_following_turns_towards_the_flow_only_when_asked_to() -> None:
+    # someone overtaking from behind, 2 m back on the robot's line, faster than it
+    def first_command(flow_distance: float) -> Command:
+        ctrl = CrowdFPMPC(crowd=CrowdParams(flow_distance=flow_distance))
+        obs = Observation(np.zeros(4), np.array([10.0, 0.0]),
+                          Obstacles(np.array([[-2.5, 0.0]]), np.array([[1.3, 0.0]]), np.array([0.25])),
+                          Walls.empty())
+        cmd = ctrl.step(obs)
+        assert ctrl.way is not None and cmd.fallback is None
+        return cmd
+
+    turning, held = first_command(3.0), first_command(0.0)
+    assert abs(turning.omega_r) == pytest.approx(0.5)  # flow_turn_rate, towards +-pi/2
+    assert held.omega_r == 0.0

@@ -11,10 +11,14 @@ two QPs) for what the look ahead does not settle. Each period:
    could reach the robot within the guide's horizon, a space-time search finds the way to the goal
    that keeps the robot's capsule clear of the people predicted at constant velocity. The robot
    follows its start (:meth:`CrowdFPMPC._follow`: heading and speed towards the way's point
-   ``lookahead`` layers on, the attitude held) when that motion passes the path check of 4.
-   below; where it does not, the levels of 2. plan towards the way's heading at the way's speed
+   ``lookahead`` layers on) when that motion passes the path check of 4. below; while following,
+   the attitude turns to lay the robot's long side along the flow of the people near it (their
+   velocities relative to the robot's), so that those who pass it pass its narrow side. Where
+   following is not clear, the levels of 2. plan towards the way's heading at the way's speed
    and below; where the way waits, the robot comes to a stand. Without a way (nobody moving near,
-   or no clear move at all), what follows heads for the goal itself.
+   or no clear move at all), what follows heads for the goal itself. The search runs again once
+   its way is ``replan_time`` old (0.2 s), or at once when following the kept way is not clear;
+   in between, the robot heads from where it is for the way's point ``lookahead`` layers on.
 
 1. **Time-indexed sweeps** (:class:`IntervalModel`): at step ``k`` an obstacle is the capsule it
    sweeps from step ``k`` to step ``k + sweep_span`` only (the paper: to the horizon's end). With
@@ -117,6 +121,12 @@ class CrowdParams:
     #: [s] the guide searches again when its way is this old, or at once when following it is
     #: not clear (0: every period)
     replan_time: float = 0.2
+    #: [m] while following the way, the robot turns its long side along the flow of the people
+    #: within this distance of its covering disc (their velocities relative to the robot's), so
+    #: that they pass its narrow side; 0: the attitude is held
+    flow_distance: float = 3.0
+    flow_turn_rate: float = 0.5  # [rad/s] how fast the attitude turns towards the flow
+    flow_deadband: float = 0.3  # [rad] the attitude turns only when the flow's is this far off
 
     def __post_init__(self) -> None:
         for name in ("speed_levels", "dodge_directions", "dodge_speeds", "max_obstacles", "sweep_span",
@@ -125,11 +135,12 @@ class CrowdParams:
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ParameterError(f"crowd.{name}: must be an integer >= 1, got {v!r}")
         for name in ("near_time", "plan_check_time", "accel", "dodge_time", "dodge_min_time",
-                     "dodge_sample_time", "goal_radius", "heading_distance"):
+                     "dodge_sample_time", "goal_radius", "heading_distance", "flow_turn_rate",
+                     "flow_deadband"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"crowd.{name}: must be a finite number > 0, got {v!r}")
-        for name, unit in (("replan_time", "s"),):
+        for name, unit in (("replan_time", "s"), ("flow_distance", "m")):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v >= 0):
                 raise ParameterError(f"crowd.{name}: must be a finite number >= 0 {unit}, got {v!r}")
@@ -255,7 +266,8 @@ class CrowdFPMPC:
 
     def _follow(self, obs: Observation) -> Command | None:
         """Drive along the guide's way (the heading :meth:`_guided` found) where that stays clear
-        (the capsule checks), else None."""
+        (the capsule checks), else None; the attitude turns towards the flow
+        (:meth:`_flow_attitude`) where that stays clear too, else it is held."""
         c, p, x = self.crowd, self.params, obs.state
         direction, v = self._heading
         psi0 = float(x[2] + x[3])
@@ -263,23 +275,54 @@ class CrowdFPMPC:
         times = self._check_times
         paths = motion_paths(x[:2], psi0, self._speed, np.array([target]), np.array([v]), times,
                              p.omega_t_max, c.accel, p.brake_decel)[0]
-        if path_clear_time(obs, paths, np.full(paths.shape[:2], x[2]), times, *self._capsule,
-                           *self._keep)[0] < times[-1]:
-            return None
-        omega_t, ux, uy, speed = self._toward(x, psi0, target, v)
+        turn = self._flow_attitude(obs) - float(x[2])
+        turn = 0.0 if abs(turn) < c.flow_deadband else turn
+        rate = min(c.flow_turn_rate, p.omega_r_max)
+        attitude = float(x[2]) + np.sign(turn) * np.minimum(abs(turn), rate * times)
+        if path_clear_time(obs, paths, attitude[None], times, *self._capsule, *self._keep)[0] < times[-1]:
+            if turn == 0.0 or path_clear_time(obs, paths, np.full(paths.shape[:2], x[2]), times,
+                                              *self._capsule, *self._keep)[0] < times[-1]:
+                return None
+            turn = 0.0  # turning would touch someone: hold the attitude
+        omega_r = min(max(turn / p.control_period, -rate), rate)
+        omega_t, ux, uy, speed = self._toward(x, psi0, target, v, omega_r)
         self._coast()
-        return Command(0.0, omega_t, ux, uy, SolveStatus.SOLVED, None, 0.0, 0.0, None, speed, None)
+        return Command(omega_r, omega_t, ux, uy, SolveStatus.SOLVED, None, 0.0, 0.0, None, speed, None)
 
-    def _toward(self, x: F, psi0: float, target: float, v: float) -> tuple[float, float, float, float]:
+    def _flow_attitude(self, obs: Observation) -> float:
+        """The attitude [rad] nearest the current one that lays the robot's long (lateral) side
+        along the people's flow: the mean axis of their velocities relative to the robot's, each
+        weighted by its square over the person's distance, of the people within
+        ``flow_distance`` of the robot's covering disc; the current attitude when nobody is."""
+        x, o = obs.state, obs.obstacles
+        theta = float(x[2])
+        if self.crowd.flow_distance <= 0.0 or o.count == 0:
+            return theta
+        psi = float(x[2] + x[3])
+        rel = o.velocities - self._speed * np.array([math.cos(psi), math.sin(psi)])
+        gap = self._gaps[1] if self._gaps[0] is o else (
+            np.hypot(*(o.positions - x[:2]).T) - o.radii - self._disc)
+        w = np.where(gap <= self.crowd.flow_distance, np.sum(rel * rel, axis=1) / np.maximum(gap, 0.25), 0.0)
+        phi = 2.0 * np.arctan2(rel[:, 1], rel[:, 0])  # axes, not directions: doubled angles
+        cx, sx = float(np.sum(w * np.cos(phi))), float(np.sum(w * np.sin(phi)))
+        if math.hypot(cx, sx) < 1e-9:
+            return theta
+        axis = 0.5 * math.atan2(sx, cx) - 0.5 * math.pi  # the attitude whose lateral axis is the flow's
+        return theta + (axis - theta + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+
+    def _toward(self, x: F, psi0: float, target: float, v: float,
+                omega_r: float = 0.0) -> tuple[float, float, float, float]:
         """One period's ``omega_t`` [rad/s], body velocity ``u_x, u_y`` [m/s] and speed [m/s]
         that turn the direction of motion from ``psi0`` towards ``target`` [rad] at
-        ``omega_t_max`` and take the speed towards ``v`` at ``accel`` or ``brake_decel``; the
-        speed becomes the current one (and sets the level the next plans start from)."""
+        ``omega_t_max`` and take the speed towards ``v`` at ``accel`` or ``brake_decel``, while the
+        attitude turns at ``omega_r`` [rad/s]; the speed becomes the current one (and sets the
+        level the next plans start from)."""
         p, dt = self.params, self.params.control_period
         step = self.crowd.accel * dt if v > self._speed else p.brake_decel * dt
         speed = min(max(float(v), self._speed - step), self._speed + step)
         speed = 0.0 if speed < 1e-6 else speed
-        omega_t = min(max((target - psi0) / dt, -p.omega_t_max), p.omega_t_max)
+        turn = min(max((target - psi0) / dt, -p.omega_t_max), p.omega_t_max)  # psi's rate
+        omega_t = min(max(turn - omega_r, -p.omega_t_max), p.omega_t_max)
         ux, uy = command_velocity(float(x[3]), speed)
         self._speed = speed
         self._level = min(max(round(speed / float(self._speeds[0])) - 1, 0), len(self._levels) - 1)
