@@ -59,7 +59,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from fpmpc.compiled import R1, R2, R3, compiled, f8
+from fpmpc.compiled import R1, R2, R3, compiled, f8, i8
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.method.controller import FPMPC, Command, Observation
 from fpmpc.method.params import ControllerParams
@@ -178,8 +178,6 @@ class CrowdFPMPC:
         self.way: Way | None = None  # the guide's way of the last period
         self._way_age = 0.0  # [s] how long ago the guide found it
         self._heading = (0.0, 0.0)  # [rad, m/s] towards the way, from where the robot is
-        #: this period's obstacles, and each one's gap [m] to the robot's disc and speed [m/s]
-        self._gaps: tuple[Obstacles | None, F, F] = (None, np.zeros(0), np.zeros(0))
         self.reset()
 
     def reset(self) -> None:
@@ -190,13 +188,11 @@ class CrowdFPMPC:
         self._speed = float(self._speeds[-1])  # [m/s] the speed commanded last
         self.way = None
         self._way_age = 0.0
-        self._gaps = (None, np.zeros(0), np.zeros(0))
 
     def step(self, obs: Observation) -> Command:
         if not isinstance(obs, Observation):
             raise ObservationError(f"observation: expected an fpmpc.Observation (got {type(obs).__name__})")
         p, c = self.params, self.crowd
-        self._gaps = (None, np.zeros(0), np.zeros(0))  # worked out afresh each period
         near = self._relevant(obs, p.horizon, self._stage_reach)
         start = self._level if self._speed > 0.0 else -1
         tried = [i for i in (start + 1, start, start - 1) if 0 <= i < len(self._levels)]
@@ -291,20 +287,16 @@ class CrowdFPMPC:
 
     def _flow_attitude(self, obs: Observation) -> float:
         """The attitude [rad] nearest the current one that lays the robot's long (lateral) side
-        along the people's flow: the mean axis of their velocities relative to the robot's, each
-        weighted by its square over the person's distance, of the people within
-        ``flow_distance`` of the robot's covering disc; the current attitude when nobody is."""
+        along the people's flow (:func:`flow_axis`, of the people within ``flow_distance`` of the
+        robot's covering disc); the current attitude when nobody is."""
         x, o = obs.state, obs.obstacles
         theta = float(x[2])
         if self.crowd.flow_distance <= 0.0 or o.count == 0:
             return theta
         psi = float(x[2] + x[3])
-        rel = o.velocities - self._speed * np.array([math.cos(psi), math.sin(psi)])
-        gap = self._gaps[1] if self._gaps[0] is o else (
-            np.hypot(*(o.positions - x[:2]).T) - o.radii - self._disc)
-        w = np.where(gap <= self.crowd.flow_distance, np.sum(rel * rel, axis=1) / np.maximum(gap, 0.25), 0.0)
-        phi = 2.0 * np.arctan2(rel[:, 1], rel[:, 0])  # axes, not directions: doubled angles
-        cx, sx = float(np.sum(w * np.cos(phi))), float(np.sum(w * np.sin(phi)))
+        cx, sx = flow_axis(o.positions, o.velocities, o.radii, float(x[0]), float(x[1]),
+                           self._speed * math.cos(psi), self._speed * math.sin(psi), self._disc,
+                           self.crowd.flow_distance)
         if math.hypot(cx, sx) < 1e-9:
             return theta
         axis = 0.5 * math.atan2(sx, cx) - 0.5 * math.pi  # the attitude whose lateral axis is the flow's
@@ -373,21 +365,15 @@ class CrowdFPMPC:
     def _relevant(self, obs: Observation, time: float, distance: float,
                   most: int | None = None) -> Observation:
         """The observation with only the people that could come within ``distance`` of the
-        robot's covering disc within ``time``, at most ``most`` of them (``max_obstacles`` unless
-        given), nearest first."""
+        robot's covering disc within ``time`` (:func:`within_reach`), at most ``most`` of them
+        (``max_obstacles`` unless given), nearest first."""
         o = obs.obstacles
         if o.count == 0:
             return obs
         most = self.crowd.max_obstacles if most is None else most
-        if self._gaps[0] is not o:  # each person's gap to the robot and speed, once a period
-            d = o.positions - obs.state[:2]
-            self._gaps = (o, np.hypot(d[:, 0], d[:, 1]) - o.radii - self._disc,
-                          np.hypot(o.velocities[:, 0], o.velocities[:, 1]))
-        gap, speed = self._gaps[1], self._gaps[2]
-        reach = time * (speed + self.robot.speed) + distance
-        keep = np.flatnonzero(gap <= reach)
-        if keep.size > most:
-            keep = keep[np.argsort(gap[keep], kind="stable")[:most]]
+        x = obs.state
+        keep = within_reach(o.positions, o.velocities, o.radii, float(x[0]), float(x[1]), self._disc,
+                            time, self.robot.speed, distance, most)
         if keep.size == o.count:
             return obs
         return obs.replace(obstacles=o.subset(keep))
@@ -432,6 +418,49 @@ class CrowdFPMPC:
                            speed, "dodge" if best else "wait")
         return Command(0.0, omega_t, ux, uy, failed.status, failed.failed_stage, solve_time, qp_time,
                        failed.diagnostics, speed, "dodge" if best else "brake")
+
+
+@compiled(R2, R2, R1, f8, f8, f8, f8, f8, f8, i8)
+def within_reach(positions: F, velocities: F, radii: F, x: float, y: float, disc: float, time: float,
+                 speed: float, distance: float, most: int) -> NDArray[np.int64]:
+    """The indices of the people that could come within ``distance`` [m] of the robot's covering
+    disc (radius ``disc``, centre ``x, y``) within ``time`` [s], closing at their speed plus the
+    robot's ``speed``: in index order, or the ``most`` nearest (by the gap between disc and
+    person, ties in index order) when there are more."""
+    n = radii.shape[0]
+    gap = np.empty(n)
+    keep = np.empty(n, dtype=np.int64)
+    k = 0
+    for j in range(n):
+        gap[j] = math.hypot(positions[j, 0] - x, positions[j, 1] - y) - radii[j] - disc
+        if gap[j] <= time * (math.hypot(velocities[j, 0], velocities[j, 1]) + speed) + distance:
+            keep[k] = j
+            k += 1
+    keep = keep[:k]
+    if k > most:
+        keep = keep[np.argsort(gap[keep], kind="mergesort")[:most]]
+    return keep
+
+
+@compiled(R2, R2, R1, f8, f8, f8, f8, f8, f8)
+def flow_axis(positions: F, velocities: F, radii: F, x: float, y: float, vx: float, vy: float,
+              disc: float, distance: float) -> tuple[float, float]:
+    """The people's flow round a robot at ``x, y`` moving at ``vx, vy`` [m/s]: the sums of
+    ``w cos 2 phi`` and ``w sin 2 phi`` over the people within ``distance`` [m] of its covering
+    disc (radius ``disc``), ``phi`` the direction of a person's velocity relative to the robot's
+    and ``w`` its square over the gap between disc and person (at least 0.25 m). Doubled angles:
+    the flow is an axis, so people passing either way along a line count alike."""
+    cx = sx = 0.0
+    for j in range(radii.shape[0]):
+        gap = math.hypot(positions[j, 0] - x, positions[j, 1] - y) - radii[j] - disc
+        if gap > distance:
+            continue
+        rx, ry = velocities[j, 0] - vx, velocities[j, 1] - vy
+        w = (rx * rx + ry * ry) / max(gap, 0.25)
+        phi = 2.0 * math.atan2(ry, rx)
+        cx += w * math.cos(phi)
+        sx += w * math.sin(phi)
+    return cx, sx
 
 
 @compiled(R2, R1, R1, R1, R1, R1, f8, f8, f8)
