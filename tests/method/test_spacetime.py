@@ -64,22 +64,55 @@ def test_full_pace_is_the_slowest_direction_of_the_moves_hull() -> None:
     assert g.full_pace < ROBOT.speed
 
 
-def test_stamp_marks_the_cells_within_reach_of_the_swept_segment() -> None:
-    n, cell = 31, 0.1
-    occupied, close = np.zeros((1, n, n), dtype=bool), np.zeros((1, n, n))
-    a, b = np.array([[[1.0, 1.0]]]), np.array([[[2.0, 1.5]]])
-    ex, ey = 0.3, 0.0  # the robot's axis along world x
-    stamp_layers(0.0, 0.0, cell, ex, ey, a, b, a, b, np.array([[0.4]]), np.array([[0.3]]), np.array([n]),
-                 occupied, close)
+def _stamp_reference(a: np.ndarray, b: np.ndarray, e: np.ndarray, reach: float, soft: float,
+                     n: int, cell: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Occupied, closeness and distance of every cell, segment to segment, in numpy."""
     xs = cell * np.arange(n)
     centres = np.stack(np.meshgrid(xs, xs, indexing="ij"), axis=-1).reshape(-1, 2)
-    e = np.array([ex, ey])
-    d = segment_segment_distance(centres - e, centres + e,
-                                 np.broadcast_to(a[0, 0], centres.shape),
-                                 np.broadcast_to(b[0, 0], centres.shape)).reshape(n, n)
-    np.testing.assert_array_equal(occupied[0], d <= 0.4)
-    expected = np.where((d > 0.4) & (d < 0.7), 1.0 - (d - 0.4) / 0.3, 0.0)
-    np.testing.assert_allclose(close[0], expected, atol=1e-12)
+    d = segment_segment_distance(centres - e, centres + e, np.broadcast_to(a, centres.shape),
+                                 np.broadcast_to(b, centres.shape)).reshape(n, n)
+    close = np.where((d > reach) & (d < reach + soft), 1.0 - (d - reach) / soft, 0.0)
+    return d <= reach, close, d
+
+
+def _stamp_one(a: np.ndarray, b: np.ndarray, e: np.ndarray, reach: float, soft: float, n: int,
+               cell: float) -> tuple[np.ndarray, np.ndarray]:
+    occupied, close = np.zeros((1, n, n), dtype=bool), np.zeros((1, n, n))
+    stamp_layers(0.0, 0.0, cell, e[0], e[1], a[None, None], b[None, None], a[None, None], b[None, None],
+                 np.array([[reach]]), np.array([[soft]]), np.array([n]), occupied, close)
+    return occupied[0], close[0]
+
+
+def test_stamp_marks_the_cells_within_reach_of_the_swept_segment() -> None:
+    n, cell = 31, 0.1
+    a, b, e = np.array([1.0, 1.0]), np.array([2.0, 1.5]), np.array([0.3, 0.0])  # axis along x
+    occupied, close = _stamp_one(a, b, e, 0.4, 0.3, n, cell)
+    want_occupied, want_close, d = _stamp_reference(a, b, e, 0.4, 0.3, n, cell)
+    exact = np.abs(d - 0.4) > 1e-9  # cells exactly at the reach may fall either way in rounding
+    assert exact.sum() < n * n
+    np.testing.assert_array_equal(occupied[exact], want_occupied[exact])
+    np.testing.assert_allclose(close[exact], want_close[exact], atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_stamp_agrees_with_segment_distances_for_any_motion_and_attitude(seed: int) -> None:
+    """Random segments and attitudes, with the flat cases: a standing person (a point), and one
+    walking along the robot's axis (the swept shape degenerates to a segment)."""
+    rng = np.random.default_rng(seed)
+    n, cell = 41, 0.1
+    for case in range(12):
+        a = rng.uniform(0.5, 3.5, 2)
+        u = rng.uniform(-1.0, 1.0, 2) * (case % 4 != 0)  # every fourth stands
+        angle = rng.uniform(-math.pi, math.pi)
+        e = 0.3 * np.array([-math.sin(angle), math.cos(angle)])
+        if case % 4 == 1:
+            u = 0.7 * e  # walking along the axis
+        reach, soft = rng.uniform(0.2, 0.8), rng.uniform(0.1, 0.6)
+        occupied, close = _stamp_one(a, a + u, e, reach, soft, n, cell)
+        want_occupied, want_close, d = _stamp_reference(a, a + u, e, reach, soft, n, cell)
+        exact = np.abs(d - reach) > 1e-9
+        np.testing.assert_array_equal(occupied[exact], want_occupied[exact])
+        np.testing.assert_allclose(close[exact], want_close[exact], atol=1e-9)
 
 
 def test_in_the_open_the_way_heads_for_the_goal_at_full_speed() -> None:

@@ -10,7 +10,12 @@ import pytest
 from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
-from fpmpc.model.geometry import closest_point_on_segment, point_segment_distance, rectangle_circle_distance
+from fpmpc.model.geometry import (
+    closest_point_on_segment,
+    parallelogram_sq_distance,
+    point_segment_distance,
+    rectangle_circle_distance,
+)
 from fpmpc.model.obstacles import swept_segments
 from oracles import (
     bearing,
@@ -93,6 +98,20 @@ def test_segment_segment_closest_vs_sampling(p0, p1, q0, q1):
         assert float(np.linalg.norm(on_p - on_q)) == pytest.approx(d, abs=1e-9)
     # symmetric
     assert float(segment_segment_closest(q0, q1, p0, p1)[0]) == pytest.approx(d, abs=1e-12)
+
+
+@settings(max_examples=300, deadline=None)
+@given(point, point, point, point)
+@example(*(np.array(x) for x in ([0.0, 0.0], [1.0, 1.0], [0.0, 0.0], [0.3, 0.0])))  # a standing point
+@example(*(np.array(x) for x in ([2.0, 0.5], [0.0, 0.0], [1.0, 0.0], [0.3, 0.0])))  # along the axis
+@example(*(np.array(x) for x in ([0.5, 0.1], [0.0, 0.0], [1.0, 1.0], [0.3, 0.0])))  # inside
+def test_parallelogram_distance_is_the_distance_between_the_segments(p, a, b, e):
+    """The squared distance from ``p`` to ``[a, b]`` swept along ``[-e, e]`` is that between the
+    segments ``[p - e, p + e]`` and ``[a, b]`` (the sweep is their Minkowski difference)."""
+    d_sq = parallelogram_sq_distance(p[0], p[1], a[0] - e[0], a[1] - e[1], b[0] - a[0], b[1] - a[1],
+                                     2.0 * e[0], 2.0 * e[1])
+    d, _, _ = segment_segment_closest(p - e, p + e, a, b)
+    assert math.sqrt(d_sq) == pytest.approx(float(d), abs=1e-9)
 
 
 @settings(max_examples=150, deadline=None)

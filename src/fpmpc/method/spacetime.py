@@ -55,7 +55,7 @@ from numpy.typing import NDArray
 from fpmpc.compiled import B2, I1, R2, R3, compiled, f8, i8
 from fpmpc.errors import ParameterError
 from fpmpc.method.goal_distance import GoalDistance
-from fpmpc.model.geometry import segment_distance
+from fpmpc.model.geometry import parallelogram_sq_distance
 from fpmpc.model.obstacles import Obstacles, Walls
 
 F = NDArray[np.float64]
@@ -147,36 +147,47 @@ def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts
     ``reach[l, j]`` of the segment ``starts[l, j]``-``ends[l, j]`` as occupied, and raise
     ``close`` to ``1 - (d - reach) / comfort[l, j]`` at the others whose distance ``d`` to the
     segment ``soft_starts[l, j]``-``soft_ends[l, j]`` (which holds the first) is below
-    ``reach + comfort``. Only the cells within ``window[l]`` cells of the grid's centre cell (in
-    either axis) are marked: those the search can reach by then."""
+    ``reach + comfort`` (none where ``comfort`` is 0). Only the cells within ``window[l]`` cells
+    of the grid's centre cell (in either axis) are marked: those the search can reach by then.
+    The distances are squared distances to the parallelogram that the person's segment sweeps
+    along the capsule's axis (:func:`~fpmpc.model.geometry.parallelogram_sq_distance`)."""
     n_layers, nx, ny = occupied.shape
     ci, cj = nx // 2, ny // 2
+    vx, vy = 2.0 * ex, 2.0 * ey  # the capsule's axis, as the parallelogram's second side
     for layer in range(n_layers):
         w = window[layer]
         for j in range(starts.shape[1]):
             ax, ay = starts[layer, j, 0], starts[layer, j, 1]
-            bx, by = ends[layer, j, 0], ends[layer, j, 1]
+            ux, uy = ends[layer, j, 0] - ax, ends[layer, j, 1] - ay
             sax, say = soft_starts[layer, j, 0], soft_starts[layer, j, 1]
-            sbx, sby = soft_ends[layer, j, 0], soft_ends[layer, j, 1]
+            sux, suy = soft_ends[layer, j, 0] - sax, soft_ends[layer, j, 1] - say
             r, soft = reach[layer, j], comfort[layer, j]
-            outer_x, outer_y = r + soft + abs(ex), r + soft + abs(ey)
-            i0 = max(math.floor((min(sax, sbx) - outer_x - x0) / cell), 0, ci - w)
-            i1 = min(math.ceil((max(sax, sbx) + outer_x - x0) / cell), nx - 1, ci + w)
-            j0 = max(math.floor((min(say, sby) - outer_y - y0) / cell), 0, cj - w)
-            j1 = min(math.ceil((max(say, sby) + outer_y - y0) / cell), ny - 1, cj + w)
-            same = sax == ax and say == ay and sbx == bx and sby == by
+            outer = r + soft
+            outer_sq, r_sq = outer * outer, r * r
+            same = sax == ax and say == ay and sux == ux and suy == uy
+            # the soft parallelogram's centre and circumradius: only cells within it plus ``outer``
+            mx, my = sax + 0.5 * sux, say + 0.5 * suy
+            bound = outer + math.sqrt(max((0.5 * sux + ex) ** 2 + (0.5 * suy + ey) ** 2,
+                                          (0.5 * sux - ex) ** 2 + (0.5 * suy - ey) ** 2))
+            i0 = max(math.floor((mx - bound - x0) / cell), 0, ci - w)
+            i1 = min(math.ceil((mx + bound - x0) / cell), nx - 1, ci + w)
             for i in range(i0, i1 + 1):
                 px = x0 + i * cell
+                dx = px - mx
+                if abs(dx) > bound:
+                    continue
+                chord = math.sqrt(bound * bound - dx * dx)
+                j0 = max(math.floor((my - chord - y0) / cell), 0, cj - w)
+                j1 = min(math.ceil((my + chord - y0) / cell), ny - 1, cj + w)
+                cx, cy = sax - ex, say - ey
                 for jj in range(j0, j1 + 1):
                     py = y0 + jj * cell
-                    d = segment_distance(px - ex, py - ey, px + ex, py + ey, sax, say, sbx, sby)
-                    if d >= r + soft:
-                        continue
-                    if d <= r if same else segment_distance(px - ex, py - ey, px + ex, py + ey,
-                                                            ax, ay, bx, by) <= r:
+                    d_sq = parallelogram_sq_distance(px, py, cx, cy, sux, suy, vx, vy)
+                    if d_sq <= r_sq and (same or parallelogram_sq_distance(
+                            px, py, ax - ex, ay - ey, ux, uy, vx, vy) <= r_sq):
                         occupied[layer, i, jj] = True
-                    else:
-                        c = 1.0 - max(d - r, 0.0) / soft
+                    elif soft > 0.0 and d_sq < outer_sq:
+                        c = 1.0 - max(math.sqrt(d_sq) - r, 0.0) / soft
                         if c > close[layer, i, jj]:
                             close[layer, i, jj] = c
 
@@ -312,8 +323,11 @@ class SpaceTimeGuide:
         n = 2 * self.half + 1
         self._shape = (p.layers, n, n)
         k = int(np.abs(self.offsets).max())  # [cells] the longest move along an axis
-        #: [cells] for each half-layer, how far from the centre the search can be by its end
-        self._windows = np.repeat(k * np.arange(1, p.layers + 1), 2).astype(np.int64)
+        #: [cells] for each half-layer, how far from the centre the search's cells checked in it
+        #: can be: a move's start cell in the first half of its layer, its end cell in the second
+        self._windows = np.repeat(k * np.arange(p.layers + 1), 2)[1:-1].astype(np.int64)
+        #: the closeness is read at each layer's end only: the first halves are occupancy only
+        self._second_half = np.arange(2 * p.layers) % 2 == 1
         self.times = p.layer_time * np.arange(p.layers + 1)  # [s]
         #: the distance to the goal round the walls, for the cost to go
         self._goal_distance = GoalDistance(radius, math.sqrt(2.0) * self.half * p.cell + p.cell)
@@ -346,7 +360,8 @@ class SpaceTimeGuide:
         soft_starts = pos[None] + vel[None] * (t0 * (1.0 - p.speed_spread))[:, None, None]
         soft_ends = pos[None] + vel[None] * (t1 * (1.0 + p.speed_spread))[:, None, None]
         reach = np.broadcast_to(base[None], (t0.shape[0], base.shape[0]))
-        comfort = np.broadcast_to(p.comfort + p.growth * t1[:, None], reach.shape)
+        comfort = np.broadcast_to(np.where(self._second_half, p.comfort + p.growth * t1, 0.0)[:, None],
+                                  reach.shape)
         if walls.count:
             n = t0.shape[0]
             wall_starts = np.broadcast_to(walls.starts[None], (n, walls.count, 2))
@@ -357,7 +372,8 @@ class SpaceTimeGuide:
             soft_ends = np.concatenate([soft_ends, wall_ends], axis=1)
             wall_reach = 0.5 * walls.thickness + radius + self.half_move
             reach = np.concatenate([reach, np.broadcast_to(wall_reach[None], (n, walls.count))], axis=1)
-            comfort = np.concatenate([comfort, np.full((n, walls.count), p.comfort)], axis=1)
+            wall_comfort = np.where(self._second_half, p.comfort, 0.0)[:, None]
+            comfort = np.concatenate([comfort, np.broadcast_to(wall_comfort, (n, walls.count))], axis=1)
         halves_shape = (2 * p.layers, *self._shape[1:])
         occupied = np.zeros(halves_shape, dtype=bool)
         close = np.zeros(halves_shape)

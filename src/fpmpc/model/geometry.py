@@ -28,6 +28,8 @@ F = NDArray[np.float64]
 DEGENERATE_SQ = 1e-18
 #: Distances below this are treated as zero when taking a bearing or dividing by a distance [m].
 TINY = 1e-12
+#: [-] squared sine of the angle between two sides below which a parallelogram is flat
+FLAT_SIN_SQ = 1e-12
 #: A robot centre closer than this to an obstacle's core segment has no bearing to it [m].
 ON_CORE = 1e-9
 
@@ -195,6 +197,46 @@ def segment_distance(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float,
                      q1x: float, q1y: float) -> float:
     """Distance between segments ``[p0, p1]`` and ``[q0, q1]`` (:func:`closest_pair`)."""
     return closest_pair(p0x, p0y, p1x, p1y, q0x, q0y, q1x, q1y)[0]
+
+
+@helper
+def _sq_to_segment(wx: float, wy: float, dx: float, dy: float, dd: float) -> float:
+    """Squared distance from ``w`` to the segment from the origin to ``d`` (``dd = |d|^2``)."""
+    t = 0.0
+    if dd > DEGENERATE_SQ:
+        t = min(max((wx * dx + wy * dy) / dd, 0.0), 1.0)
+    qx, qy = wx - t * dx, wy - t * dy
+    return qx * qx + qy * qy
+
+
+@helper
+def parallelogram_sq_distance(px: float, py: float, cx: float, cy: float, ux: float, uy: float,
+                              vx: float, vy: float) -> float:
+    """Squared distance from ``p`` to the parallelogram ``c + t u + s v`` (``t, s`` in [0, 1]),
+    0 inside; a degenerate one (``u`` or ``v`` zero, or parallel) is the segment it spans. The
+    distance between segments ``[p - e, p + e]`` and ``[a, a + u]`` is the distance from ``p``
+    to the parallelogram with ``c = a - e`` and ``v = 2 e``: their Minkowski difference."""
+    wx, wy = px - cx, py - cy
+    uu, vv = ux * ux + uy * uy, vx * vx + vy * vy
+    cross = ux * vy - uy * vx
+    if cross * cross <= FLAT_SIN_SQ * uu * vv:  # flat: any side may hold the nearest point
+        return min(_sq_to_segment(wx, wy, ux, uy, uu), _sq_to_segment(wx - vx, wy - vy, ux, uy, uu),
+                   _sq_to_segment(wx, wy, vx, vy, vv), _sq_to_segment(wx - ux, wy - uy, vx, vy, vv))
+    t = (wx * vy - wy * vx) / cross  # p = c + t u + s v
+    s = (ux * wy - uy * wx) / cross
+    if 0.0 <= t <= 1.0 and 0.0 <= s <= 1.0:
+        return 0.0
+    # outside, the nearest point is on a side that has p beyond its line: one or two of them
+    best = math.inf
+    if s < 0.0:
+        best = _sq_to_segment(wx, wy, ux, uy, uu)
+    elif s > 1.0:
+        best = _sq_to_segment(wx - vx, wy - vy, ux, uy, uu)
+    if t < 0.0:
+        best = min(best, _sq_to_segment(wx, wy, vx, vy, vv))
+    elif t > 1.0:
+        best = min(best, _sq_to_segment(wx - ux, wy - uy, vx, vy, vv))
+    return best
 
 
 @helper
