@@ -127,6 +127,9 @@ class CrowdParams:
     flow_distance: float = 3.0
     flow_turn_rate: float = 0.5  # [rad/s] how fast the attitude turns towards the flow
     flow_deadband: float = 0.3  # [rad] the attitude turns only when the flow's is this far off
+    #: the robot follows the way only where braking from the speed it takes would stay clear
+    #: until it stands, as the stages' plans must
+    follow_stop_check: bool = True
 
     def __post_init__(self) -> None:
         for name in ("speed_levels", "dodge_directions", "dodge_speeds", "max_obstacles", "sweep_span",
@@ -140,6 +143,9 @@ class CrowdParams:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"crowd.{name}: must be a finite number > 0, got {v!r}")
+        if not isinstance(self.follow_stop_check, bool):
+            raise ParameterError(f"crowd.follow_stop_check: must be true or false, "
+                                 f"got {self.follow_stop_check!r}")
         for name, unit in (("replan_time", "s"), ("flow_distance", "m")):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v >= 0):
@@ -280,6 +286,8 @@ class CrowdFPMPC:
                                               *self._capsule, *self._keep)[0] < times[-1]:
                 return None
             turn = 0.0  # turning would touch someone: hold the attitude
+        if c.follow_stop_check and not self._stop_clear(obs, self._next_speed(v)):
+            return None  # a stop from the speed it would take runs into someone
         omega_r = min(max(turn / p.control_period, -rate), rate)
         omega_t, ux, uy, speed = self._toward(x, psi0, target, v, omega_r)
         self._coast()
@@ -310,9 +318,7 @@ class CrowdFPMPC:
         attitude turns at ``omega_r`` [rad/s]; the speed becomes the current one (and sets the
         level the next plans start from)."""
         p, dt = self.params, self.params.control_period
-        step = self.crowd.accel * dt if v > self._speed else p.brake_decel * dt
-        speed = min(max(float(v), self._speed - step), self._speed + step)
-        speed = 0.0 if speed < 1e-6 else speed
+        speed = self._next_speed(v)
         turn = min(max((target - psi0) / dt, -p.omega_t_max), p.omega_t_max)  # psi's rate
         omega_t = min(max(turn - omega_r, -p.omega_t_max), p.omega_t_max)
         ux, uy = command_velocity(float(x[3]), speed)
@@ -320,10 +326,17 @@ class CrowdFPMPC:
         self._level = min(max(round(speed / float(self._speeds[0])) - 1, 0), len(self._levels) - 1)
         return omega_t, ux, uy, speed
 
+    def _next_speed(self, v: float) -> float:
+        """The speed [m/s] one period from now, taken from the current one towards ``v`` at
+        ``accel`` or ``brake_decel``."""
+        dt = self.params.control_period
+        step = self.crowd.accel * dt if v > self._speed else self.params.brake_decel * dt
+        speed = min(max(float(v), self._speed - step), self._speed + step)
+        return 0.0 if speed < 1e-6 else speed
+
     def _plan_clear(self, obs: Observation, cmd: Command) -> bool:
         """Whether the plan's predicted path stays clear of the predicted people for
         ``plan_check_time`` (the robot's covering disc, constant-velocity people)."""
-        c = self.crowd
         if cmd.diagnostics is None or obs.obstacles.count == 0:
             return True
         pred = cmd.diagnostics.predicted
@@ -332,10 +345,16 @@ class CrowdFPMPC:
         path = np.stack([np.interp(times, knots, pred[:, 0]), np.interp(times, knots, pred[:, 1])], axis=-1)
         attitude = np.interp(times, knots, pred[:, 2])
         clear = path_clear_time(obs, path[None], attitude[None], times, *self._capsule, *self._keep)
-        if clear[0] < times[-1]:
-            return False
         # and braking along it from now on stays clear until the robot stands
-        x, speed, decel = obs.state, float(cmd.speed), self.params.brake_decel
+        return bool(clear[0] >= times[-1]) and self._stop_clear(obs, float(cmd.speed))
+
+    def _stop_clear(self, obs: Observation, speed: float) -> bool:
+        """Whether braking from ``speed`` [m/s] along the current direction of motion, from now
+        on, keeps the capsule clear of the predicted people until the robot stands (and a
+        sample after)."""
+        c, x, decel = self.crowd, obs.state, self.params.brake_decel
+        if obs.obstacles.count == 0:
+            return True
         stop = c.dodge_sample_time * np.arange(1, math.ceil(speed / decel / c.dodge_sample_time) + 2)
         psi = float(x[2] + x[3])
         brake = motion_paths(x[:2], psi, speed, np.array([psi]), np.zeros(1), stop, 0.0, c.accel, decel)[0]
