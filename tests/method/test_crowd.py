@@ -48,7 +48,8 @@ def test_interval_model_over_the_whole_horizon_is_the_papers_sweep() -> None:
                                               ("plan_check_time", math.nan), ("accel", -1.0),
                                               ("dodge_time", True), ("replan_time", -0.1),
                                               ("replan_time", math.inf), ("flow_distance", -1.0),
-                                              ("flow_turn_rate", 0.0), ("follow_stop_check", 1)])
+                                              ("flow_turn_rate", 0.0), ("follow_stop_check", 1),
+                                              ("stop_speed_factor", 0.9)])
 def test_bad_crowd_parameters_name_the_field(field: str, value: object) -> None:
     with pytest.raises(ParameterError, match=f"crowd.{field}"):
         CrowdParams(**{field: value})

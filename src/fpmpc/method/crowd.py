@@ -130,6 +130,9 @@ class CrowdParams:
     #: the robot follows the way only where braking from the speed it takes would stay clear
     #: until it stands, as the stages' plans must
     follow_stop_check: bool = True
+    #: [-] a stop is checked against the people walking this many times faster than estimated
+    #: (people speed up, and a velocity from a 2.5 Hz track lags)
+    stop_speed_factor: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("speed_levels", "dodge_directions", "dodge_speeds", "max_obstacles", "sweep_span",
@@ -143,6 +146,9 @@ class CrowdParams:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"crowd.{name}: must be a finite number > 0, got {v!r}")
+        v = self.stop_speed_factor
+        if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v >= 1.0):
+            raise ParameterError(f"crowd.stop_speed_factor: must be a finite number >= 1, got {v!r}")
         if not isinstance(self.follow_stop_check, bool):
             raise ParameterError(f"crowd.follow_stop_check: must be true or false, "
                                  f"got {self.follow_stop_check!r}")
@@ -275,18 +281,32 @@ class CrowdFPMPC:
         psi0 = float(x[2] + x[3])
         target = psi0 + (direction - psi0 + math.pi) % (2 * math.pi) - math.pi
         times = self._check_times
-        paths = motion_paths(x[:2], psi0, self._speed, np.array([target]), np.array([v]), times,
-                             p.omega_t_max, c.accel, p.brake_decel)[0]
         turn = self._flow_attitude(obs) - float(x[2])
         turn = 0.0 if abs(turn) < c.flow_deadband else turn
         rate = min(c.flow_turn_rate, p.omega_r_max)
         attitude = float(x[2]) + np.sign(turn) * np.minimum(abs(turn), rate * times)
-        if path_clear_time(obs, paths, attitude[None], times, *self._capsule, *self._keep)[0] < times[-1]:
-            if turn == 0.0 or path_clear_time(obs, paths, np.full(paths.shape[:2], x[2]), times,
+        # the stop from the speed it would take, checked with the path in one call where it can be
+        # (the people as predicted, the stop within the path's checks)
+        stop_check = c.follow_stop_check and obs.obstacles.count > 0
+        next_speed = self._next_speed(v)
+        stop_end = self._stop_end(next_speed)
+        joint = stop_check and c.stop_speed_factor == 1.0 and stop_end <= times[-1] + 1e-9
+        if joint:
+            paths = motion_paths(x[:2], psi0, np.array([self._speed, next_speed]), np.array([target, psi0]),
+                                 np.array([v, 0.0]), times, p.omega_t_max, c.accel, p.brake_decel)[0]
+            attitudes = np.empty((2, times.shape[0]))
+            attitudes[0], attitudes[1] = attitude, x[2]
+        else:
+            paths = motion_paths(x[:2], psi0, self._speed, np.array([target]), np.array([v]), times,
+                                 p.omega_t_max, c.accel, p.brake_decel)[0]
+            attitudes = attitude[None]
+        free = path_clear_time(obs, paths, attitudes, times, *self._capsule, *self._keep)
+        if free[0] < times[-1]:
+            if turn == 0.0 or path_clear_time(obs, paths[:1], np.full((1, times.shape[0]), x[2]), times,
                                               *self._capsule, *self._keep)[0] < times[-1]:
                 return None
             turn = 0.0  # turning would touch someone: hold the attitude
-        if c.follow_stop_check and not self._stop_clear(obs, self._next_speed(v)):
+        if stop_check and not (free[1] >= stop_end - 1e-9 if joint else self._stop_clear(obs, next_speed)):
             return None  # a stop from the speed it would take runs into someone
         omega_r = min(max(turn / p.control_period, -rate), rate)
         omega_t, ux, uy, speed = self._toward(x, psi0, target, v, omega_r)
@@ -348,6 +368,12 @@ class CrowdFPMPC:
         # and braking along it from now on stays clear until the robot stands
         return bool(clear[0] >= times[-1]) and self._stop_clear(obs, float(cmd.speed))
 
+    def _stop_end(self, speed: float) -> float:
+        """The last instant [s] at which a stop from ``speed`` [m/s] is checked: the first
+        ``dodge_sample_time`` sample after the robot stands."""
+        c = self.crowd
+        return c.dodge_sample_time * (math.ceil(speed / self.params.brake_decel / c.dodge_sample_time) + 1)
+
     def _stop_clear(self, obs: Observation, speed: float) -> bool:
         """Whether braking from ``speed`` [m/s] along the current direction of motion, from now
         on, keeps the capsule clear of the predicted people until the robot stands (and a
@@ -355,11 +381,11 @@ class CrowdFPMPC:
         c, x, decel = self.crowd, obs.state, self.params.brake_decel
         if obs.obstacles.count == 0:
             return True
-        stop = c.dodge_sample_time * np.arange(1, math.ceil(speed / decel / c.dodge_sample_time) + 2)
+        stop = c.dodge_sample_time * np.arange(1, round(self._stop_end(speed) / c.dodge_sample_time) + 1)
         psi = float(x[2] + x[3])
         brake = motion_paths(x[:2], psi, speed, np.array([psi]), np.zeros(1), stop, 0.0, c.accel, decel)[0]
         return bool(path_clear_time(obs, brake, np.full((1, stop.shape[0]), x[2]), stop,
-                                    *self._capsule, *self._keep)[0] >= stop[-1])
+                                    *self._capsule, *self._keep, c.stop_speed_factor)[0] >= stop[-1])
 
     def _coast(self) -> None:
         """A period passes without any level's plan: every level coasts
@@ -557,16 +583,19 @@ def first_contacts(paths: F, attitudes: F, times: F, half_length: float, radius:
 
 
 def path_clear_time(obs: Observation, paths: F, attitudes: F, times: F, half_length: float,
-                    radius: float, margin: float = 0.0, static_speed: float = 0.0) -> F:
+                    radius: float, margin: float = 0.0, static_speed: float = 0.0,
+                    speed_factor: float = 1.0) -> F:
     """How long [s] the robot's capsule (axis half-length ``half_length``, ``radius`` [m])
     following each of ``paths`` (M, T, 2) at ``attitudes`` (M, T) [rad], sampled
     at ``times`` (T,) [s], stays clear of the predicted people (constant velocity) and the walls:
     the last clear sample time before the first contact (``times[-1]`` if none). People moving
     faster than ``static_speed`` [m/s] are kept ``margin`` [m] further away (their motion is a
-    prediction; standing obstacles and walls are where they are)."""
+    prediction; standing obstacles and walls are where they are), and predicted at
+    ``speed_factor`` times their velocity."""
     o, w = obs.obstacles, obs.walls
     moving = np.hypot(o.velocities[:, 0], o.velocities[:, 1]) > static_speed
-    first = first_contacts(paths, attitudes, times, half_length, radius, o.positions, o.velocities,
+    velocities = o.velocities if speed_factor == 1.0 else o.velocities * speed_factor
+    first = first_contacts(paths, attitudes, times, half_length, radius, o.positions, velocities,
                            o.radii, np.where(moving, margin, 0.0), w.starts, w.ends, w.radii)
     return np.concatenate([[0.0], times])[first]
 
