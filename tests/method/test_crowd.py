@@ -219,3 +219,22 @@ def test_following_turns_towards_the_flow_only_when_asked_to() -> None:
     turning, held = first_command(3.0), first_command(0.0)
     assert abs(turning.omega_r) == pytest.approx(0.5)  # flow_turn_rate, towards +-pi/2
     assert held.omega_r == 0.0
+
+
+@pytest.mark.parametrize("check", [True, False])
+def test_following_is_refused_where_a_stop_from_it_would_be_walked_into(check: bool) -> None:
+    # a person crossing behind the robot's current place: driving on at 0.5 m/s clears their
+    # way within the 1 s checked, braking from 0.5 m/s leaves the robot in it
+    person = Obstacles(np.array([[-0.31, -1.25]]), np.array([[0.11, 1.41]]), np.array([0.25]))
+    obs = Observation(np.zeros(4), np.array([10.0, 0.0]), person, Walls.empty())
+    ctrl = CrowdFPMPC(crowd=CrowdParams(follow_stop_check=check))
+    ctrl._speed, ctrl._heading = 0.5, (0.0, 0.5)  # moving along +x, the way straight on
+    times = ctrl._check_times
+    ahead = motion_paths(np.zeros(2), 0.0, 0.5, np.array([0.0]), np.array([0.5]), times, math.pi, 1.0, 1.0)[0]
+    assert path_clear_time(obs, ahead, np.zeros((1, times.size)), times, *ctrl._capsule, *ctrl._keep)[0] \
+        == times[-1]
+    cmd = ctrl._follow(obs)
+    if check:
+        assert cmd is None
+    else:
+        assert cmd is not None and cmd.speed == pytest.approx(0.5)
