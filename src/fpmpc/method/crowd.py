@@ -274,8 +274,9 @@ class CrowdFPMPC:
 
     def _follow(self, obs: Observation) -> Command | None:
         """Drive along the guide's way (the heading :meth:`_guided` found) where that stays clear
-        (the capsule checks), else None; the attitude turns towards the flow
-        (:meth:`_flow_attitude`) where that stays clear too, else it is held."""
+        (the capsule checks, and with ``follow_stop_check`` a stop from the speed it takes), else
+        None; the attitude turns towards the flow (:meth:`_flow_attitude`) where that stays clear
+        too, else it is held."""
         c, p, x = self.crowd, self.params, obs.state
         direction, v = self._heading
         psi0 = float(x[2] + x[3])
