@@ -115,6 +115,22 @@ def test_stamp_agrees_with_segment_distances_for_any_motion_and_attitude(seed: i
         np.testing.assert_allclose(close[exact], want_close[exact], atol=1e-9)
 
 
+def test_stamp_of_two_people_is_their_union_and_the_closest_comfort_where_free() -> None:
+    n, cell, e = 41, 0.1, np.array([0.0, 0.3])
+    a = np.array([[[1.5, 2.0], [2.3, 2.2]]])
+    b = np.array([[[2.0, 2.0], [2.3, 1.6]]])
+    reach, soft = np.array([[0.4, 0.5]]), np.array([[0.3, 0.2]])
+    occupied, close = np.zeros((1, n, n), dtype=bool), np.zeros((1, n, n))
+    stamp_layers(0.0, 0.0, cell, e[0], e[1], a, b, a, b, reach, soft, np.array([n]), occupied, close)
+    refs = [_stamp_reference(a[0, k], b[0, k], e, reach[0, k], soft[0, k], n, cell) for k in range(2)]
+    exact = np.all([np.abs(d - reach[0, k]) > 1e-9 for k, (_, _, d) in enumerate(refs)], axis=0)
+    union = refs[0][0] | refs[1][0]
+    np.testing.assert_array_equal(occupied[0][exact], union[exact])
+    free = exact & ~union
+    np.testing.assert_allclose(close[0][free], np.maximum(refs[0][1], refs[1][1])[free], atol=1e-9)
+    assert union.sum() > 0 and (free & (close[0] > 0)).sum() > 0
+
+
 def test_in_the_open_the_way_heads_for_the_goal_at_full_speed() -> None:
     g = _guide()
     way = g.way(np.zeros(2), 0.0, GOAL, 0.2, NOBODY, Walls.empty())

@@ -147,7 +147,8 @@ def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts
     ``reach[l, j]`` of the segment ``starts[l, j]``-``ends[l, j]`` as occupied, and raise
     ``close`` to ``1 - (d - reach) / comfort[l, j]`` at the others whose distance ``d`` to the
     segment ``soft_starts[l, j]``-``soft_ends[l, j]`` (which holds the first) is below
-    ``reach + comfort`` (none where ``comfort`` is 0). Only the cells within ``window[l]`` cells
+    ``reach + comfort`` (none where ``comfort`` is 0; a cell already occupied is left as it is,
+    since the search never reads its closeness). Only the cells within ``window[l]`` cells
     of the grid's centre cell (in either axis) are marked: those the search can reach by then.
     The distances are squared distances to the parallelogram that the person's segment sweeps
     along the capsule's axis (:func:`~fpmpc.model.geometry.parallelogram_sq_distance`)."""
@@ -181,6 +182,8 @@ def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts
                 j1 = min(math.ceil((my + chord - y0) / cell), ny - 1, cj + w)
                 cx, cy = sax - ex, say - ey
                 for jj in range(j0, j1 + 1):
+                    if occupied[layer, i, jj]:  # already: its closeness is never read
+                        continue
                     py = y0 + jj * cell
                     d_sq = parallelogram_sq_distance(px, py, cx, cy, sux, suy, vx, vy)
                     if d_sq <= r_sq and (same or parallelogram_sq_distance(
