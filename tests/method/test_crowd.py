@@ -49,7 +49,7 @@ def test_interval_model_over_the_whole_horizon_is_the_papers_sweep() -> None:
                                               ("dodge_time", True), ("replan_time", -0.1),
                                               ("replan_time", math.inf), ("flow_distance", -1.0),
                                               ("flow_turn_rate", 0.0), ("follow_stop_check", 1),
-                                              ("stop_speed_factor", 0.9)])
+                                              ("stop_speed_factor", 0.9), ("state_sigmas", -1.0)])
 def test_bad_crowd_parameters_name_the_field(field: str, value: object) -> None:
     with pytest.raises(ParameterError, match=f"crowd.{field}"):
         CrowdParams(**{field: value})
@@ -238,3 +238,22 @@ def test_following_is_refused_where_a_stop_from_it_would_be_walked_into(check: b
         assert cmd is None
     else:
         assert cmd is not None and cmd.speed == pytest.approx(0.5)
+
+
+def test_path_clear_time_keeps_estimated_people_further_by_their_uncertainty() -> None:
+    times = 0.1 * np.arange(1, 21)
+    still, attitude = np.zeros((1, times.size, 2)), np.zeros((1, times.size))
+    # a person walking past 0.2 m from the standing capsule (radius 0.2, a disc: half-length 0)
+    position, velocity = [[-2.0, 0.25 + 0.2 + 0.2]], [[2.0, 0.0]]
+    known = _observation(position, velocity)
+    cov = np.zeros((1, 4, 4))
+    cov[0, 0, 0] = cov[0, 1, 1] = 0.05 ** 2  # 0.05 m of position std
+    cov[0, 2, 2] = cov[0, 3, 3] = 0.1 ** 2  # 0.1 m/s of velocity std
+    estimated = Observation(known.state, known.goal, Obstacles(known.obstacles.positions,
+                            known.obstacles.velocities, known.obstacles.radii, cov), Walls.empty())
+    assert path_clear_time(known, still, attitude, times, 0.0, 0.2, sigmas=3.0)[0] == times[-1]
+    assert path_clear_time(estimated, still, attitude, times, 0.0, 0.2)[0] == times[-1]  # sigmas 0
+    # 3 sigmas: 0.15 m, and 0.3 m/s times the 1 s until the person passes: 0.45 m > 0.2 m
+    assert path_clear_time(estimated, still, attitude, times, 0.0, 0.2, sigmas=3.0)[0] < times[-1]
+    # 1 sigma: 0.05 m + 0.1 m/s * 1 s = 0.15 m < 0.2 m: still clear
+    assert path_clear_time(estimated, still, attitude, times, 0.0, 0.2, sigmas=1.0)[0] == times[-1]

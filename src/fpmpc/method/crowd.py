@@ -133,6 +133,9 @@ class CrowdParams:
     #: [-] a stop is checked against the people walking this many times faster than estimated
     #: (people speed up, and a velocity from a 2.5 Hz track lags)
     stop_speed_factor: float = 1.0
+    #: [-] where people's states are estimated (a covariance), the capsule checks keep this many
+    #: standard deviations of their position, and of their velocity times the time ahead, further
+    state_sigmas: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("speed_levels", "dodge_directions", "dodge_speeds", "max_obstacles", "sweep_span",
@@ -152,7 +155,7 @@ class CrowdParams:
         if not isinstance(self.follow_stop_check, bool):
             raise ParameterError(f"crowd.follow_stop_check: must be true or false, "
                                  f"got {self.follow_stop_check!r}")
-        for name, unit in (("replan_time", "s"), ("flow_distance", "m")):
+        for name, unit in (("replan_time", "s"), ("flow_distance", "m"), ("state_sigmas", "-")):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v >= 0):
                 raise ParameterError(f"crowd.{name}: must be a finite number >= 0 {unit}, got {v!r}")
@@ -301,10 +304,10 @@ class CrowdFPMPC:
             paths = motion_paths(x[:2], psi0, self._speed, np.array([target]), np.array([v]), times,
                                  p.omega_t_max, c.accel, p.brake_decel)[0]
             attitudes = attitude[None]
-        free = path_clear_time(obs, paths, attitudes, times, *self._capsule, *self._keep)
+        free = self._clear_time(obs, paths, attitudes, times)
         if free[0] < times[-1]:
-            if turn == 0.0 or path_clear_time(obs, paths[:1], np.full((1, times.shape[0]), x[2]), times,
-                                              *self._capsule, *self._keep)[0] < times[-1]:
+            if turn == 0.0 or self._clear_time(obs, paths[:1], np.full((1, times.shape[0]), x[2]),
+                                               times)[0] < times[-1]:
                 return None
             turn = 0.0  # turning would touch someone: hold the attitude
         if stop_check and not (free[1] >= stop_end - 1e-9 if joint else self._stop_clear(obs, next_speed)):
@@ -365,9 +368,15 @@ class CrowdFPMPC:
         knots = self.params.step_time * np.arange(pred.shape[0])
         path = np.stack([np.interp(times, knots, pred[:, 0]), np.interp(times, knots, pred[:, 1])], axis=-1)
         attitude = np.interp(times, knots, pred[:, 2])
-        clear = path_clear_time(obs, path[None], attitude[None], times, *self._capsule, *self._keep)
+        clear = self._clear_time(obs, path[None], attitude[None], times)
         # and braking along it from now on stays clear until the robot stands
         return bool(clear[0] >= times[-1]) and self._stop_clear(obs, float(cmd.speed))
+
+    def _clear_time(self, obs: Observation, paths: F, attitudes: F, times: F,
+                    speed_factor: float = 1.0) -> F:
+        """:func:`path_clear_time` for this robot's capsule, margin and ``state_sigmas``."""
+        return path_clear_time(obs, paths, attitudes, times, *self._capsule, *self._keep, speed_factor,
+                               self.crowd.state_sigmas)
 
     def _stop_end(self, speed: float) -> float:
         """The last instant [s] at which a stop from ``speed`` [m/s] is checked: the first
@@ -385,8 +394,8 @@ class CrowdFPMPC:
         stop = c.dodge_sample_time * np.arange(1, round(self._stop_end(speed) / c.dodge_sample_time) + 1)
         psi = float(x[2] + x[3])
         brake = motion_paths(x[:2], psi, speed, np.array([psi]), np.zeros(1), stop, 0.0, c.accel, decel)[0]
-        return bool(path_clear_time(obs, brake, np.full((1, stop.shape[0]), x[2]), stop,
-                                    *self._capsule, *self._keep, c.stop_speed_factor)[0] >= stop[-1])
+        return bool(self._clear_time(obs, brake, np.full((1, stop.shape[0]), x[2]), stop,
+                                     c.stop_speed_factor)[0] >= stop[-1])
 
     def _coast(self) -> None:
         """A period passes without any level's plan: every level coasts
@@ -439,15 +448,14 @@ class CrowdFPMPC:
         paths, psis, vs = motion_paths(x[:2], psi0, self._speed, targets, speeds, times,
                                        p.omega_t_max, c.accel, p.brake_decel)
         attitude = np.full(paths.shape[:2], x[2])
-        free = path_clear_time(obs, paths, attitude, times, *self._capsule, *self._keep)
+        free = self._clear_time(obs, paths, attitude, times)
         braking = free[0]  # candidate 0 brakes along the current direction
         # a dodge must leave a clear way to stop: braking from where it is after the first sample
         stop = times[0] + c.dodge_sample_time * np.arange(
             1, math.ceil(self.robot.speed / p.brake_decel / c.dodge_sample_time) + 2)
         brake = motion_paths(paths[:, 0], psis[:, 0], vs[:, 0], psis[:, 0], np.zeros_like(speeds),
                              stop - times[0], 0.0, c.accel, p.brake_decel)[0]
-        stoppable = path_clear_time(obs, brake, attitude[:, :stop.shape[0]], stop, *self._capsule,
-                                    *self._keep) >= stop[-1]
+        stoppable = self._clear_time(obs, brake, attitude[:, :stop.shape[0]], stop) >= stop[-1]
         free = np.where(stoppable, free, 0.0)
         free[0] = braking
         goal = math.atan2(obs.goal[1] - x[1], obs.goal[0] - x[0])
@@ -548,14 +556,14 @@ def motion_paths(start: F, psi0: float | F, speed0: float | F, targets: F, speed
                          np.asarray(times, dtype=float), turn_rate, accel, decel)
 
 
-@compiled(R3, R2, R1, f8, f8, R2, R2, R1, R1, R2, R2, R1)
+@compiled(R3, R2, R1, f8, f8, R2, R2, R1, R1, R1, R2, R2, R1)
 def first_contacts(paths: F, attitudes: F, times: F, half_length: float, radius: float, positions: F,
-                   velocities: F, reach: F, keep: F, wall_starts: F, wall_ends: F,
+                   velocities: F, reach: F, keep: F, keep_rate: F, wall_starts: F, wall_ends: F,
                    wall_radii: F) -> NDArray[np.int64]:
     """For each path of :func:`path_clear_time`, the index of its first sample at which the
-    capsule comes within ``reach[j] + radius + keep[j]`` of person ``j`` (at ``positions +
-    velocities * t``) or within ``wall_radii[k] + radius`` of wall ``k``; the number of samples
-    if none."""
+    capsule comes within ``reach[j] + radius + keep[j] + keep_rate[j] * t`` of person ``j`` (at
+    ``positions + velocities * t``) or within ``wall_radii[k] + radius`` of wall ``k``; the
+    number of samples if none."""
     n_paths, n_times = paths.shape[0], paths.shape[1]
     out = np.full(n_paths, n_times, dtype=np.int64)
     for m in range(n_paths):
@@ -568,7 +576,8 @@ def first_contacts(paths: F, attitudes: F, times: F, half_length: float, radius:
             t = times[k]
             for j in range(positions.shape[0]):
                 px, py = positions[j, 0] + velocities[j, 0] * t, positions[j, 1] + velocities[j, 1] * t
-                if closest_on_segment(px, py, ax, ay, bx, by)[0] - reach[j] - radius - keep[j] <= 0.0:
+                d = closest_on_segment(px, py, ax, ay, bx, by)[0]
+                if d - reach[j] - radius - keep[j] - keep_rate[j] * t <= 0.0:
                     hit = True
                     break
             if not hit:
@@ -585,19 +594,27 @@ def first_contacts(paths: F, attitudes: F, times: F, half_length: float, radius:
 
 def path_clear_time(obs: Observation, paths: F, attitudes: F, times: F, half_length: float,
                     radius: float, margin: float = 0.0, static_speed: float = 0.0,
-                    speed_factor: float = 1.0) -> F:
+                    speed_factor: float = 1.0, sigmas: float = 0.0) -> F:
     """How long [s] the robot's capsule (axis half-length ``half_length``, ``radius`` [m])
     following each of ``paths`` (M, T, 2) at ``attitudes`` (M, T) [rad], sampled
     at ``times`` (T,) [s], stays clear of the predicted people (constant velocity) and the walls:
     the last clear sample time before the first contact (``times[-1]`` if none). People moving
     faster than ``static_speed`` [m/s] are kept ``margin`` [m] further away (their motion is a
     prediction; standing obstacles and walls are where they are), and predicted at
-    ``speed_factor`` times their velocity."""
+    ``speed_factor`` times their velocity. Where the people's states are estimated (a
+    covariance), each is also kept ``sigmas`` standard deviations of its position further away,
+    and ``sigmas`` of its velocity times the time ahead (the larger of the two axes')."""
     o, w = obs.obstacles, obs.walls
     moving = np.hypot(o.velocities[:, 0], o.velocities[:, 1]) > static_speed
     velocities = o.velocities if speed_factor == 1.0 else o.velocities * speed_factor
+    keep = np.where(moving, margin, 0.0)
+    rate = np.zeros(o.count)
+    if sigmas > 0.0 and o.covariance is not None:
+        var = np.diagonal(o.covariance, axis1=1, axis2=2)  # (J, 4): x, y, vx, vy
+        keep = keep + sigmas * np.sqrt(np.maximum(var[:, 0], var[:, 1]))
+        rate = sigmas * np.sqrt(np.maximum(var[:, 2], var[:, 3]))
     first = first_contacts(paths, attitudes, times, half_length, radius, o.positions, velocities,
-                           o.radii, np.where(moving, margin, 0.0), w.starts, w.ends, w.radii)
+                           o.radii, keep, rate, w.starts, w.ends, w.radii)
     return np.concatenate([[0.0], times])[first]
 
 
