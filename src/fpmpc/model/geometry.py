@@ -153,14 +153,20 @@ def capsule_rectangles(starts: F, ends: F, radii: F, origin: F) -> list[list[tup
 
 
 @helper
+def _segment_fraction(wx: float, wy: float, dx: float, dy: float, dd: float) -> float:
+    """Where along the segment from the origin to ``d`` (``dd = |d|^2``) the point ``w`` is
+    nearest, as a fraction in [0, 1] (0 for a segment shorter than ``sqrt(DEGENERATE_SQ)``)."""
+    if dd > DEGENERATE_SQ:
+        return min(max((wx * dx + wy * dy) / dd, 0.0), 1.0)
+    return 0.0
+
+
+@helper
 def closest_on_segment(px: float, py: float, ax: float, ay: float, bx: float,
                         by: float) -> tuple[float, float, float]:
     """Distance from ``p`` to segment ``[a, b]`` and the nearest point of the segment."""
     abx, aby = bx - ax, by - ay
-    den = abx * abx + aby * aby
-    t = 0.0
-    if den > DEGENERATE_SQ:
-        t = min(max(((px - ax) * abx + (py - ay) * aby) / den, 0.0), 1.0)
+    t = _segment_fraction(px - ax, py - ay, abx, aby, abx * abx + aby * aby)
     cx, cy = ax + t * abx, ay + t * aby
     return math.hypot(px - cx, py - cy), cx, cy
 
@@ -202,9 +208,7 @@ def segment_distance(p0x: float, p0y: float, p1x: float, p1y: float, q0x: float,
 @helper
 def _sq_to_segment(wx: float, wy: float, dx: float, dy: float, dd: float) -> float:
     """Squared distance from ``w`` to the segment from the origin to ``d`` (``dd = |d|^2``)."""
-    t = 0.0
-    if dd > DEGENERATE_SQ:
-        t = min(max((wx * dx + wy * dy) / dd, 0.0), 1.0)
+    t = _segment_fraction(wx, wy, dx, dy, dd)
     qx, qy = wx - t * dx, wy - t * dy
     return qx * qx + qy * qy
 
