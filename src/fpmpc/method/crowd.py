@@ -293,7 +293,7 @@ class CrowdFPMPC:
         # (the people as predicted, the stop within the path's checks)
         stop_check = c.follow_stop_check and obs.obstacles.count > 0
         next_speed = self._next_speed(v)
-        stop_end = self._stop_end(next_speed)
+        stop_end = c.dodge_sample_time * self._stop_samples(next_speed)  # [s] a stop's last check
         joint = stop_check and c.stop_speed_factor == 1.0 and stop_end <= times[-1] + 1e-9
         if joint:
             paths = motion_paths(x[:2], psi0, np.array([self._speed, next_speed]), np.array([target, psi0]),
@@ -310,8 +310,10 @@ class CrowdFPMPC:
                                                times)[0] < times[-1]:
                 return None
             turn = 0.0  # turning would touch someone: hold the attitude
-        if stop_check and not (free[1] >= stop_end - 1e-9 if joint else self._stop_clear(obs, next_speed)):
-            return None  # a stop from the speed it would take runs into someone
+        if stop_check:
+            stop_clear = free[1] >= stop_end - 1e-9 if joint else self._stop_clear(obs, next_speed)
+            if not stop_clear:
+                return None  # a stop from the speed it would take runs into someone
         omega_r = min(max(turn / p.control_period, -rate), rate)
         omega_t, ux, uy, speed = self._toward(x, psi0, target, v, omega_r)
         self._coast()
@@ -360,7 +362,8 @@ class CrowdFPMPC:
 
     def _plan_clear(self, obs: Observation, cmd: Command) -> bool:
         """Whether the plan's predicted path stays clear of the predicted people for
-        ``plan_check_time`` (the robot's covering disc, constant-velocity people)."""
+        ``plan_check_time`` (the robot's capsule, constant-velocity people), and a stop from its
+        speed until the robot stands (:meth:`_stop_clear`)."""
         if cmd.diagnostics is None or obs.obstacles.count == 0:
             return True
         pred = cmd.diagnostics.predicted
@@ -378,11 +381,10 @@ class CrowdFPMPC:
         return path_clear_time(obs, paths, attitudes, times, *self._capsule, *self._keep, speed_factor,
                                self.crowd.state_sigmas)
 
-    def _stop_end(self, speed: float) -> float:
-        """The last instant [s] at which a stop from ``speed`` [m/s] is checked: the first
-        ``dodge_sample_time`` sample after the robot stands."""
-        c = self.crowd
-        return c.dodge_sample_time * (math.ceil(speed / self.params.brake_decel / c.dodge_sample_time) + 1)
+    def _stop_samples(self, speed: float) -> int:
+        """How many ``dodge_sample_time`` samples a stop from ``speed`` [m/s] is checked at: until
+        the robot stands, and one more."""
+        return math.ceil(speed / self.params.brake_decel / self.crowd.dodge_sample_time) + 1
 
     def _stop_clear(self, obs: Observation, speed: float) -> bool:
         """Whether braking from ``speed`` [m/s] along the current direction of motion, from now
@@ -391,7 +393,7 @@ class CrowdFPMPC:
         c, x, decel = self.crowd, obs.state, self.params.brake_decel
         if obs.obstacles.count == 0:
             return True
-        stop = c.dodge_sample_time * np.arange(1, round(self._stop_end(speed) / c.dodge_sample_time) + 1)
+        stop = c.dodge_sample_time * np.arange(1, self._stop_samples(speed) + 1)
         psi = float(x[2] + x[3])
         brake = motion_paths(x[:2], psi, speed, np.array([psi]), np.zeros(1), stop, 0.0, c.accel, decel)[0]
         return bool(self._clear_time(obs, brake, np.full((1, stop.shape[0]), x[2]), stop,
@@ -451,8 +453,7 @@ class CrowdFPMPC:
         free = self._clear_time(obs, paths, attitude, times)
         braking = free[0]  # candidate 0 brakes along the current direction
         # a dodge must leave a clear way to stop: braking from where it is after the first sample
-        stop = times[0] + c.dodge_sample_time * np.arange(
-            1, math.ceil(self.robot.speed / p.brake_decel / c.dodge_sample_time) + 2)
+        stop = times[0] + c.dodge_sample_time * np.arange(1, self._stop_samples(self.robot.speed) + 1)
         brake = motion_paths(paths[:, 0], psis[:, 0], vs[:, 0], psis[:, 0], np.zeros_like(speeds),
                              stop - times[0], 0.0, c.accel, p.brake_decel)[0]
         stoppable = self._clear_time(obs, brake, attitude[:, :stop.shape[0]], stop) >= stop[-1]

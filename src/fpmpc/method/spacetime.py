@@ -166,6 +166,8 @@ def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts
             outer = r + soft
             outer_sq, r_sq = outer * outer, r * r
             same = sax == ax and say == ay and sux == ux and suy == uy
+            cx, cy = sax - ex, say - ey  # the soft parallelogram's corner, and the hard one's
+            hx, hy = ax - ex, ay - ey
             # the soft parallelogram's centre and circumradius: only cells within it plus ``outer``
             mx, my = sax + 0.5 * sux, say + 0.5 * suy
             bound = outer + math.sqrt(max((0.5 * sux + ex) ** 2 + (0.5 * suy + ey) ** 2,
@@ -180,14 +182,13 @@ def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts
                 chord = math.sqrt(bound * bound - dx * dx)
                 j0 = max(math.floor((my - chord - y0) / cell), 0, cj - w)
                 j1 = min(math.ceil((my + chord - y0) / cell), ny - 1, cj + w)
-                cx, cy = sax - ex, say - ey
                 for jj in range(j0, j1 + 1):
                     if occupied[layer, i, jj]:  # already: its closeness is never read
                         continue
                     py = y0 + jj * cell
                     d_sq = parallelogram_sq_distance(px, py, cx, cy, sux, suy, vx, vy)
                     if d_sq <= r_sq and (same or parallelogram_sq_distance(
-                            px, py, ax - ex, ay - ey, ux, uy, vx, vy) <= r_sq):
+                            px, py, hx, hy, ux, uy, vx, vy) <= r_sq):
                         occupied[layer, i, jj] = True
                     elif soft > 0.0 and d_sq < outer_sq:
                         c = 1.0 - max(math.sqrt(d_sq) - r, 0.0) / soft
