@@ -89,7 +89,7 @@ def test_stamp_marks_the_cells_within_reach_of_the_swept_segment() -> None:
     occupied, close = _stamp_one(a, b, e, 0.4, 0.3, n, cell)
     want_occupied, want_close, d = _stamp_reference(a, b, e, 0.4, 0.3, n, cell)
     exact = np.abs(d - 0.4) > 1e-9  # cells exactly at the reach may fall either way in rounding
-    assert exact.sum() < n * n
+    assert exact.mean() > 0.95 and want_occupied.any() and want_close.any()  # a real comparison
     np.testing.assert_array_equal(occupied[exact], want_occupied[exact])
     np.testing.assert_allclose(close[exact], want_close[exact], atol=1e-9)
 
@@ -111,6 +111,7 @@ def test_stamp_agrees_with_segment_distances_for_any_motion_and_attitude(seed: i
         occupied, close = _stamp_one(a, a + u, e, reach, soft, n, cell)
         want_occupied, want_close, d = _stamp_reference(a, a + u, e, reach, soft, n, cell)
         exact = np.abs(d - reach) > 1e-9
+        assert exact.sum() >= n * n - 8 and want_occupied.any()
         np.testing.assert_array_equal(occupied[exact], want_occupied[exact])
         np.testing.assert_allclose(close[exact], want_close[exact], atol=1e-9)
 
