@@ -9,7 +9,8 @@ two QPs) for what the look ahead does not settle. Each period:
 
 0. **The guide** (:mod:`fpmpc.method.spacetime`, ``CrowdParams.guide``): while someone moving
    could reach the robot within the guide's horizon, a space-time search finds the way to the goal
-   that keeps the robot's capsule clear of the people predicted at constant velocity. The robot
+   that keeps the robot's capsule clear of the people as predicted (at constant velocity unless
+   the controller is given another :class:`~fpmpc.method.prediction.Prediction`). The robot
    follows its start (:meth:`CrowdFPMPC._follow`: heading and speed towards the way's point
    ``lookahead`` layers on) when that motion passes the path check of 4. below; while following,
    the attitude turns to lay the robot's long side along the flow of the people near it (their
@@ -63,6 +64,7 @@ from fpmpc.compiled import R1, R2, R3, compiled, f8, i8
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.method.controller import FPMPC, Command, Observation
 from fpmpc.method.params import ControllerParams
+from fpmpc.method.prediction import Prediction
 from fpmpc.method.qp import SolveStatus
 from fpmpc.method.spacetime import GuideParams, SpaceTimeGuide, Way
 from fpmpc.model.geometry import closest_on_segment, segment_distance
@@ -165,7 +167,9 @@ class CrowdFPMPC:
     """FPMPC with time-indexed sweeps, a speed chosen each period, standing and dodging."""
 
     def __init__(self, robot: RobotSpec | None = None, params: ControllerParams | None = None,
-                 crowd: CrowdParams | None = None) -> None:
+                 crowd: CrowdParams | None = None, prediction: Prediction | None = None) -> None:
+        """``prediction``: where the guide expects the people to be
+        (:mod:`fpmpc.method.prediction`; constant velocity unless given)."""
         self.robot = robot or RobotSpec()
         self.params = (params or ControllerParams()).replace(fallback="none")
         self.crowd = crowd or CrowdParams()
@@ -185,7 +189,7 @@ class CrowdFPMPC:
         self._stage_reach = max(p.prohibit_distance, p.rot_influence, p.trans_influence)
         g = self.crowd.guide
         self._guide = None if g is None else SpaceTimeGuide(
-            self.robot.speed, self._capsule, self.params.margin, self.params.static_speed, g)
+            self.robot.speed, self._capsule, self.params.margin, self.params.static_speed, g, prediction)
         c = self.crowd
         #: [s] the instants at which a plan or the way's start is checked clear
         self._check_times = c.dodge_sample_time * np.arange(

@@ -5,7 +5,8 @@ what is in the way now. Among people walking at two or three times the robot's s
 late: by the time a person's region covers the robot's path, the only answer left is to brake,
 and braking in a person's path is being walked into. The guide looks further ahead: it searches a
 grid of the robot's surroundings, layer by layer in time, for the cheapest way to the goal that
-keeps the robot's capsule clear of every person predicted at constant velocity, and hands the
+keeps the robot's capsule clear of every person as predicted (at constant velocity unless the
+guide is given another :class:`~fpmpc.method.prediction.Prediction`), and hands the
 controller the start of it (a direction and a speed). Waiting is a move (stay in the cell), and
 so are stepping aside and backing off; the search finds when each is needed.
 
@@ -53,8 +54,9 @@ from numba import types
 from numpy.typing import NDArray
 
 from fpmpc.compiled import B2, I1, R2, R3, compiled, f8, i8
-from fpmpc.errors import ParameterError
+from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.method.goal_distance import GoalDistance
+from fpmpc.method.prediction import ConstantVelocity, Prediction
 from fpmpc.model.geometry import parallelogram_sq_distance
 from fpmpc.model.obstacles import Obstacles, Walls
 
@@ -301,14 +303,34 @@ class Way:
         return math.atan2(d[1], d[0]), speed if pace >= self.full_pace - 1e-9 else pace
 
 
+@dataclass(frozen=True, slots=True)
+class Stamped:
+    """A grid stamped for one search (:meth:`SpaceTimeGuide.stamp`): its first cell's centre
+    [m], the occupancy and closeness of each half-layer and cell, the cells at the goal, the
+    cost to go from each cell [s] and the extra cost of each first move [s]."""
+
+    origin: F
+    occupied: NDArray[np.bool_]
+    close: F
+    in_goal: NDArray[np.bool_]
+    to_go: F
+    first: F
+
+
 class SpaceTimeGuide:
     """The space-time search of the module for one robot: its speed, and its capsule
     ``(half_length, radius)`` [m], whose axis is the robot's lateral axis at the current attitude
     (half-length 0: a disc)."""
 
     def __init__(self, speed: float, capsule: tuple[float, float], margin: float,
-                 static_speed: float, params: GuideParams | None = None) -> None:
+                 static_speed: float, params: GuideParams | None = None,
+                 prediction: Prediction | None = None) -> None:
         self.params = p = params or GuideParams()
+        if prediction is not None and not isinstance(prediction, Prediction):
+            raise ParameterError(f"prediction: expected an object with positions(obstacles, times), "
+                                 f"got {type(prediction).__name__}")
+        #: where the people will be (:mod:`fpmpc.method.prediction`; constant velocity unless given)
+        self.prediction = prediction or ConstantVelocity()
         self.speed = float(speed)  # [m/s]
         self.capsule = capsule
         radius = capsule[1]
@@ -340,16 +362,52 @@ class SpaceTimeGuide:
             obstacles: Obstacles, walls: Walls, velocity: F | None = None) -> Way | None:
         """The cheapest way from ``position`` at ``attitude`` [rad] (see the module), or None when
         not a single move is clear. ``velocity`` [m/s]: the robot's, which
-        makes first moves that change it cost more (``turn_weight``)."""
+        makes first moves that change it cost more (``turn_weight``). The same as
+        :meth:`search` of :meth:`stamp`: a caller may run the two in different periods."""
+        return self.search(self.stamp(position, attitude, goal, goal_tolerance, obstacles, walls, velocity))
+
+    def stamp(self, position: F, attitude: float, goal: F, goal_tolerance: float,
+              obstacles: Obstacles, walls: Walls, velocity: F | None = None) -> Stamped:
+        """The first half of :meth:`way`: the grid around ``position`` with the people's and the
+        walls' occupancy and closeness, and the costs to go, ready for :meth:`search`."""
         first = np.zeros(self.offsets.shape[0])
         if velocity is not None:  # the change of velocity that each first move asks for
             move_velocity = self.offsets * (self.params.cell / self.params.layer_time)
             change = np.hypot(move_velocity[:, 0] - velocity[0], move_velocity[:, 1] - velocity[1])
             first = self.params.turn_weight * change / self.speed
-        return self._search(position, attitude, goal, goal_tolerance, obstacles, walls, first)
+        return self._stamp(position, attitude, goal, goal_tolerance, obstacles, walls, first)
 
-    def _search(self, position: F, attitude: float, goal: F, goal_tolerance: float,
-                obstacles: Obstacles, walls: Walls, first: F) -> Way | None:
+    def search(self, stamped: Stamped) -> Way | None:
+        """The second half of :meth:`way`: the cheapest way through ``stamped``'s grid, or None
+        when not a single move is clear."""
+        p, h = self.params, self.half
+        chosen = np.zeros(self._shape, dtype=np.int64)
+        layer, i, j = search_layers(stamped.occupied, stamped.close, self.offsets, self.lengths,
+                                    stamped.first, h, h, stamped.in_goal, stamped.to_go, p.layer_time,
+                                    p.close_weight, p.move_weight, chosen)
+        if layer == 0:
+            return None
+        cells = [(i, j)]
+        for k in range(layer - 1, -1, -1):
+            m = chosen[k, i, j]
+            i, j = i - int(self.offsets[m, 0]), j - int(self.offsets[m, 1])
+            cells.append((i, j))
+        idx = np.array(cells[::-1], dtype=float)
+        return Way(stamped.origin[None, :] + p.cell * idx, self.times[:layer + 1].copy(), layer == p.layers,
+                   self.full_pace)
+
+    def _predict(self, obstacles: Obstacles, times: F) -> F:
+        """The prediction's positions (T, J, 2) [m] at ``times`` [s], checked."""
+        out = self.prediction.positions(obstacles, times)
+        shape = (times.shape[0], obstacles.count, 2)
+        if not isinstance(out, np.ndarray) or out.shape != shape or not np.all(np.isfinite(out)):
+            got = out.shape if isinstance(out, np.ndarray) else type(out).__name__
+            raise ObservationError(f"prediction.positions ({type(self.prediction).__name__}): expected "
+                                   f"finite numbers of shape {shape}, got {got}")
+        return out
+
+    def _stamp(self, position: F, attitude: float, goal: F, goal_tolerance: float,
+               obstacles: Obstacles, walls: Walls, first: F) -> Stamped:
         p, cell, h = self.params, self.params.cell, self.half
         half_length, radius = self.capsule
         ex, ey = half_length * -math.sin(attitude), half_length * math.cos(attitude)
@@ -359,10 +417,12 @@ class SpaceTimeGuide:
         pos, vel = obstacles.positions, obstacles.velocities
         moving = np.linalg.norm(vel, axis=1) > self.static_speed
         base = obstacles.radii + radius + self.half_move + np.where(moving, self.margin, 0.0)
-        starts = pos[None] + vel[None] * t0[:, None, None]  # (2L, J, 2)
-        ends = pos[None] + vel[None] * t1[:, None, None]
-        soft_starts = pos[None] + vel[None] * (t0 * (1.0 - p.speed_spread))[:, None, None]
-        soft_ends = pos[None] + vel[None] * (t1 * (1.0 + p.speed_spread))[:, None, None]
+        predict = self._predict
+        starts, ends = predict(obstacles, t0), predict(obstacles, t1)  # (2L, J, 2)
+        soft_starts, soft_ends = starts, ends
+        if p.speed_spread > 0.0:  # where they would be at (1 -+ spread) times the time elapsed
+            soft_starts = predict(obstacles, t0 * (1.0 - p.speed_spread))
+            soft_ends = predict(obstacles, t1 * (1.0 + p.speed_spread))
         reach = np.broadcast_to(base[None], (t0.shape[0], base.shape[0]))
         comfort = np.broadcast_to(np.where(self._second_half, p.comfort + p.growth * t1, 0.0)[:, None],
                                   reach.shape)
@@ -397,21 +457,10 @@ class SpaceTimeGuide:
         if p.tail_cost > 0.0 and p.tail_time > 0.0 and pos.shape[0]:
             tail = np.zeros((1, n, n), dtype=bool)
             t_end = self.times[-1]
-            tail_a, tail_b = (pos + vel * t_end)[None], (pos + vel * (t_end + p.tail_time))[None]
+            tail_a = predict(obstacles, np.array([t_end]))
+            tail_b = predict(obstacles, np.array([t_end + p.tail_time]))
             stamp_layers(origin[0], origin[1], cell, ex, ey, tail_a, tail_b, tail_a, tail_b,
                          base[None] - self.half_move, np.zeros((1, pos.shape[0])),
                          self._windows[-1:], tail, np.zeros((1, n, n)))
             to_go = to_go + p.tail_cost * tail[0]
-        chosen = np.zeros(self._shape, dtype=np.int64)
-        layer, i, j = search_layers(occupied, close, self.offsets, self.lengths, first, h, h, in_goal,
-                                    to_go, p.layer_time, p.close_weight, p.move_weight, chosen)
-        if layer == 0:
-            return None
-        cells = [(i, j)]
-        for k in range(layer - 1, -1, -1):
-            m = chosen[k, i, j]
-            i, j = i - int(self.offsets[m, 0]), j - int(self.offsets[m, 1])
-            cells.append((i, j))
-        idx = np.array(cells[::-1], dtype=float)
-        return Way(origin[None, :] + cell * idx, self.times[:layer + 1].copy(), layer == p.layers,
-                   self.full_pace)
+        return Stamped(origin, occupied, close, in_goal, to_go, first)
