@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from fpmpc import ObservationError, ParameterError
-from fpmpc.method.crowd import CrowdFPMPC
+from fpmpc.method.crowd import CrowdFPMPC, CrowdParams
 from fpmpc.method.prediction import ConstantVelocity, Prediction
 from fpmpc.method.spacetime import GuideParams, SpaceTimeGuide
 from fpmpc.model.obstacles import Obstacles, Walls
@@ -89,6 +89,8 @@ def test_a_prediction_without_positions_is_refused_by_name() -> None:
         _guide(object())  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="prediction"):
         CrowdFPMPC(prediction="constant")  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match=r"prediction: .*crowd\.guide is None"):
+        CrowdFPMPC(crowd=CrowdParams(guide=None), prediction=ConstantVelocity())
 
 
 def test_a_prediction_that_returns_nonsense_is_named_in_the_error() -> None:

@@ -188,6 +188,9 @@ class CrowdFPMPC:
         p = self.params
         self._stage_reach = max(p.prohibit_distance, p.rot_influence, p.trans_influence)
         g = self.crowd.guide
+        if g is None and prediction is not None:
+            raise ParameterError("prediction: only the guide plans against a prediction, and crowd.guide "
+                                 "is None")
         self._guide = None if g is None else SpaceTimeGuide(
             self.robot.speed, self._capsule, self.params.margin, self.params.static_speed, g, prediction)
         c = self.crowd
