@@ -1,7 +1,8 @@
 """What a better prediction of the people is worth to the crowd method, on recorded scenes.
 
 Run: ``python benchmarks/prediction_value.py [--families eth,zara01,students] [--count 26]
-[--seed 1] [--predictions constant_velocity,recorded,mean_velocity,turning] [--workers 2]``.
+[--seed 1] [--predictions constant_velocity,recorded,mean_velocity,turning] [--workers 2]``
+(about 9 minutes for the 312 runs of the defaults on 2 cores).
 
 The crowd method's space-time guide plans against a :class:`fpmpc.method.prediction.Prediction`
 (constant velocity by default). Here it is run on the recorded families with the guide given, in
