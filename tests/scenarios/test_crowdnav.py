@@ -16,7 +16,7 @@ from fpmpc.sim.metrics import close_share, metrics, separations
 
 def test_family_names_cover_layouts_humans_and_visibility() -> None:
     names = list(REACTIVE_FAMILIES)
-    assert len(names) == 13 and names[-1] == "factory_aisle"
+    assert len(names) == 14 and names[-2:] == ["factory_aisle", "factory_aisle_invisible"]
     assert {"circle_crossing_5_visible", "square_crossing_20_invisible"} <= set(names)
     assert not set(names) & set(FAMILIES)  # the default campaign is unchanged
     assert set(names) <= set(family_names())
@@ -57,6 +57,44 @@ def test_factory_aisle_has_walls_stations_and_maybe_a_forklift() -> None:
     assert stopping and all(3.0 <= o["motion"]["dwell"] <= 10.0 for o in stopping)
     assert any(any("motion" not in o for o in m["obstacles"]) for m in mappings)  # forklifts
     assert any(o["velocity"][0] < 0 for o in workers) and any(o["velocity"][0] > 0 for o in workers)
+
+
+def _at(points: np.ndarray, t: float) -> np.ndarray:
+    return np.array([np.interp(t, points[:, 0], points[:, k]) for k in (1, 2)])
+
+
+def test_invisible_factory_aisle_has_cross_aisles_and_every_kind_of_worker() -> None:
+    mappings = generate("factory_aisle_invisible", 30, 1)
+    assert mappings == generate("factory_aisle_invisible", 30, 1)
+    assert generate("factory_aisle_invisible", 3, 1) == mappings[:3]
+    kinds = {"oncoming": 0, "overtaking": 0, "crossing": 0}
+    stations = 0
+    for m in mappings:
+        sc = scenario_from_dict(m, source=m["name"])
+        mains = [w for w in m["walls"] if w["from"][1] == w["to"][1]]  # the aisle's, along x
+        y = sorted({abs(w["from"][1]) for w in mains})
+        assert len(y) == 1 and 2.4 <= 2 * y[0] - 0.2 <= 3.4 + 1e-9  # free width between the walls
+        assert len(mains) in (4, 6)  # each side cut by one or two cross aisles
+        for o in m["obstacles"]:
+            pts = np.array(o["motion"]["points"])
+            assert o["motion"]["type"] == "waypoints" and "velocity" not in o
+            legs = np.diff(pts, axis=0)
+            speeds = np.hypot(legs[:, 1], legs[:, 2]) / np.maximum(legs[:, 0], 1e-12)
+            walking = speeds[speeds > 0]
+            assert walking.size and np.allclose(walking, walking[0], rtol=1e-3)
+            assert 0.8 - 1e-3 <= walking[0] <= 1.4 + 1e-3
+            if pts[0, 1] == pts[-1, 1]:
+                kinds["crossing"] += 1
+                assert pts[0, 2] * pts[-1, 2] <= 0.0  # across the aisle
+            else:
+                kinds["overtaking" if pts[-1, 1] > pts[0, 1] else "oncoming"] += 1
+                stations += len(pts) > 2
+            # clear of the robot's start over the grace period, as the generator's rule says
+            for t in np.arange(0.0, 2.0 + 1e-9, 0.1):
+                assert np.hypot(*_at(pts, t)) > half_diagonal() + o["radius"] + 0.3 - 1e-3
+        assert sc.walls.count == len(m["walls"])
+    assert min(kinds.values()) > 0 and stations > 0
+    assert kinds["overtaking"] > 10  # the workers who catch the robot up from behind
 
 
 def test_crowdnav_metrics_of_a_run() -> None:

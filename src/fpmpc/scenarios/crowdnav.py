@@ -27,8 +27,10 @@ nobody stands on the robot's goal at the end.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -87,6 +89,25 @@ FORKLIFT_SPEED: tuple[float, float] = (0.3, 0.6)  # [m/s]
 FORKLIFT_START: tuple[float, float] = (1.0, 6.0)  # [m] how far beyond the goal it starts
 FORKLIFT_WALL_GAP = 0.15  # [m] surface gap between the forklift and the wall it keeps to
 
+# --------------------------------------------------------------------------- factory aisle, invisible
+
+BLIND_AISLE_WIDTH: tuple[float, float] = (2.4, 3.4)  # [m] free width between the walls' surfaces
+BLIND_AISLE_BEHIND = 8.0  # [m] the walls run this far behind the start (overtakers come from there)
+BLIND_AISLE_AHEAD = 8.0  # [m] ... and this far beyond the goal (oncoming workers come from there)
+CROSS_AISLES = (1, 2)  # [-] cross aisles per scenario
+CROSS_AISLE_X: tuple[float, float] = (0.2, 0.85)  # [-] where a cross aisle meets the aisle, fraction
+CROSS_AISLE_WIDTH: tuple[float, float] = (1.6, 2.4)  # [m] free width of a cross aisle
+CROSS_AISLE_APART = 1.5  # [m] least wall length between two cross aisles' openings
+CROSS_AISLE_REACH = 5.0  # [m] how far a cross aisle's walls run out from the aisle's walls
+BLIND_WORKERS = (4, 8)  # [-] workers per scenario
+BLIND_WORKER_SPEED: tuple[float, float] = (0.8, 1.4)  # [m/s] walking speed
+BLIND_KINDS = ("oncoming", "overtaking", "crossing")  # what a worker does, drawn with ...
+BLIND_KIND_WEIGHTS = (0.35, 0.4, 0.25)  # [-] ... these probabilities
+OVERTAKER_START: tuple[float, float] = (1.5, 7.5)  # [m] how far behind the start an overtaker starts
+ONCOMING_START: tuple[float, float] = (0.3, 1.5)  # [-] an oncoming worker's start x, fraction of length
+CROSSING_OFFSET = 3.0  # [s] largest |crosser's - straight robot's time| at the cross aisle
+BLIND_STATION = 0.4  # [-] probability that an oncoming or overtaking worker stops at a station
+
 
 def _reactive(kind: str, x: float, y: float, goals: list[tuple[float, float]], speed: float,
               radius: float, sees: bool, dwell: float = 0.0, moving: bool = False) -> Obstacle:
@@ -135,8 +156,10 @@ def _place(rng: np.random.Generator, draw: Draw, placed: list[Obstacle], length:
     others (surface gap ``gap``; with ``goals_apart``, CrowdNav's rule for the goals too)."""
     for _ in range(MAX_ATTEMPTS):
         o = draw(rng)
-        reactive = "goals" in (o.get("motion") or {})
-        if ((_clear_reactive(o, length) if reactive else _fixed_clear(o, length))
+        motion = o.get("motion") or {}
+        clear = (_clear_reactive if "goals" in motion else _waypoints_clear if "points" in motion
+                 else _fixed_clear)
+        if (clear(o, length)
                 and all(_gap(o, p) >= gap for p in placed)
                 and (not goals_apart or all(_goals_apart(o, p) for p in placed))
                 and _off_walls(o, walls or [])):
@@ -144,6 +167,21 @@ def _place(rng: np.random.Generator, draw: Draw, placed: list[Obstacle], length:
             return
     raise ScenarioError(f"length: cannot place {what} clear of the start, the goal and the others in "
                         f"{MAX_ATTEMPTS} attempts with length {length:g} m")
+
+
+def _waypoints_clear(o: Obstacle, length: float) -> bool:
+    """The generator's start rule along the worker's waypoints over the first ``START_GRACE``
+    (sampled every 0.05 s), the goal rule at t = 0, and no station near the start or goal."""
+    points = np.array(o["motion"]["points"], dtype=float)
+    for t in np.arange(0.0, START_GRACE + 1e-9, 0.05):
+        at = [float(np.interp(t, points[:, 0], points[:, k])) for k in (1, 2)]
+        if start_clearance({"position": at, "radius": o["radius"]}) <= START_CLEARANCE:
+            return False
+    stops = [p for a, p in itertools.pairwise(points) if a[1] == p[1] and a[2] == p[2]]
+    return goal_clearance(o, length) > GOAL_CLEARANCE and all(
+        start_clearance({"position": [p[1], p[2]], "radius": o["radius"]}) > START_CLEARANCE
+        and goal_clearance({"position": [p[1], p[2]], "radius": o["radius"]}, length) > GOAL_CLEARANCE
+        for p in stops)
 
 
 def _fixed_clear(o: Obstacle, length: float) -> bool:
@@ -236,6 +274,103 @@ def _factory_aisle(rng: np.random.Generator, length: float) -> tuple[list[Obstac
     return placed, walls, what
 
 
+def _walk(points: list[tuple[float, float]], speed: float, dwell_at: int | None = None,
+          dwell: float = 0.0) -> list[list[float]]:
+    """Waypoints ``[t, x, y]`` through ``points`` at ``speed`` [m/s], from t = 0, standing ``dwell``
+    [s] at point ``dwell_at``."""
+    out, t = [[0.0, _num(points[0][0]), _num(points[0][1])]], 0.0
+    for k in range(1, len(points)):
+        (ax, ay), (bx, by) = points[k - 1], points[k]
+        t += math.hypot(bx - ax, by - ay) / speed
+        out.append([_num(t), _num(bx), _num(by)])
+        if k == dwell_at:
+            t += dwell
+            out.append([_num(t), _num(bx), _num(by)])
+    return out
+
+
+def _factory_aisle_invisible(rng: np.random.Generator, length: float
+                             ) -> tuple[list[Obstacle], list[Wall], str]:
+    thickness = AISLE_WALL_THICKNESS
+    chosen: dict[str, Any] = {}
+
+    def aisles(rng: np.random.Generator) -> list[Wall]:
+        width = _uniform(rng, BLIND_AISLE_WIDTH)
+        half = 0.5 * width
+        y_wall = half + 0.5 * thickness
+        n = _integer(rng, CROSS_AISLES)
+        x0, x1 = START[0] - BLIND_AISLE_BEHIND, length + BLIND_AISLE_AHEAD
+        for _ in range(MAX_ATTEMPTS):  # openings at least CROSS_AISLE_APART of wall apart
+            crossings = sorted((_uniform(rng, CROSS_AISLE_X) * length, _uniform(rng, CROSS_AISLE_WIDTH))
+                               for _ in range(n))
+            edges = [x0]  # the main walls' segments between the openings (round ends half the thickness off)
+            for xc, w in crossings:
+                edges += [xc - 0.5 * (w + thickness), xc + 0.5 * (w + thickness)]
+            edges.append(x1)
+            spans = list(zip(edges[0::2], edges[1::2], strict=True))
+            if all(b - a >= CROSS_AISLE_APART for a, b in spans):
+                break
+        else:
+            raise ScenarioError(f"length: cannot place {n} cross aisles {CROSS_AISLE_APART} m apart in "
+                                f"{MAX_ATTEMPTS} attempts with length {length:g} m")
+        walls = [_wall(a, side * y_wall, b, side * y_wall, thickness)
+                 for side in (1.0, -1.0) for a, b in spans]
+        for xc, w in crossings:  # the cross aisle's own walls, out from the openings' edges
+            for edge in (xc - 0.5 * (w + thickness), xc + 0.5 * (w + thickness)):
+                walls += [_wall(edge, side * y_wall, edge, side * (y_wall + CROSS_AISLE_REACH), thickness)
+                          for side in (1.0, -1.0)]
+        chosen.update(width=width, crossings=crossings)
+        return walls
+
+    walls = _place_walls(rng, aisles, length, "the aisle and its cross aisles")
+    half, crossings = 0.5 * chosen["width"], chosen["crossings"]
+    r = WORKER_RADIUS
+    lane = half - r - WORKER_WALL_GAP  # [m] largest |y| of a worker walking along the aisle
+
+    def worker(rng: np.random.Generator) -> Obstacle:
+        kind = BLIND_KINDS[int(rng.choice(len(BLIND_KINDS), p=BLIND_KIND_WEIGHTS))]
+        speed = _uniform(rng, BLIND_WORKER_SPEED)
+        if kind == "crossing":
+            xc, w = crossings[int(rng.integers(len(crossings)))]
+            x = xc + _symmetric(rng, 0.5 * w - r - WORKER_WALL_GAP)
+            side = 1.0 if rng.random() < 0.5 else -1.0  # +1: from the robot's left
+            far = half + CROSS_AISLE_REACH
+            # timed to cross the aisle's centre line near when a straight-driving robot gets there
+            t_c = max((x - START[0]) / ROBOT.speed + _symmetric(rng, CROSSING_OFFSET), 0.0)
+            y0 = side * min(speed * t_c, far)
+            points = _walk([(x, y0), (x, -side * far)], speed)
+        else:
+            y = _symmetric(rng, lane)
+            if kind == "overtaking":
+                x, end = START[0] - _uniform(rng, OVERTAKER_START), length + BLIND_AISLE_AHEAD
+            else:
+                x, end = _uniform(rng, ONCOMING_START) * length, START[0] - BLIND_AISLE_BEHIND
+            if rng.random() < BLIND_STATION:
+                sx = _uniform(rng, (min(x, end), max(x, end)))
+                sx = min(max(sx, START[0] + 1.0), length - 1.0)  # a station inside the aisle
+                sy = (1.0 if rng.random() < 0.5 else -1.0) * (half - r - STATION_GAP)
+                points = _walk([(x, y), (sx, sy), (end, sy)], speed, 1, _uniform(rng, STATION_DWELL))
+            else:
+                points = _walk([(x, y), (end, y)], speed)
+        motion = {"type": "waypoints", "points": points}
+        return {"position": points[0][1:], "radius": _num(r), "motion": motion}
+
+    placed: list[Obstacle] = []
+    n = _integer(rng, BLIND_WORKERS)
+    for _ in range(n):
+        _place(rng, worker, placed, length, "a worker", walls)
+    counts = dict.fromkeys(BLIND_KINDS, 0)
+    for o in placed:  # crossers keep their x; the others walk along +x (overtaking) or -x
+        (_, xa, _), (_, xb, _) = o["motion"]["points"][0], o["motion"]["points"][-1]
+        counts["crossing" if xa == xb else "overtaking" if xb > xa else "oncoming"] += 1
+    stations = sum(len(o["motion"]["points"]) > 2 for o in placed)
+    where = ", ".join(f"{xc:.2f}" for xc, _ in crossings)
+    what = (f"an aisle of free width {chosen['width']:.3f} m with cross aisles at x = {where} m, {n} workers "
+            f"who do not see the robot ({counts['oncoming']} oncoming, {counts['overtaking']} overtaking, "
+            f"{counts['crossing']} crossing), {stations} stopping at a station")
+    return placed, walls, what
+
+
 def _no_walls(build: Callable[[np.random.Generator, float], tuple[list[Obstacle], str]]
               ) -> Callable[[np.random.Generator, float], tuple[list[Obstacle], list[Wall], str]]:
     def with_walls(rng: np.random.Generator, length: float) -> tuple[list[Obstacle], list[Wall], str]:
@@ -248,4 +383,4 @@ def _no_walls(build: Callable[[np.random.Generator, float], tuple[list[Obstacle]
 REACTIVE_BUILDERS.update(
     {f"{layout}_{n}_{vis}": _no_walls(_crossing(layout, n, sees))
      for layout in CROWDNAV_LAYOUTS for n in CROWDNAV_HUMANS for vis, sees in CROWDNAV_VISIBILITY.items()},
-    factory_aisle=_factory_aisle)
+    factory_aisle=_factory_aisle, factory_aisle_invisible=_factory_aisle_invisible)

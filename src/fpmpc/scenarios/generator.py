@@ -71,6 +71,8 @@ REACTIVE_FAMILIES: dict[str, str] = {
        for layout in CROWDNAV_LAYOUTS for n in CROWDNAV_HUMANS for vis in CROWDNAV_VISIBILITY},
     "factory_aisle": "an aisle between walls, social-force workers walking both ways, some stopping at "
                      "stations, maybe a forklift",
+    "factory_aisle_invisible": "an aisle with cross aisles, workers who do not see the robot coming "
+                               "towards it, overtaking it, crossing at the openings, stopping at stations",
 }
 
 # --------------------------------------------------------------------------- common frame
