@@ -99,6 +99,21 @@ def test_a_prediction_that_returns_nonsense_is_named_in_the_error() -> None:
         _guide(Broken()).way(np.zeros(2), 0.0, GOAL, 0.2, people, Walls.empty())
 
 
+class Single:
+    """Constant velocity in single precision and Fortran order: accepted as float64."""
+
+    name: ClassVar[str] = "single"
+
+    def positions(self, obstacles: Obstacles, times: np.ndarray) -> np.ndarray:
+        return np.asfortranarray(ConstantVelocity().positions(obstacles, times).astype(np.float32))
+
+
+def test_a_prediction_in_another_float_type_or_layout_is_taken() -> None:
+    people = _people([[4.0, 0.3], [2.0, -3.0]], [[-1.3, 0.0], [0.0, 1.3]])
+    way = _guide(Single()).way(np.zeros(2), 0.0, GOAL, 0.2, people, Walls.empty())
+    assert way is not None and way.complete
+
+
 def test_the_crowd_method_hands_its_prediction_to_the_guide() -> None:
     p = WalksAtTheRobot()
     ctrl = CrowdFPMPC(prediction=p)

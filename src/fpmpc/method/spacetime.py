@@ -400,11 +400,13 @@ class SpaceTimeGuide:
         """The prediction's positions (T, J, 2) [m] at ``times`` [s], checked."""
         out = self.prediction.positions(obstacles, times)
         shape = (times.shape[0], obstacles.count, 2)
-        if not isinstance(out, np.ndarray) or out.shape != shape or not np.all(np.isfinite(out)):
-            got = out.shape if isinstance(out, np.ndarray) else type(out).__name__
+        numbers = isinstance(out, np.ndarray) and out.dtype.kind in "fiu"
+        if not numbers or out.shape != shape or not np.all(np.isfinite(out)):
+            got = (f"{out.dtype} of shape {out.shape}" if isinstance(out, np.ndarray)
+                   else type(out).__name__)
             raise ObservationError(f"prediction.positions ({type(self.prediction).__name__}): expected "
                                    f"finite numbers of shape {shape}, got {got}")
-        return out
+        return np.ascontiguousarray(out, dtype=np.float64)
 
     def _stamp(self, position: F, attitude: float, goal: F, goal_tolerance: float,
                obstacles: Obstacles, walls: Walls, first: F) -> Stamped:
