@@ -97,6 +97,15 @@ def test_invisible_factory_aisle_has_cross_aisles_and_every_kind_of_worker() -> 
     assert kinds["overtaking"] > 10  # the workers who catch the robot up from behind
 
 
+@pytest.mark.parametrize("length", [5.0, 8.0, 40.0])
+def test_invisible_factory_aisle_fits_any_length(length: float) -> None:
+    for m in generate("factory_aisle_invisible", 10, 2, length=length):
+        openings = m["description"].split("cross aisles at x = ")[1].split(" m,")[0].split(", ")
+        xs = [float(x) for x in openings]
+        assert all(0.2 * length - 1e-3 <= x <= 0.85 * length + 1e-3 for x in xs)
+        assert len(xs) == 1 or length >= 8.0 + 1e-9
+
+
 def test_crowdnav_metrics_of_a_run() -> None:
     sc = scenario_from_dict(generate("circle_crossing_5_invisible", 1, 0)[0])
     traj = simulate(sc, "proposed")

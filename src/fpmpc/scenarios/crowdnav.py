@@ -299,6 +299,9 @@ def _factory_aisle_invisible(rng: np.random.Generator, length: float
         half = 0.5 * width
         y_wall = half + 0.5 * thickness
         n = _integer(rng, CROSS_AISLES)
+        room = (CROSS_AISLE_X[1] - CROSS_AISLE_X[0]) * length  # [m] where openings may be
+        n = min(n, max(1, int((room + CROSS_AISLE_APART) // (CROSS_AISLE_WIDTH[1] + thickness
+                                                             + CROSS_AISLE_APART))))
         x0, x1 = START[0] - BLIND_AISLE_BEHIND, length + BLIND_AISLE_AHEAD
         for _ in range(MAX_ATTEMPTS):  # openings at least CROSS_AISLE_APART of wall apart
             crossings = sorted((_uniform(rng, CROSS_AISLE_X) * length, _uniform(rng, CROSS_AISLE_WIDTH))
