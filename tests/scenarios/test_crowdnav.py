@@ -104,6 +104,8 @@ def test_invisible_factory_aisle_fits_any_length(length: float) -> None:
         xs = [float(x) for x in openings]
         assert all(0.2 * length - 1e-3 <= x <= 0.85 * length + 1e-3 for x in xs)
         assert len(xs) == 1 or length >= 8.0 + 1e-9
+        for o in m["obstacles"]:  # everyone starts within the aisle's length
+            assert -8.0 - 1e-9 <= o["motion"]["points"][0][1] <= length + 8.0
 
 
 def test_crowdnav_metrics_of_a_run() -> None:

@@ -347,7 +347,9 @@ def _factory_aisle_invisible(rng: np.random.Generator, length: float
             if kind == "overtaking":
                 x, end = START[0] - _uniform(rng, OVERTAKER_START), length + BLIND_AISLE_AHEAD
             else:
-                x, end = _uniform(rng, ONCOMING_START) * length, START[0] - BLIND_AISLE_BEHIND
+                # inside the aisle's far end, however long the aisle
+                x = min(_uniform(rng, ONCOMING_START) * length, length + BLIND_AISLE_AHEAD - r)
+                end = START[0] - BLIND_AISLE_BEHIND
             if rng.random() < BLIND_STATION:
                 sx = _uniform(rng, (min(x, end), max(x, end)))
                 sx = min(max(sx, START[0] + 1.0), length - 1.0)  # a station inside the aisle
