@@ -119,3 +119,23 @@ def test_the_crowd_method_hands_its_prediction_to_the_guide() -> None:
     ctrl = CrowdFPMPC(prediction=p)
     assert ctrl._guide is not None and ctrl._guide.prediction is p
     assert isinstance(CrowdFPMPC()._guide.prediction, ConstantVelocity)  # type: ignore[union-attr]
+
+
+def test_a_users_prediction_drives_a_closed_loop_as_docs_usage_shows() -> None:
+    """docs/usage.md: a prediction written by a user, equal to constant velocity, gives the same run."""
+    from fpmpc import scenario_from_dict, simulate
+    from fpmpc.scenarios.generator import generate
+
+    class MyPrediction:
+        name = "mine"
+
+        def positions(self, obstacles: Obstacles, times: np.ndarray) -> np.ndarray:
+            return obstacles.positions[None] + obstacles.velocities[None] * times[:, None, None]
+
+    mapping = generate("crossing", 1, 1)[0]
+    scenario = scenario_from_dict(mapping, source=mapping["name"])
+    controller = CrowdFPMPC(scenario.robot, scenario.controller, prediction=MyPrediction())
+    mine = simulate(scenario, "crowd", controller=controller)
+    shipped = simulate(scenario, "crowd")
+    assert mine.outcome == shipped.outcome
+    np.testing.assert_array_equal(mine.rows[:, :10], shipped.rows[:, :10])  # t, pose, inputs, clearance
