@@ -56,9 +56,12 @@ from fpmpc.scenarios.generator import (
     _symmetric,
     _uniform,
     _wall,
+    aisle_spans,
+    aisle_walls,
     goal_clearance,
     start_clearance,
 )
+from fpmpc.sim.motion import WaypointsMotion
 
 # --------------------------------------------------------------------------- CrowdNav layouts
 
@@ -173,10 +176,9 @@ def _waypoints_clear(o: Obstacle, length: float) -> bool:
     """The generator's start rule along the worker's waypoints over the first ``START_GRACE``
     (sampled every 0.05 s), the goal rule at t = 0, and no station near the start or goal."""
     points = np.array(o["motion"]["points"], dtype=float)
-    for t in np.arange(0.0, START_GRACE + 1e-9, 0.05):
-        at = [float(np.interp(t, points[:, 0], points[:, k])) for k in (1, 2)]
-        if start_clearance({"position": at, "radius": o["radius"]}) <= START_CLEARANCE:
-            return False
+    walked = WaypointsMotion(points).position(np.arange(0.0, START_GRACE + 1e-9, 0.05))
+    if any(start_clearance({"position": at, "radius": o["radius"]}) <= START_CLEARANCE for at in walked):
+        return False
     stops = [p for a, p in itertools.pairwise(points) if a[1] == p[1] and a[2] == p[2]]
     return goal_clearance(o, length) > GOAL_CLEARANCE and all(
         start_clearance({"position": [p[1], p[2]], "radius": o["radius"]}) > START_CLEARANCE
@@ -306,18 +308,12 @@ def _factory_aisle_invisible(rng: np.random.Generator, length: float
         for _ in range(MAX_ATTEMPTS):  # openings at least CROSS_AISLE_APART of wall apart
             crossings = sorted((_uniform(rng, CROSS_AISLE_X) * length, _uniform(rng, CROSS_AISLE_WIDTH))
                                for _ in range(n))
-            edges = [x0]  # the main walls' segments between the openings (round ends half the thickness off)
-            for xc, w in crossings:
-                edges += [xc - 0.5 * (w + thickness), xc + 0.5 * (w + thickness)]
-            edges.append(x1)
-            spans = list(zip(edges[0::2], edges[1::2], strict=True))
-            if all(b - a >= CROSS_AISLE_APART for a, b in spans):
+            if all(b - a >= CROSS_AISLE_APART for a, b in aisle_spans(x0, x1, thickness, crossings)):
                 break
         else:
             raise ScenarioError(f"length: cannot place {n} cross aisles {CROSS_AISLE_APART} m apart in "
                                 f"{MAX_ATTEMPTS} attempts with length {length:g} m")
-        walls = [_wall(a, side * y_wall, b, side * y_wall, thickness)
-                 for side in (1.0, -1.0) for a, b in spans]
+        walls = aisle_walls(x0, x1, y_wall, thickness, crossings)
         for xc, w in crossings:  # the cross aisle's own walls, out from the openings' edges
             for edge in (xc - 0.5 * (w + thickness), xc + 0.5 * (w + thickness)):
                 walls += [_wall(edge, side * y_wall, edge, side * (y_wall + CROSS_AISLE_REACH), thickness)

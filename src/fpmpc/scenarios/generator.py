@@ -287,6 +287,26 @@ def _place(
 DrawWalls = Callable[[np.random.Generator], list[Wall]]
 
 
+def aisle_spans(x0: float, x1: float, thickness: float,
+                openings: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The stretches ``(a, b)`` [m] along x of an aisle's wall from ``x0`` to ``x1`` that are left
+    by ``openings`` (centre x, free width) [m], in order; each stretch ends half the wall's
+    ``thickness`` short of an opening (the capsule's round end)."""
+    edges = [x0]
+    for xc, w in openings:
+        edges += [xc - 0.5 * (w + thickness), xc + 0.5 * (w + thickness)]
+    edges.append(x1)
+    return list(zip(edges[0::2], edges[1::2], strict=True))
+
+
+def aisle_walls(x0: float, x1: float, y_wall: float, thickness: float,
+                openings: list[tuple[float, float]]) -> list[Wall]:
+    """Both walls of an aisle along x, their centre lines at ``y = +-y_wall`` [m], cut by
+    ``openings`` (:func:`aisle_spans`): the left wall's stretches, then the right's."""
+    spans = aisle_spans(x0, x1, thickness, openings)
+    return [_wall(a, side * y_wall, b, side * y_wall, thickness) for side in (1.0, -1.0) for a, b in spans]
+
+
 def _place_walls(rng: np.random.Generator, draw: DrawWalls, length: float, what: str) -> list[Wall]:
     """``draw(rng)`` once all its walls are clear of the start and the goal."""
     for _ in range(MAX_ATTEMPTS):
@@ -446,13 +466,8 @@ def _corridor(rng: np.random.Generator, length: float) -> tuple[list[Obstacle], 
         opening = _uniform(rng, CORRIDOR_OPENING) if crossing else 0.0
         y_wall = 0.5 * (width + thickness)  # the walls' centre lines, both sides of the path
         x0, x1 = START[0] - CORRIDOR_OVERHANG, length + CORRIDOR_OVERHANG
-        # Without a cross aisle one segment per side, else two, ending half the thickness away
-        # from the opening (the capsules' round ends).
-        spans = [(x0, x1)] if not crossing else [
-            (x0, x_open - 0.5 * (opening + thickness)), (x_open + 0.5 * (opening + thickness), x1)]
         chosen.update(width=width, crossing=crossing, x_open=x_open, opening=opening)
-        return [_wall(a, side * y_wall, b, side * y_wall, thickness) for side in (1.0, -1.0)
-                for a, b in spans]
+        return aisle_walls(x0, x1, y_wall, thickness, [(x_open, opening)] if crossing else [])
 
     walls = _place_walls(rng, aisle, length, "the corridor walls")
     half = 0.5 * chosen["width"]
