@@ -303,20 +303,6 @@ class Way:
         return math.atan2(d[1], d[0]), speed if pace >= self.full_pace - 1e-9 else pace
 
 
-@dataclass(frozen=True, slots=True)
-class Stamped:
-    """A grid stamped for one search (:meth:`SpaceTimeGuide.stamp`): its first cell's centre
-    [m], the occupancy and closeness of each half-layer and cell, the cells at the goal, the
-    cost to go from each cell [s] and the extra cost of each first move [s]."""
-
-    origin: F
-    occupied: NDArray[np.bool_]
-    close: F
-    in_goal: NDArray[np.bool_]
-    to_go: F
-    first: F
-
-
 class SpaceTimeGuide:
     """The space-time search of the module for one robot: its speed, and its capsule
     ``(half_length, radius)`` [m], whose axis is the robot's lateral axis at the current attitude
@@ -362,39 +348,13 @@ class SpaceTimeGuide:
             obstacles: Obstacles, walls: Walls, velocity: F | None = None) -> Way | None:
         """The cheapest way from ``position`` at ``attitude`` [rad] (see the module), or None when
         not a single move is clear. ``velocity`` [m/s]: the robot's, which
-        makes first moves that change it cost more (``turn_weight``). The same as
-        :meth:`search` of :meth:`stamp`: a caller may run the two in different periods."""
-        return self.search(self.stamp(position, attitude, goal, goal_tolerance, obstacles, walls, velocity))
-
-    def stamp(self, position: F, attitude: float, goal: F, goal_tolerance: float,
-              obstacles: Obstacles, walls: Walls, velocity: F | None = None) -> Stamped:
-        """The first half of :meth:`way`: the grid around ``position`` with the people's and the
-        walls' occupancy and closeness, and the costs to go, ready for :meth:`search`."""
+        makes first moves that change it cost more (``turn_weight``)."""
         first = np.zeros(self.offsets.shape[0])
         if velocity is not None:  # the change of velocity that each first move asks for
             move_velocity = self.offsets * (self.params.cell / self.params.layer_time)
             change = np.hypot(move_velocity[:, 0] - velocity[0], move_velocity[:, 1] - velocity[1])
             first = self.params.turn_weight * change / self.speed
-        return self._stamp(position, attitude, goal, goal_tolerance, obstacles, walls, first)
-
-    def search(self, stamped: Stamped) -> Way | None:
-        """The second half of :meth:`way`: the cheapest way through ``stamped``'s grid, or None
-        when not a single move is clear."""
-        p, h = self.params, self.half
-        chosen = np.zeros(self._shape, dtype=np.int64)
-        layer, i, j = search_layers(stamped.occupied, stamped.close, self.offsets, self.lengths,
-                                    stamped.first, h, h, stamped.in_goal, stamped.to_go, p.layer_time,
-                                    p.close_weight, p.move_weight, chosen)
-        if layer == 0:
-            return None
-        cells = [(i, j)]
-        for k in range(layer - 1, -1, -1):
-            m = chosen[k, i, j]
-            i, j = i - int(self.offsets[m, 0]), j - int(self.offsets[m, 1])
-            cells.append((i, j))
-        idx = np.array(cells[::-1], dtype=float)
-        return Way(stamped.origin[None, :] + p.cell * idx, self.times[:layer + 1].copy(), layer == p.layers,
-                   self.full_pace)
+        return self._search(position, attitude, goal, goal_tolerance, obstacles, walls, first)
 
     def _predict(self, obstacles: Obstacles, times: F) -> F:
         """The prediction's positions (T, J, 2) [m] at ``times`` [s], checked."""
@@ -408,8 +368,8 @@ class SpaceTimeGuide:
                                    f"finite numbers of shape {shape}, got {got}")
         return np.ascontiguousarray(out, dtype=np.float64)
 
-    def _stamp(self, position: F, attitude: float, goal: F, goal_tolerance: float,
-               obstacles: Obstacles, walls: Walls, first: F) -> Stamped:
+    def _search(self, position: F, attitude: float, goal: F, goal_tolerance: float,
+                obstacles: Obstacles, walls: Walls, first: F) -> Way | None:
         p, cell, h = self.params, self.params.cell, self.half
         half_length, radius = self.capsule
         ex, ey = half_length * -math.sin(attitude), half_length * math.cos(attitude)
@@ -419,12 +379,12 @@ class SpaceTimeGuide:
         pos, vel = obstacles.positions, obstacles.velocities
         moving = np.linalg.norm(vel, axis=1) > self.static_speed
         base = obstacles.radii + radius + self.half_move + np.where(moving, self.margin, 0.0)
-        predict = self._predict
-        starts, ends = predict(obstacles, t0), predict(obstacles, t1)  # (2L, J, 2)
+        at_halves = self._predict(obstacles, halves)  # (2L + 1, J, 2): each half-layer's ends
+        starts, ends = at_halves[:-1], at_halves[1:]
         soft_starts, soft_ends = starts, ends
         if p.speed_spread > 0.0:  # where they would be at (1 -+ spread) times the time elapsed
-            soft_starts = predict(obstacles, t0 * (1.0 - p.speed_spread))
-            soft_ends = predict(obstacles, t1 * (1.0 + p.speed_spread))
+            soft_starts = self._predict(obstacles, t0 * (1.0 - p.speed_spread))
+            soft_ends = self._predict(obstacles, t1 * (1.0 + p.speed_spread))
         reach = np.broadcast_to(base[None], (t0.shape[0], base.shape[0]))
         comfort = np.broadcast_to(np.where(self._second_half, p.comfort + p.growth * t1, 0.0)[:, None],
                                   reach.shape)
@@ -459,10 +419,22 @@ class SpaceTimeGuide:
         if p.tail_cost > 0.0 and p.tail_time > 0.0 and pos.shape[0]:
             tail = np.zeros((1, n, n), dtype=bool)
             t_end = self.times[-1]
-            tail_a = predict(obstacles, np.array([t_end]))
-            tail_b = predict(obstacles, np.array([t_end + p.tail_time]))
+            tail_ends = self._predict(obstacles, np.array([t_end, t_end + p.tail_time]))
+            tail_a, tail_b = tail_ends[:1], tail_ends[1:]
             stamp_layers(origin[0], origin[1], cell, ex, ey, tail_a, tail_b, tail_a, tail_b,
                          base[None] - self.half_move, np.zeros((1, pos.shape[0])),
                          self._windows[-1:], tail, np.zeros((1, n, n)))
             to_go = to_go + p.tail_cost * tail[0]
-        return Stamped(origin, occupied, close, in_goal, to_go, first)
+        chosen = np.zeros(self._shape, dtype=np.int64)
+        layer, i, j = search_layers(occupied, close, self.offsets, self.lengths, first, h, h, in_goal,
+                                    to_go, p.layer_time, p.close_weight, p.move_weight, chosen)
+        if layer == 0:
+            return None
+        cells = [(i, j)]
+        for k in range(layer - 1, -1, -1):
+            m = chosen[k, i, j]
+            i, j = i - int(self.offsets[m, 0]), j - int(self.offsets[m, 1])
+            cells.append((i, j))
+        idx = np.array(cells[::-1], dtype=float)
+        return Way(origin[None, :] + cell * idx, self.times[:layer + 1].copy(), layer == p.layers,
+                   self.full_pace)
