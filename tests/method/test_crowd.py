@@ -257,3 +257,16 @@ def test_path_clear_time_keeps_estimated_people_further_by_their_uncertainty() -
     assert path_clear_time(estimated, still, attitude, times, 0.0, 0.2, sigmas=3.0)[0] < times[-1]
     # 1 sigma: 0.05 m + 0.1 m/s * 1 s = 0.15 m < 0.2 m: still clear
     assert path_clear_time(estimated, still, attitude, times, 0.0, 0.2, sigmas=1.0)[0] == times[-1]
+
+
+@pytest.mark.parametrize(("factor", "follows"), [(1.0, True), (1.5, False)])
+def test_a_stop_is_checked_against_people_faster_than_estimated(factor: float, follows: bool) -> None:
+    # someone coming up behind at 1.5 m/s: driving on at 0.5 m/s stays clear for the 1 s checked,
+    # and a stop from it stands 0.8 s before they arrive; at 1.5 times their speed, 0.5 s: too soon
+    person = Obstacles(np.array([[-1.6, 0.0]]), np.array([[1.5, 0.0]]), np.array([0.25]))
+    obs = Observation(np.zeros(4), np.array([10.0, 0.0]), person, Walls.empty())
+    ctrl = CrowdFPMPC(crowd=CrowdParams(stop_speed_factor=factor, flow_distance=0.0))
+    ctrl._speed, ctrl._heading = 0.5, (0.0, 0.5)
+    assert ctrl._stop_clear(obs, 0.5) is follows
+    cmd = ctrl._follow(obs)
+    assert (cmd is not None) is follows
