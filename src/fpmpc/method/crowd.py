@@ -297,7 +297,8 @@ class CrowdFPMPC:
         rate = min(c.flow_turn_rate, p.omega_r_max)
         attitude = float(x[2]) + np.sign(turn) * np.minimum(abs(turn), rate * times)
         # the stop from the speed it would take, checked with the path in one call where it can be
-        # (the people as predicted, the stop within the path's checks)
+        # (the people as predicted, the stop within the path's checks): following is most periods,
+        # and one call takes 67 us where two take 106 us among 21 people (2-core Xeon)
         stop_check = c.follow_stop_check and obs.obstacles.count > 0
         next_speed = self._next_speed(v)
         stop_end = c.dodge_sample_time * self._stop_samples(next_speed)  # [s] a stop's last check
