@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from fpmpc import ParameterError
-from fpmpc.method.spacetime import GuideParams, SpaceTimeGuide, moves, stamp_layers
+from fpmpc.method.spacetime import GuideParams, SpaceTimeGuide, moves, reachable_columns, stamp_layers
 from fpmpc.model.geometry import segment_segment_distance
 from fpmpc.model.obstacles import Obstacles, Walls
 from fpmpc.model.robot import RobotSpec
@@ -64,6 +64,51 @@ def test_full_pace_is_the_slowest_direction_of_the_moves_hull() -> None:
     assert g.full_pace < ROBOT.speed
 
 
+@pytest.mark.parametrize("reach", [1.0, 1.5, 3.0])
+def test_reachable_columns_are_the_extent_of_every_sum_of_moves(reach: float) -> None:
+    off, half = moves(reach), 12
+    table = reachable_columns(off, 4, half)
+    reached = {(0, 0)}
+    for m in range(5):
+        if m:
+            reached = {(a + x, b + y) for a, b in reached for x, y in off}
+        for di in range(-half, half + 1):
+            row = [abs(b) for a, b in reached if a == di]
+            assert table[m, di + half] == (max(row) if row else -1), (m, di)
+
+
+def test_stamp_leaves_the_cells_out_of_reach_unmarked() -> None:
+    n, cell, e = 21, 0.1, np.array([0.0, 0.3])
+    a = np.array([[[1.0, 1.0]]])  # a standing person at the grid's centre covers it all
+    columns = reachable_columns(moves(3.0), 2, n // 2)[1:2]
+    occupied, close = np.zeros((1, n, n), dtype=bool), np.zeros((1, n, n))
+    stamp_layers(0.0, 0.0, cell, e[0], e[1], a, a, a, a, np.array([[3.0]]), np.array([[0.1]]), columns,
+                 occupied, close)
+    within = np.abs(np.arange(n) - n // 2)[None, :] <= columns[0][:, None]
+    assert within.sum() == 29  # the cells one layer of moves reaches
+    np.testing.assert_array_equal(occupied[0], within)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_looking_only_at_reachable_cells_changes_no_way(seed: int) -> None:
+    """The search and the stamp skip the cells the moves cannot reach by each layer: a guide that
+    looks at every cell finds the same way among a random crowd."""
+    rng = np.random.default_rng(seed)
+    people = Obstacles(rng.uniform(-3.0, 5.0, (15, 2)), rng.uniform(-1.3, 1.3, (15, 2)), np.full(15, 0.25))
+    walls = Walls(np.array([[-2.0, -1.6]]), np.array([[6.0, -1.6]]), np.array([0.1]))
+    start = np.array([0.0, 0.0])
+    for obstacles in (people, people.subset(np.arange(6))):
+        g, everything = _guide(), _guide()
+        everything._columns = np.full_like(everything._columns, everything._shape[1])
+        attitude = float(rng.uniform(-math.pi, math.pi))
+        w = g.way(start, attitude, GOAL, 0.2, obstacles, walls, np.array([0.3, 0.1]))
+        w_all = everything.way(start, attitude, GOAL, 0.2, obstacles, walls, np.array([0.3, 0.1]))
+        assert (w is None) == (w_all is None)
+        if w is not None and w_all is not None:
+            np.testing.assert_array_equal(w.points, w_all.points)
+            assert w.complete == w_all.complete
+
+
 def _stamp_reference(a: np.ndarray, b: np.ndarray, e: np.ndarray, reach: float, soft: float,
                      n: int, cell: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Occupied, closeness and distance of every cell, segment to segment, in numpy."""
@@ -79,7 +124,7 @@ def _stamp_one(a: np.ndarray, b: np.ndarray, e: np.ndarray, reach: float, soft: 
                cell: float) -> tuple[np.ndarray, np.ndarray]:
     occupied, close = np.zeros((1, n, n), dtype=bool), np.zeros((1, n, n))
     stamp_layers(0.0, 0.0, cell, e[0], e[1], a[None, None], b[None, None], a[None, None], b[None, None],
-                 np.array([[reach]]), np.array([[soft]]), np.array([n]), occupied, close)
+                 np.array([[reach]]), np.array([[soft]]), np.full((1, n), n), occupied, close)
     return occupied[0], close[0]
 
 
@@ -122,7 +167,7 @@ def test_stamp_of_two_people_is_their_union_and_the_closest_comfort_where_free()
     b = np.array([[[2.0, 2.0], [2.3, 1.6]]])
     reach, soft = np.array([[0.4, 0.5]]), np.array([[0.3, 0.2]])
     occupied, close = np.zeros((1, n, n), dtype=bool), np.zeros((1, n, n))
-    stamp_layers(0.0, 0.0, cell, e[0], e[1], a, b, a, b, reach, soft, np.array([n]), occupied, close)
+    stamp_layers(0.0, 0.0, cell, e[0], e[1], a, b, a, b, reach, soft, np.full((1, n), n), occupied, close)
     refs = [_stamp_reference(a[0, k], b[0, k], e, reach[0, k], soft[0, k], n, cell) for k in range(2)]
     exact = np.all([np.abs(d - reach[0, k]) > 1e-9 for k, (_, _, d) in enumerate(refs)], axis=0)
     union = refs[0][0] | refs[1][0]

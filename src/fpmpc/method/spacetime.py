@@ -53,7 +53,7 @@ import numpy as np
 from numba import types
 from numpy.typing import NDArray
 
-from fpmpc.compiled import B2, I1, R2, R3, compiled, f8, i8
+from fpmpc.compiled import B2, R2, R3, compiled, f8, i8
 from fpmpc.errors import ObservationError, ParameterError
 from fpmpc.method.goal_distance import GoalDistance
 from fpmpc.method.prediction import ConstantVelocity, Prediction
@@ -140,9 +140,32 @@ def hull_inradius(offsets: NDArray[np.int64]) -> float:
     return best
 
 
-@compiled(f8, f8, f8, f8, f8, R3, R3, R3, R3, R2, R2, I1, BW3, FW3)
+def reachable_columns(offsets: NDArray[np.int64], layers: int, half: int) -> NDArray[np.int64]:
+    """For ``m = 0 .. layers`` moves of ``offsets`` (M, 2) [cells] from the centre of a grid of
+    ``2 half + 1`` cells a side: the largest ``|dj|`` [cells] of a cell ``(di, dj)`` that they
+    can reach, for each row offset ``di`` (index ``di + half``), -1 for a row they cannot reach;
+    shape (layers + 1, 2 half + 1). The search reaches no cell beyond these by layer ``m``, so
+    neither it nor the stamp looks at them."""
+    n = 2 * half + 1
+    reached = np.zeros((n, n), dtype=bool)
+    reached[half, half] = True
+    out = np.full((layers + 1, n), -1, dtype=np.int64)
+    centre = np.abs(np.arange(n) - half)
+    for m in range(layers + 1):
+        if m:  # one more move from every cell reached so far
+            grown = np.zeros_like(reached)
+            for a, b in offsets:
+                grown[max(a, 0):n + min(a, 0), max(b, 0):n + min(b, 0)] |= \
+                    reached[max(-a, 0):n - max(a, 0), max(-b, 0):n - max(b, 0)]
+            reached = grown
+        rows = np.any(reached, axis=1)
+        out[m, rows] = np.max(np.where(reached[rows], centre[None, :], -1), axis=1)
+    return out
+
+
+@compiled(f8, f8, f8, f8, f8, R3, R3, R3, R3, R2, R2, I2, BW3, FW3)
 def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts: F, ends: F,
-                 soft_starts: F, soft_ends: F, reach: F, comfort: F, window: NDArray[np.int64],
+                 soft_starts: F, soft_ends: F, reach: F, comfort: F, columns: NDArray[np.int64],
                  occupied: NDArray[np.bool_], close: F) -> None:
     """Mark, for each layer ``l`` and region ``j``, the cells (first cell's centre at ``x0, y0``)
     whose segment ``centre - e``-``centre + e`` (the robot's capsule axis) comes within
@@ -150,15 +173,16 @@ def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts
     ``close`` to ``1 - (d - reach) / comfort[l, j]`` at the others whose distance ``d`` to the
     segment ``soft_starts[l, j]``-``soft_ends[l, j]`` (which holds the first) is below
     ``reach + comfort`` (none where ``comfort`` is 0; a cell already occupied is left as it is,
-    since the search never reads its closeness). Only the cells within ``window[l]`` cells
-    of the grid's centre cell (in either axis) are marked: those the search can reach by then.
+    since the search never reads its closeness). Only the cells of row ``i`` within
+    ``columns[l, i]`` columns of the grid's centre column are marked (none where it is -1): those
+    the search can reach by then (:func:`reachable_columns`).
     The distances are squared distances to the parallelogram that the person's segment sweeps
     along the capsule's axis (:func:`~fpmpc.model.geometry.parallelogram_sq_distance`)."""
     n_layers, nx, ny = occupied.shape
-    ci, cj = nx // 2, ny // 2
+    cj = ny // 2
     vx, vy = 2.0 * ex, 2.0 * ey  # the capsule's axis, as the parallelogram's second side
     for layer in range(n_layers):
-        w = window[layer]
+        row_columns = columns[layer]
         for j in range(starts.shape[1]):
             ax, ay = starts[layer, j, 0], starts[layer, j, 1]
             ux, uy = ends[layer, j, 0] - ax, ends[layer, j, 1] - ay
@@ -174,9 +198,12 @@ def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts
             mx, my = sax + 0.5 * sux, say + 0.5 * suy
             bound = outer + math.sqrt(max((0.5 * sux + ex) ** 2 + (0.5 * suy + ey) ** 2,
                                           (0.5 * sux - ex) ** 2 + (0.5 * suy - ey) ** 2))
-            i0 = max(math.floor((mx - bound - x0) / cell), 0, ci - w)
-            i1 = min(math.ceil((mx + bound - x0) / cell), nx - 1, ci + w)
+            i0 = max(math.floor((mx - bound - x0) / cell), 0)
+            i1 = min(math.ceil((mx + bound - x0) / cell), nx - 1)
             for i in range(i0, i1 + 1):
+                w = row_columns[i]
+                if w < 0:
+                    continue
                 px = x0 + i * cell
                 dx = px - mx
                 if abs(dx) > bound:
@@ -198,17 +225,19 @@ def stamp_layers(x0: float, y0: float, cell: float, ex: float, ey: float, starts
                             close[layer, i, jj] = c
 
 
-@compiled(RB3, RF3, I2, R1, R1, i8, i8, B2, R2, f8, f8, f8, IW3)
+@compiled(RB3, RF3, I2, R1, R1, i8, i8, B2, R2, f8, f8, f8, I2, IW3)
 def search_layers(occupied: NDArray[np.bool_], close: F, offsets: NDArray[np.int64], lengths: F,
                   first: F, si: int, sj: int, in_goal: NDArray[np.bool_], to_go: F,
                   layer_time: float, close_weight: float, move_weight: float,
-                  chosen: NDArray[np.int64]) -> tuple[int, int, int]:
+                  columns: NDArray[np.int64], chosen: NDArray[np.int64]) -> tuple[int, int, int]:
     """The cheapest way from cell ``(si, sj)`` through the layers (see the module; ``occupied``
     and ``close`` hold two halves per layer, ``chosen`` one entry per layer): fills
     ``chosen[l, i, j]`` with the move that reaches cell ``(i, j)`` at layer ``l + 1`` most cheaply
     and returns ``(layer, i, j)``, the way's end: the deepest layer reached and its cell of least
     cost plus ``to_go``. ``layer`` is 0 when not even one move is clear. ``first`` is the extra
-    cost [s] of each move as the way's first."""
+    cost [s] of each move as the way's first. ``columns`` (two halves per layer, as
+    ``occupied``): which cells of each row can be reached (:func:`reachable_columns`, the
+    start at the grid's centre); the others are not looked at."""
     n_layers, nx, ny = chosen.shape
     inf = math.inf
     cost = np.full((nx, ny), inf)
@@ -226,10 +255,12 @@ def search_layers(occupied: NDArray[np.bool_], close: F, offsets: NDArray[np.int
         any_reached = False
         n_lo_i, n_hi_i, n_lo_j, n_hi_j = nx, -1, ny, -1
         best_value = inf
+        row_columns = columns[2 * layer + 1]
         for i in range(a0, a1 + 1):
+            w = row_columns[i]
             for j in range(b0, b1 + 1):
                 nxt[i, j] = inf
-                if occ[i, j]:
+                if occ[i, j] or abs(j - sj) > w:  # occupied, or out of reach by now
                     continue
                 here = close_weight * layer_time * close[2 * layer + 1, i, j]
                 for m in range(offsets.shape[0]):
@@ -334,13 +365,23 @@ class SpaceTimeGuide:
         self.half = math.ceil((self.speed * p.layer_time * p.layers) / p.cell) + 1  # [cells]
         n = 2 * self.half + 1
         self._shape = (p.layers, n, n)
-        k = int(np.abs(self.offsets).max())  # [cells] the longest move along an axis
-        #: [cells] for each half-layer, how far from the centre the search's cells checked in it
-        #: can be: a move's start cell in the first half of its layer, its end cell in the second
-        self._windows = np.repeat(k * np.arange(p.layers + 1), 2)[1:-1].astype(np.int64)
-        #: the closeness is read at each layer's end only: the first halves are occupancy only
-        self._second_half = np.arange(2 * p.layers) % 2 == 1
+        #: [cells] for each half-layer and row, how far from the centre column the search's cells
+        #: checked in it can be: a move's start cell in the first half of its layer (as many moves
+        #: as layers before), its end cell in the second (one more)
+        reachable = reachable_columns(self.offsets, p.layers, self.half)
+        self._columns = np.ascontiguousarray(reachable[np.repeat(np.arange(p.layers + 1), 2)[1:-1]])
         self.times = p.layer_time * np.arange(p.layers + 1)  # [s]
+        #: [s] the half-layers' ends, and the tail's end after the horizon: the instants predicted
+        self._halves = p.layer_time * 0.5 * np.arange(2 * p.layers + 1)
+        self._tail = p.tail_cost > 0.0 and p.tail_time > 0.0
+        tail_end = self.times[-1] + p.tail_time
+        self._predicted = np.append(self._halves, tail_end) if self._tail else self._halves
+        #: [m] the comfort distance of a person and of a wall in each half-layer: the closeness is
+        #: read at each layer's end only, so the first halves are occupancy only
+        second_half = np.arange(2 * p.layers) % 2 == 1
+        self._person_comfort = np.where(second_half, p.comfort + p.growth * self._halves[1:], 0.0)
+        self._wall_comfort = np.where(second_half, p.comfort, 0.0)
+        self._grid = p.cell * np.arange(n)  # [m] each row's (and column's) offset from the first
         #: the distance to the goal round the walls, for the cost to go
         self._goal_distance = GoalDistance(radius, math.sqrt(2.0) * self.half * p.cell + p.cell)
 
@@ -357,8 +398,11 @@ class SpaceTimeGuide:
         return self._search(position, attitude, goal, goal_tolerance, obstacles, walls, first)
 
     def _predict(self, obstacles: Obstacles, times: F) -> F:
-        """The prediction's positions (T, J, 2) [m] at ``times`` [s], checked."""
+        """The prediction's positions (T, J, 2) [m] at ``times`` [s], checked (all but the shipped
+        constant velocity's, made of the observation's checked numbers)."""
         out = self.prediction.positions(obstacles, times)
+        if type(self.prediction) is ConstantVelocity:
+            return out
         shape = (times.shape[0], obstacles.count, 2)
         numbers = isinstance(out, np.ndarray) and out.dtype.kind in "fiu"
         if not numbers or out.shape != shape or not np.all(np.isfinite(out)):
@@ -374,60 +418,58 @@ class SpaceTimeGuide:
         half_length, radius = self.capsule
         ex, ey = half_length * -math.sin(attitude), half_length * math.cos(attitude)
         origin = np.asarray(position, dtype=float) - h * cell
-        halves = p.layer_time * 0.5 * np.arange(2 * p.layers + 1)
+        halves = self._halves
         t0, t1 = halves[:-1], halves[1:]
-        pos, vel = obstacles.positions, obstacles.velocities
-        moving = np.linalg.norm(vel, axis=1) > self.static_speed
+        n_halves, count = t0.shape[0], obstacles.count
+        vel = obstacles.velocities
+        moving = np.hypot(vel[:, 0], vel[:, 1]) > self.static_speed
         base = obstacles.radii + radius + self.half_move + np.where(moving, self.margin, 0.0)
-        at_halves = self._predict(obstacles, halves)  # (2L + 1, J, 2): each half-layer's ends
-        starts, ends = at_halves[:-1], at_halves[1:]
+        # (2L + 1 [+ 1], J, 2): each half-layer's ends [and the tail's end]
+        predicted = self._predict(obstacles, self._predicted)
+        starts, ends = predicted[:n_halves], predicted[1:n_halves + 1]
         soft_starts, soft_ends = starts, ends
         if p.speed_spread > 0.0:  # where they would be at (1 -+ spread) times the time elapsed
             soft_starts = self._predict(obstacles, t0 * (1.0 - p.speed_spread))
             soft_ends = self._predict(obstacles, t1 * (1.0 + p.speed_spread))
-        reach = np.broadcast_to(base[None], (t0.shape[0], base.shape[0]))
-        comfort = np.broadcast_to(np.where(self._second_half, p.comfort + p.growth * t1, 0.0)[:, None],
-                                  reach.shape)
+        reach = np.repeat(base[None], n_halves, axis=0)
+        comfort = np.repeat(self._person_comfort[:, None], count, axis=1)
         if walls.count:
-            n = t0.shape[0]
-            wall_starts = np.broadcast_to(walls.starts[None], (n, walls.count, 2))
-            wall_ends = np.broadcast_to(walls.ends[None], (n, walls.count, 2))
+            wall_starts = np.broadcast_to(walls.starts[None], (n_halves, walls.count, 2))
+            wall_ends = np.broadcast_to(walls.ends[None], (n_halves, walls.count, 2))
             starts = np.concatenate([starts, wall_starts], axis=1)
             ends = np.concatenate([ends, wall_ends], axis=1)
             soft_starts = np.concatenate([soft_starts, wall_starts], axis=1)
             soft_ends = np.concatenate([soft_ends, wall_ends], axis=1)
             wall_reach = 0.5 * walls.thickness + radius + self.half_move
-            reach = np.concatenate([reach, np.broadcast_to(wall_reach[None], (n, walls.count))], axis=1)
-            wall_comfort = np.where(self._second_half, p.comfort, 0.0)[:, None]
-            comfort = np.concatenate([comfort, np.broadcast_to(wall_comfort, (n, walls.count))], axis=1)
+            reach = np.concatenate([reach, np.repeat(wall_reach[None], n_halves, axis=0)], axis=1)
+            wall_comfort = np.repeat(self._wall_comfort[:, None], walls.count, axis=1)
+            comfort = np.concatenate([comfort, wall_comfort], axis=1)
         halves_shape = (2 * p.layers, *self._shape[1:])
         occupied = np.zeros(halves_shape, dtype=bool)
         close = np.zeros(halves_shape)
         stamp_layers(origin[0], origin[1], cell, ex, ey, np.ascontiguousarray(starts),
                      np.ascontiguousarray(ends), np.ascontiguousarray(soft_starts),
-                     np.ascontiguousarray(soft_ends), np.ascontiguousarray(reach),
-                     np.ascontiguousarray(comfort), self._windows, occupied, close)
+                     np.ascontiguousarray(soft_ends), reach, comfort, self._columns, occupied, close)
         n = self._shape[1]
-        g = origin[None, :] + cell * np.arange(n)[:, None]  # (n, 2): x of row i, y of column j
-        dx, dy = g[:, 0][:, None] - goal[0], g[:, 1][None, :] - goal[1]
+        xs, ys = origin[0] + self._grid, origin[1] + self._grid  # [m] the rows' x, the columns' y
+        dx, dy = xs[:, None] - goal[0], ys[None, :] - goal[1]
         dist = np.sqrt(dx * dx + dy * dy)
         in_goal = dist <= goal_tolerance
         if walls.count:  # the way round the walls
-            centres = np.stack(np.broadcast_arrays(g[:, 0][:, None], g[:, 1][None, :]), axis=-1)
+            centres = np.stack(np.broadcast_arrays(xs[:, None], ys[None, :]), axis=-1)
             dist = self._goal_distance(centres, goal, walls, position)
         to_go = np.maximum(dist - goal_tolerance, 0.0) / self.speed
-        if p.tail_cost > 0.0 and p.tail_time > 0.0 and pos.shape[0]:
+        if self._tail and count:
             tail = np.zeros((1, n, n), dtype=bool)
-            t_end = self.times[-1]
-            tail_ends = self._predict(obstacles, np.array([t_end, t_end + p.tail_time]))
-            tail_a, tail_b = tail_ends[:1], tail_ends[1:]
+            tail_a, tail_b = predicted[n_halves:n_halves + 1], predicted[n_halves + 1:]
             stamp_layers(origin[0], origin[1], cell, ex, ey, tail_a, tail_b, tail_a, tail_b,
-                         base[None] - self.half_move, np.zeros((1, pos.shape[0])),
-                         self._windows[-1:], tail, np.zeros((1, n, n)))
+                         base[None] - self.half_move, np.zeros((1, count)), self._columns[-1:], tail,
+                         np.zeros((1, n, n)))
             to_go = to_go + p.tail_cost * tail[0]
-        chosen = np.zeros(self._shape, dtype=np.int64)
+        chosen = np.empty(self._shape, dtype=np.int64)  # read along the way only, where written
         layer, i, j = search_layers(occupied, close, self.offsets, self.lengths, first, h, h, in_goal,
-                                    to_go, p.layer_time, p.close_weight, p.move_weight, chosen)
+                                    to_go, p.layer_time, p.close_weight, p.move_weight, self._columns,
+                                    chosen)
         if layer == 0:
             return None
         cells = [(i, j)]
