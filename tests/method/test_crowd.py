@@ -270,3 +270,23 @@ def test_a_stop_is_checked_against_people_faster_than_estimated(factor: float, f
     assert ctrl._stop_clear(obs, 0.5) is follows
     cmd = ctrl._follow(obs)
     assert (cmd is not None) is follows
+
+
+@pytest.mark.parametrize("periods", [1, 3, 9, 10, 40])
+def test_a_level_coasting_many_periods_at_once_ends_where_one_at_a_time_does(periods: int) -> None:
+    """A level unused for a while catches up in one shift: the same sequences as coasting period
+    by period, which are all zero once they have shifted past the horizon."""
+    ctrl = CrowdFPMPC()
+    level = ctrl._levels[-1]
+    level.step(_observation([[3.0, 0.6], [5.0, -0.8]], [[-0.5, 0.0], [0.0, 0.4]]))
+    plan = level.plan
+    assert np.any(plan[0] != 0.0) or np.any(plan[1] != 0.0)  # something to shift
+    one_by_one, at_once = ctrl._levels[0], ctrl._levels[1]
+    one_by_one.adopt(plan)
+    at_once.adopt(plan)
+    for _ in range(periods):
+        one_by_one.coast()
+    at_once.coast(periods)
+    for a, b in zip(one_by_one.plan, at_once.plan, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert periods < plan[0].shape[0] or not np.any(at_once.plan[0])

@@ -251,16 +251,17 @@ class FPMPC:
         self._omega_r, self._omega_t, self._last = plan[0].copy(), plan[1].copy(), plan[2]
         self._speed = self.robot.speed
 
-    def coast(self) -> None:
-        """A period passed without this controller's command: its sequences shift by one step
-        and the inputs applied last are taken as zero."""
-        self._shift()
+    def coast(self, periods: int = 1) -> None:
+        """``periods`` periods passed without this controller's command: its sequences shift by
+        one step each (all zero after ``steps`` of them) and the inputs applied last are taken
+        as zero."""
+        self._shift(periods)
         self._last = (0.0, 0.0)
 
-    def _shift(self) -> None:
-        """The kept input sequences move on by one step, the last input repeated as zero."""
-        self._omega_r = _shifted(self._omega_r)
-        self._omega_t = _shifted(self._omega_t)
+    def _shift(self, steps: int = 1) -> None:
+        """The kept input sequences move on by ``steps`` steps, zeros coming in at the end."""
+        self._omega_r = _shifted(self._omega_r, steps)
+        self._omega_t = _shifted(self._omega_t, steps)
 
     def step(self, obs: Observation) -> Command:
         """Compute the inputs for the next control period."""
@@ -466,11 +467,11 @@ def _with_fallback(diag: Diagnostics, fallback: str) -> Diagnostics:
     return dataclasses.replace(diag, fallback=fallback)
 
 
-def _shifted(sequence: F) -> F:
-    """``sequence`` moved on by one step, its last entry 0."""
-    out = np.empty_like(sequence)
-    out[:-1] = sequence[1:]
-    out[-1] = 0.0
+def _shifted(sequence: F, steps: int = 1) -> F:
+    """``sequence`` moved on by ``steps`` steps, its last ``steps`` entries 0."""
+    out = np.zeros_like(sequence)
+    kept = max(sequence.shape[0] - steps, 0)
+    out[:kept] = sequence[sequence.shape[0] - kept:]
     return out
 
 

@@ -413,9 +413,9 @@ class CrowdFPMPC:
         self._behind = [k + 1 for k in self._behind]
 
     def _catch_up(self, i: int) -> None:
-        """Level ``i`` coasts through the periods it has missed."""
-        for _ in range(self._behind[i]):
-            self._levels[i].coast()
+        """Level ``i`` coasts through the periods it has missed, at once."""
+        if self._behind[i]:
+            self._levels[i].coast(self._behind[i])
         self._behind[i] = 0
 
     def _adopt(self, i: int) -> None:
