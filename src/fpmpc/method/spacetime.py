@@ -15,7 +15,9 @@ The search (:func:`stamp_layers`, :func:`search_layers`):
 - **Grid**: square cells of side ``cell``, centred on the robot (its centre is a cell centre),
   large enough to hold every move over the horizon.
 - **Layers**: ``layers`` instants ``layer_time`` apart. Between two layers the robot moves by a
-  grid offset no longer than ``v_max * layer_time`` (:func:`moves`), or stays.
+  grid offset no longer than ``v_max * layer_time`` (:func:`moves`), or stays. By layer ``m``
+  it can be only where ``m`` moves reach (:func:`reachable_columns`): the stamp and the search
+  look at no other cell.
 - **Shape**: the robot's capsule (``RobotSpec.capsule_half_length``, ``capsule_radius``) at its
   current attitude, which holds the rectangle; the controller that follows the way holds the
   attitude while it does.
