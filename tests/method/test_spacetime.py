@@ -194,20 +194,45 @@ def test_the_way_stays_at_the_goal_once_there() -> None:
     assert way.heading(2, ROBOT.speed)[1] < ROBOT.speed
 
 
-def test_a_person_walking_at_the_robot_is_dodged_with_the_way_clear_of_them() -> None:
+def _kept(move_growth: float) -> float:
+    """The least clearance [m] a way keeps from a moving person's surface, anywhere along its
+    moves: the capsule's radius and the margin, less what the occupancy's growth leaves uncovered
+    of the half move the robot can be from a cell (3 cells a layer: the longest move 0.3 m)."""
+    return CAPSULE[1] + MARGIN - (0.5 - move_growth) * 0.3
+
+
+@pytest.mark.parametrize("move_growth", [0.5, 0.25])
+def test_a_person_walking_at_the_robot_is_dodged_with_the_way_clear_of_them(move_growth: float) -> None:
     people = _people([[4.0, 0.0]], [[-1.3, 0.0]])
-    way = _guide().way(np.zeros(2), 0.0, GOAL, 0.2, people, Walls.empty())
+    way = _guide(move_growth=move_growth).way(np.zeros(2), 0.0, GOAL, 0.2, people, Walls.empty())
     assert way is not None and way.complete
     assert np.abs(way.points[:, 1]).max() > 0.5  # stepped aside
-    # the disc the search keeps: person + capsule radius + margin, between the samples of a move
-    assert _clearance(way.points, way.times, people, 0.0) > CAPSULE[1] + MARGIN - 1e-9
+    assert _clearance(way.points, way.times, people, 0.0) > _kept(move_growth) - 1e-9
 
 
-def test_a_crossing_person_is_let_by_or_passed_clear() -> None:
+@pytest.mark.parametrize("move_growth", [0.5, 0.25])
+def test_a_crossing_person_is_let_by_or_passed_clear(move_growth: float) -> None:
     people = _people([[2.0, -3.0]], [[0.0, 1.3]])
-    way = _guide().way(np.zeros(2), 0.0, GOAL, 0.2, people, Walls.empty())
+    way = _guide(move_growth=move_growth).way(np.zeros(2), 0.0, GOAL, 0.2, people, Walls.empty())
     assert way is not None and way.complete
-    assert _clearance(way.points, way.times, people, 0.0) > CAPSULE[1] + MARGIN - 1e-9
+    assert _clearance(way.points, way.times, people, 0.0) > _kept(move_growth) - 1e-9
+
+
+def test_less_growth_for_the_moves_lets_the_way_through_a_narrower_gap() -> None:
+    """A line of standing people across the way, 2.03 m apart: the capsule's axis (along y at
+    attitude 0) midway between two of them ends 1.015 m - its half-length from each one's centre,
+    more than their radius plus its own plus a quarter of a move, less than plus half."""
+    gap = 1.015 - CAPSULE[0] - 0.25 - CAPSULE[1]  # [m] what is left for the growth
+    assert 0.25 * 0.3 < gap < 0.5 * 0.3
+    line = [[2.0, y] for y in (-5.075, -3.045, -1.015, 1.015, 3.045, 5.075)]
+    people = _people(line, [[0.0, 0.0]] * len(line))
+    start = np.array([1.0, 0.0])
+    passed = {}
+    for growth in (0.5, 0.25):
+        way = _guide(move_growth=growth).way(start, 0.0, GOAL, 0.2, people, Walls.empty())
+        assert way is not None
+        passed[growth] = bool(way.points[-1, 0] > 2.5)
+    assert passed == {0.5: False, 0.25: True}
 
 
 def test_the_way_keeps_out_of_walls() -> None:
@@ -238,7 +263,8 @@ def test_the_way_is_deterministic() -> None:
 
 
 @pytest.mark.parametrize(("field", "value"), [("cell", 0.0), ("layer_time", math.inf), ("layers", 0),
-                                              ("growth", -0.1), ("lookahead", 1.5), ("turn_weight", True)])
+                                              ("growth", -0.1), ("lookahead", 1.5), ("turn_weight", True),
+                                              ("move_growth", -0.25)])
 def test_bad_guide_parameters_name_the_field(field: str, value: object) -> None:
     with pytest.raises(ParameterError, match=rf"guide\.{field}"):
         GuideParams(**{field: value})

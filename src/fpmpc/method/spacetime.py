@@ -24,11 +24,14 @@ The search (:func:`stamp_layers`, :func:`search_layers`):
 - **Occupied**: each interval between two layers is cut in halves. During a half, a person
   occupies every cell where the capsule's axis comes within ``R`` of the segment the person walks
   along in that half, with ``R`` the person's radius, plus the capsule's radius, plus ``margin``
-  for a moving person, plus half the longest move; walls occupy the cells within their half
-  thickness plus the same. A move is allowed when its start cell is free in the interval's first
-  half and its end cell in the second: during the first half the robot is within half the move of
-  its start, during the second within half the move of its end, so the whole move keeps the
-  capsule clear of the predicted people.
+  for a moving person, plus ``move_growth`` times the longest move; walls occupy the cells within
+  their half thickness plus the same. A move is allowed when its start cell is free in the
+  interval's first half and its end cell in the second: during the first half the robot is within
+  half the move of its start, during the second within half the move of its end, so with
+  ``move_growth = 0.5`` the whole move keeps the capsule clear of the predicted people. The
+  default, a quarter, lets a way pass up to a quarter of a move (0.075 m) closer mid-move: the
+  guide finds more ways among people, and the controller's checks of the motion it takes, on
+  the robot's real path every ``dodge_sample_time``, still keep the capsule and its margin clear.
 - **Cost** of a way, in seconds: ``layer_time`` per layer spent outside the goal; ``close_weight *
   layer_time`` per layer at a cell within ``comfort`` of an occupied region, scaled by how close
   (a person's comfort distance grows by ``growth`` per second of prediction, and runs along their
@@ -86,6 +89,9 @@ class GuideParams:
     comfort: float = 0.3  # [m] cells this close to an occupied region cost extra (scaled), now
     close_weight: float = 1.0  # [-] extra cost per second spent at an occupied region's edge
     move_weight: float = 0.05  # [s/m] cost per metre moved (prefers standing to jittering)
+    #: [-] the occupied regions are grown by this fraction of the longest move (0.5: every point
+    #: of every move is clear; less: ways may pass that much closer mid-move, see the module)
+    move_growth: float = 0.25
     lookahead: int = 2  # [layers] the controller heads for the way's point this many layers on
     turn_weight: float = 0.3  # [s] a first move costs this times the change of velocity it asks
     #                           for, over v_max (turning back at full speed: twice this)
@@ -97,8 +103,8 @@ class GuideParams:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v > 0):
                 raise ParameterError(f"guide.{name}: must be a finite number > 0, got {v!r}")
-        for name in ("growth", "speed_spread", "close_weight", "move_weight", "turn_weight", "tail_time",
-                     "tail_cost"):
+        for name in ("growth", "speed_spread", "close_weight", "move_weight", "move_growth", "turn_weight",
+                     "tail_time", "tail_cost"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not (math.isfinite(v) and v >= 0):
                 raise ParameterError(f"guide.{name}: must be a finite number >= 0, got {v!r}")
@@ -361,7 +367,8 @@ class SpaceTimeGuide:
                                  f"cell = {p.cell} m)")
         self.offsets = moves(reach)
         self.lengths = p.cell * np.hypot(self.offsets[:, 0], self.offsets[:, 1])
-        self.half_move = 0.5 * float(self.lengths.max())  # [m]
+        #: [m] how far the occupied regions are grown for the robot's motion within a move
+        self.move_growth = p.move_growth * float(self.lengths.max())
         #: [m/s] the slowest, over all directions, of the fastest pace the moves can keep in it
         self.full_pace = hull_inradius(self.offsets) * p.cell / p.layer_time
         self.half = math.ceil((self.speed * p.layer_time * p.layers) / p.cell) + 1  # [cells]
@@ -425,7 +432,7 @@ class SpaceTimeGuide:
         n_halves, count = t0.shape[0], obstacles.count
         vel = obstacles.velocities
         moving = np.hypot(vel[:, 0], vel[:, 1]) > self.static_speed
-        base = obstacles.radii + radius + self.half_move + np.where(moving, self.margin, 0.0)
+        base = obstacles.radii + radius + self.move_growth + np.where(moving, self.margin, 0.0)
         # (2L + 1 [+ 1], J, 2): each half-layer's ends [and the tail's end]
         predicted = self._predict(obstacles, self._predicted)
         starts, ends = predicted[:n_halves], predicted[1:n_halves + 1]
@@ -442,7 +449,7 @@ class SpaceTimeGuide:
             ends = np.concatenate([ends, wall_ends], axis=1)
             soft_starts = np.concatenate([soft_starts, wall_starts], axis=1)
             soft_ends = np.concatenate([soft_ends, wall_ends], axis=1)
-            wall_reach = 0.5 * walls.thickness + radius + self.half_move
+            wall_reach = 0.5 * walls.thickness + radius + self.move_growth
             reach = np.concatenate([reach, np.repeat(wall_reach[None], n_halves, axis=0)], axis=1)
             wall_comfort = np.repeat(self._wall_comfort[:, None], walls.count, axis=1)
             comfort = np.concatenate([comfort, wall_comfort], axis=1)
@@ -465,7 +472,7 @@ class SpaceTimeGuide:
             tail = np.zeros((1, n, n), dtype=bool)
             tail_a, tail_b = predicted[n_halves:n_halves + 1], predicted[n_halves + 1:]
             stamp_layers(origin[0], origin[1], cell, ex, ey, tail_a, tail_b, tail_a, tail_b,
-                         base[None] - self.half_move, np.zeros((1, count)), self._columns[-1:], tail,
+                         base[None] - self.move_growth, np.zeros((1, count)), self._columns[-1:], tail,
                          np.zeros((1, n, n)))
             to_go = to_go + p.tail_cost * tail[0]
         chosen = np.empty(self._shape, dtype=np.int64)  # read along the way only, where written
