@@ -290,3 +290,25 @@ def test_a_level_coasting_many_periods_at_once_ends_where_one_at_a_time_does(per
     for a, b in zip(one_by_one.plan, at_once.plan, strict=True):
         np.testing.assert_array_equal(a, b)
     assert periods < plan[0].shape[0] or not np.any(at_once.plan[0])
+
+
+def test_the_crowd_checks_keep_an_estimated_persons_uncertainty_by_default() -> None:
+    """``state_sigmas`` is 1 unless set: a person passing 0.05 m outside the capsule's margin
+    is clear where their velocity is given, and not where it is estimated with 0.1 m/s of
+    standard deviation (0.1 m of it over the second until they pass)."""
+    ctrl = CrowdFPMPC()
+    radius, margin = ctrl.robot.capsule_radius, ctrl.params.margin
+    times = 0.1 * np.arange(1, 21)
+    still, attitude = np.zeros((1, times.size, 2)), np.zeros((1, times.size))
+    # a person walking along x past the standing capsule (axis along y at attitude 0)
+    offset = ctrl.robot.capsule_half_length + radius + 0.25 + margin + 0.05
+    known = _observation([[-2.0, offset]], [[2.0, 0.0]])
+    cov = np.zeros((1, 4, 4))
+    cov[0, 2, 2] = cov[0, 3, 3] = 0.1 ** 2
+    estimated = known.replace(obstacles=Obstacles(known.obstacles.positions, known.obstacles.velocities,
+                                                  known.obstacles.radii, cov))
+    assert ctrl.crowd.state_sigmas == 1.0
+    assert ctrl._clear_time(known, still, attitude, times)[0] == times[-1]
+    assert ctrl._clear_time(estimated, still, attitude, times)[0] < times[-1]
+    unsure = CrowdFPMPC(crowd=CrowdParams(state_sigmas=0.0))
+    assert unsure._clear_time(estimated, still, attitude, times)[0] == times[-1]

@@ -137,7 +137,8 @@ class CrowdParams:
     stop_speed_factor: float = 1.0
     #: [-] where people's states are estimated (a covariance), the capsule checks keep this many
     #: standard deviations of their position, and of their velocity times the time ahead, further
-    state_sigmas: float = 0.0
+    #: (no effect where the velocities are given, without a covariance)
+    state_sigmas: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("speed_levels", "dodge_directions", "dodge_speeds", "max_obstacles", "sweep_span",
