@@ -272,7 +272,7 @@ def test_a_stop_is_checked_against_people_faster_than_estimated(factor: float, f
     assert (cmd is not None) is follows
 
 
-@pytest.mark.parametrize("periods", [1, 3, 9, 10, 40])
+@pytest.mark.parametrize("periods", [0, 1, 3, 9, 10, 40])
 def test_a_level_coasting_many_periods_at_once_ends_where_one_at_a_time_does(periods: int) -> None:
     """A level unused for a while catches up in one shift: the same sequences as coasting period
     by period, which are all zero once they have shifted past the horizon."""

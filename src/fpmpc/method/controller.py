@@ -254,7 +254,9 @@ class FPMPC:
     def coast(self, periods: int = 1) -> None:
         """``periods`` periods passed without this controller's command: its sequences shift by
         one step each (all zero after ``steps`` of them) and the inputs applied last are taken
-        as zero."""
+        as zero (none passed: nothing changes)."""
+        if periods <= 0:
+            return
         self._shift(periods)
         self._last = (0.0, 0.0)
 

@@ -415,8 +415,7 @@ class CrowdFPMPC:
 
     def _catch_up(self, i: int) -> None:
         """Level ``i`` coasts through the periods it has missed, at once."""
-        if self._behind[i]:
-            self._levels[i].coast(self._behind[i])
+        self._levels[i].coast(self._behind[i])
         self._behind[i] = 0
 
     def _adopt(self, i: int) -> None:

@@ -394,18 +394,6 @@ class SpaceTimeGuide:
         #: the distance to the goal round the walls, for the cost to go
         self._goal_distance = GoalDistance(radius, math.sqrt(2.0) * self.half * p.cell + p.cell)
 
-    def way(self, position: F, attitude: float, goal: F, goal_tolerance: float,
-            obstacles: Obstacles, walls: Walls, velocity: F | None = None) -> Way | None:
-        """The cheapest way from ``position`` at ``attitude`` [rad] (see the module), or None when
-        not a single move is clear. ``velocity`` [m/s]: the robot's, which
-        makes first moves that change it cost more (``turn_weight``)."""
-        first = np.zeros(self.offsets.shape[0])
-        if velocity is not None:  # the change of velocity that each first move asks for
-            move_velocity = self.offsets * (self.params.cell / self.params.layer_time)
-            change = np.hypot(move_velocity[:, 0] - velocity[0], move_velocity[:, 1] - velocity[1])
-            first = self.params.turn_weight * change / self.speed
-        return self._search(position, attitude, goal, goal_tolerance, obstacles, walls, first)
-
     def _predict(self, obstacles: Obstacles, times: F) -> F:
         """The prediction's positions (T, J, 2) [m] at ``times`` [s], checked (all but the shipped
         constant velocity's, made of the observation's checked numbers)."""
@@ -421,8 +409,17 @@ class SpaceTimeGuide:
                                    f"finite numbers of shape {shape}, got {got}")
         return np.ascontiguousarray(out, dtype=np.float64)
 
-    def _search(self, position: F, attitude: float, goal: F, goal_tolerance: float,
-                obstacles: Obstacles, walls: Walls, first: F) -> Way | None:
+    def way(self, position: F, attitude: float, goal: F, goal_tolerance: float,
+            obstacles: Obstacles, walls: Walls, velocity: F | None = None) -> Way | None:
+        """The cheapest way from ``position`` at ``attitude`` [rad] (see the module), or None when
+        not a single move is clear. ``velocity`` [m/s]: the robot's, which
+        makes first moves that change it cost more (``turn_weight``)."""
+        first = np.zeros(self.offsets.shape[0])
+        if velocity is not None:  # the change of velocity that each first move asks for
+            move_velocity = self.offsets * (self.params.cell / self.params.layer_time)
+            change = np.hypot(move_velocity[:, 0] - velocity[0], move_velocity[:, 1] - velocity[1])
+            first = self.params.turn_weight * change / self.speed
+
         p, cell, h = self.params, self.params.cell, self.half
         half_length, radius = self.capsule
         ex, ey = half_length * -math.sin(attitude), half_length * math.cos(attitude)
